@@ -1,0 +1,596 @@
+//! The ink canvas: accumulated pen strokes and the running error against the
+//! target, with O(segment) scoring of candidate strokes.
+//!
+//! # Ink model
+//! The pen is opaque with round caps: a stroke from `a` to `b` of radius `r`
+//! inks the *capsule* of points within `r` of the segment. A pixel's darkness
+//! is the fraction of its area covered by the **union** of all strokes so far,
+//! measured on a 4 × 4 grid of sub-pixel centres. Crossing strokes do not
+//! darken twice, and two thin strokes side by side in one pixel both count,
+//! which is how ink behaves on paper and how resvg renders one stroked path.
+//!
+//! Each sub-pixel keeps a counter of the committed strokes that cover it, so
+//! strokes can be erased exactly (the insert growth mode replaces `A→B` by
+//! `A→P→B`). Each pixel also keeps a 16-bit coverage mask (bit = counter > 0),
+//! which is all that scoring reads.
+//!
+//! # Error
+//! With darkness `D = c / 16` (c covered sub-pixels) and demand `T = t / 255`,
+//! `(D − T)² = (255·c − 16·t)² / (16·255)²`, so the canvas keeps the error as
+//! the exact integer `Σ (255·c − 16·t)²`. Incremental deltas therefore agree
+//! with a full recompute bit for bit, and ties between candidates are exact.
+
+use crate::target::Target;
+use kurbo::{Point, Vec2};
+
+/// Sub-pixels per pixel side.
+pub const SUB: usize = 4;
+/// Sub-pixels per pixel.
+pub const SUB_PER_PIXEL: u32 = (SUB * SUB) as u32;
+/// Divisor that turns the integer error into the squared error in [0,1] units.
+pub const ERROR_SCALE: f64 = (16.0 * 255.0) * (16.0 * 255.0);
+
+/// The pixels a stroke covers: `(pixel index, sub-pixel mask)` pairs, sorted by
+/// pixel index, each pixel once. Bit `sy * 4 + sx` is sub-pixel column `sx`,
+/// row `sy` of the pixel.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Stamp {
+    cells: Vec<(u32, u16)>,
+}
+
+impl Stamp {
+    /// An empty stamp, to be filled by [`InkCanvas::stamp_segment`].
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The covered pixels and their sub-pixel masks, sorted by pixel index.
+    pub fn cells(&self) -> &[(u32, u16)] {
+        &self.cells
+    }
+
+    /// Forgets all cells (a pen-up move lays no ink).
+    pub fn clear(&mut self) {
+        self.cells.clear();
+    }
+
+    /// True when the stroke covers no sub-pixel centre at all.
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+
+    /// Replaces `self` with the union of `a` and `b` (both sorted).
+    pub fn set_union(&mut self, a: &Stamp, b: &Stamp) {
+        self.cells.clear();
+        let (mut i, mut j) = (0, 0);
+        let (x, y) = (&a.cells, &b.cells);
+        while i < x.len() && j < y.len() {
+            match x[i].0.cmp(&y[j].0) {
+                std::cmp::Ordering::Less => {
+                    self.cells.push(x[i]);
+                    i += 1;
+                }
+                std::cmp::Ordering::Greater => {
+                    self.cells.push(y[j]);
+                    j += 1;
+                }
+                std::cmp::Ordering::Equal => {
+                    self.cells.push((x[i].0, x[i].1 | y[j].1));
+                    i += 1;
+                    j += 1;
+                }
+            }
+        }
+        self.cells.extend_from_slice(&x[i..]);
+        self.cells.extend_from_slice(&y[j..]);
+    }
+}
+
+/// The effect of a candidate stroke on the canvas.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Delta {
+    /// Change of the integer error (negative = better).
+    pub error: i64,
+    /// Sub-pixels that would be newly inked.
+    pub fresh: u32,
+}
+
+/// Accumulated ink on the working raster, with the exact running error.
+#[derive(Clone, Debug)]
+pub struct InkCanvas {
+    width: usize,
+    height: usize,
+    /// Demand per pixel, 0..=255 (255 = full ink wanted).
+    demand: Vec<u8>,
+    /// Covered sub-pixels per pixel (bit set = at least one stroke covers it).
+    coverage: Vec<u16>,
+    /// Committed strokes covering each sub-pixel, `SUB_PER_PIXEL` per pixel.
+    counts: Vec<u16>,
+    /// `Σ (255·c − 16·t)²` over all pixels.
+    error: i64,
+    /// `pixel_error[t][c]` = `(255·c − 16·t)²`.
+    pixel_error: Box<[[i32; 17]; 256]>,
+    /// `reachable[t][c]`: how much a pixel at coverage `c` can still lose by
+    /// more ink, `pixel_error[t][c] − min over c' ≥ c of pixel_error[t][c']`.
+    reachable: Box<[[i32; 17]; 256]>,
+    /// Σ `reachable` per `UNMET_BLOCK`² block: where ink is still wanted.
+    unmet: Vec<i64>,
+    unmet_cols: usize,
+}
+
+/// Side of the blocks over which the unmet demand is summed, pixels.
+pub const UNMET_BLOCK: usize = 8;
+
+impl InkCanvas {
+    /// A blank canvas for `target`.
+    pub fn new(target: &Target) -> Self {
+        let mut pixel_error = Box::new([[0i32; 17]; 256]);
+        for (t, row) in pixel_error.iter_mut().enumerate() {
+            for (c, e) in row.iter_mut().enumerate() {
+                let d = 255 * c as i32 - 16 * t as i32;
+                *e = d * d;
+            }
+        }
+        let mut reachable = Box::new([[0i32; 17]; 256]);
+        for t in 0..256 {
+            let mut best = i32::MAX;
+            for c in (0..17).rev() {
+                best = best.min(pixel_error[t][c]);
+                reachable[t][c] = pixel_error[t][c] - best;
+            }
+        }
+        let demand = target.demand().to_vec();
+        let error = demand
+            .iter()
+            .map(|&t| pixel_error[t as usize][0] as i64)
+            .sum();
+        let (width, height) = (target.width(), target.height());
+        let unmet_cols = width.div_ceil(UNMET_BLOCK);
+        let mut unmet = vec![0i64; unmet_cols * height.div_ceil(UNMET_BLOCK)];
+        for (p, &t) in demand.iter().enumerate() {
+            let block = (p / width / UNMET_BLOCK) * unmet_cols + (p % width) / UNMET_BLOCK;
+            unmet[block] += reachable[t as usize][0] as i64;
+        }
+        Self {
+            width,
+            height,
+            coverage: vec![0; demand.len()],
+            counts: vec![0; demand.len() * SUB_PER_PIXEL as usize],
+            demand,
+            error,
+            pixel_error,
+            reachable,
+            unmet,
+            unmet_cols,
+        }
+    }
+
+    /// The error still to be won by more ink in the 3 × 3 blocks of
+    /// `UNMET_BLOCK` pixels around `p`: what a path standing at `p` could
+    /// gain next. O(1).
+    pub fn unmet_near(&self, p: Point) -> i64 {
+        let rows = self.unmet.len() / self.unmet_cols;
+        let bx = ((p.x.max(0.0) as usize) / UNMET_BLOCK).min(self.unmet_cols - 1);
+        let by = ((p.y.max(0.0) as usize) / UNMET_BLOCK).min(rows - 1);
+        let mut sum = 0;
+        for y in by.saturating_sub(1)..=(by + 1).min(rows - 1) {
+            for x in bx.saturating_sub(1)..=(bx + 1).min(self.unmet_cols - 1) {
+                sum += self.unmet[y * self.unmet_cols + x];
+            }
+        }
+        sum
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The exact integer error `Σ (255·c − 16·t)²`.
+    pub fn error(&self) -> i64 {
+        self.error
+    }
+
+    /// Mean squared error between darkness and demand, both in [0,1].
+    pub fn mse(&self) -> f64 {
+        mse_from_error(self.error, self.demand.len())
+    }
+
+    /// Peak signal-to-noise ratio in dB (data range 1).
+    pub fn psnr(&self) -> f64 {
+        crate::metrics::psnr_from_mse(self.mse())
+    }
+
+    /// Darkness per pixel in [0,1], row-major.
+    pub fn darkness(&self) -> Vec<f32> {
+        self.coverage
+            .iter()
+            .map(|m| m.count_ones() as f32 / SUB_PER_PIXEL as f32)
+            .collect()
+    }
+
+    /// Fills `stamp` with the sub-pixels covered by a round-capped stroke of
+    /// radius `radius` from `a` to `b` (working pixels). Work is proportional
+    /// to the stroke's pixel count.
+    pub fn stamp_segment(&self, a: Point, b: Point, radius: f64, stamp: &mut Stamp) {
+        stamp.cells.clear();
+        let capsule = Capsule::new(a, b, radius);
+        let sub = SUB as f64;
+        let max_col = (self.width * SUB) as i64 - 1;
+        let y_lo = (a.y.min(b.y) - radius).floor().max(0.0) as i64;
+        let y_hi = ((a.y.max(b.y) + radius).floor() as i64).min(self.height as i64 - 1);
+        for py in y_lo..=y_hi {
+            // Sub-pixel column range covered on each of the pixel row's sub-rows.
+            let mut spans = [(1i64, 0i64); SUB];
+            let (mut first, mut last) = (i64::MAX, i64::MIN);
+            for (sy, span) in spans.iter_mut().enumerate() {
+                let yc = py as f64 + (sy as f64 + 0.5) / sub;
+                if let Some((x0, x1)) = capsule.row_span(yc) {
+                    let c0 = ((x0 * sub - 0.5).ceil() as i64).max(0);
+                    let c1 = ((x1 * sub - 0.5).floor() as i64).min(max_col);
+                    if c0 <= c1 {
+                        *span = (c0, c1);
+                        first = first.min(c0 / SUB as i64);
+                        last = last.max(c1 / SUB as i64);
+                    }
+                }
+            }
+            let row_base = py as u32 * self.width as u32;
+            for px in first.max(0)..=last {
+                let base = px * SUB as i64;
+                let mut mask = 0u16;
+                for (sy, &(c0, c1)) in spans.iter().enumerate() {
+                    let lo = c0.max(base) - base;
+                    let hi = c1.min(base + SUB as i64 - 1) - base;
+                    if lo <= hi {
+                        let bits = ((1u16 << (hi + 1)) - (1u16 << lo)) & 0xF;
+                        mask |= bits << (SUB * sy);
+                    }
+                }
+                if mask != 0 {
+                    stamp.cells.push((row_base + px as u32, mask));
+                }
+            }
+        }
+    }
+
+    /// What committing `stamp` would change.
+    pub fn delta(&self, stamp: &Stamp) -> Delta {
+        let mut delta = Delta::default();
+        for &(p, mask) in &stamp.cells {
+            let old = self.coverage[p as usize];
+            let fresh = mask & !old;
+            if fresh != 0 {
+                let row = &self.pixel_error[self.demand[p as usize] as usize];
+                let c0 = old.count_ones() as usize;
+                let c1 = c0 + fresh.count_ones() as usize;
+                delta.error += (row[c1] - row[c0]) as i64;
+                delta.fresh += fresh.count_ones();
+            }
+        }
+        delta
+    }
+
+    /// What erasing the committed stroke `old` and committing `new` instead
+    /// would change, without touching the canvas.
+    pub fn delta_replace(&self, old: &Stamp, new: &Stamp) -> Delta {
+        let mut delta = Delta::default();
+        let (x, y) = (&old.cells, &new.cells);
+        let (mut i, mut j) = (0, 0);
+        while i < x.len() || j < y.len() {
+            let (p, erased, added) = match (x.get(i), y.get(j)) {
+                (Some(&(pa, ma)), Some(&(pb, mb))) if pa == pb => {
+                    i += 1;
+                    j += 1;
+                    (pa, ma, mb)
+                }
+                (Some(&(pa, ma)), Some(&(pb, _))) if pa < pb => {
+                    i += 1;
+                    (pa, ma, 0)
+                }
+                (Some(&(pa, ma)), None) => {
+                    i += 1;
+                    (pa, ma, 0)
+                }
+                (_, Some(&(pb, mb))) => {
+                    j += 1;
+                    (pb, 0, mb)
+                }
+                (None, None) => unreachable!("loop condition"),
+            };
+            let cov = self.coverage[p as usize];
+            let mut lost = 0u16;
+            let counts = &self.counts[p as usize * SUB_PER_PIXEL as usize..];
+            let mut bits = erased;
+            while bits != 0 {
+                let b = bits.trailing_zeros() as usize;
+                if counts[b] == 1 {
+                    lost |= 1 << b;
+                }
+                bits &= bits - 1;
+            }
+            let after = (cov & !lost) | added;
+            if after != cov {
+                let row = &self.pixel_error[self.demand[p as usize] as usize];
+                delta.error +=
+                    (row[after.count_ones() as usize] - row[cov.count_ones() as usize]) as i64;
+                delta.fresh += (after & !cov).count_ones();
+            }
+        }
+        delta
+    }
+
+    /// Adds the stroke's ink to the canvas.
+    pub fn commit(&mut self, stamp: &Stamp) {
+        for &(p, mask) in &stamp.cells {
+            let counts = &mut self.counts[p as usize * SUB_PER_PIXEL as usize..];
+            let mut bits = mask;
+            while bits != 0 {
+                let b = bits.trailing_zeros() as usize;
+                counts[b] = counts[b].saturating_add(1);
+                bits &= bits - 1;
+            }
+            let old = self.coverage[p as usize];
+            self.set_coverage(p as usize, old | mask);
+        }
+    }
+
+    /// Removes a previously committed stroke's ink from the canvas.
+    pub fn erase(&mut self, stamp: &Stamp) {
+        for &(p, mask) in &stamp.cells {
+            let counts = &mut self.counts[p as usize * SUB_PER_PIXEL as usize..];
+            let mut lost = 0u16;
+            let mut bits = mask;
+            while bits != 0 {
+                let b = bits.trailing_zeros() as usize;
+                debug_assert!(counts[b] > 0, "erasing ink that was never committed");
+                counts[b] = counts[b].saturating_sub(1);
+                if counts[b] == 0 {
+                    lost |= 1 << b;
+                }
+                bits &= bits - 1;
+            }
+            let old = self.coverage[p as usize];
+            self.set_coverage(p as usize, old & !lost);
+        }
+    }
+
+    /// Full-frame reference (the oracle for tests and benchmarks): the error
+    /// the canvas would have with `stamp` committed, recomputed over every
+    /// pixel. O(image) — never use it to score candidates.
+    pub fn full_frame_error_with(&self, stamp: &Stamp) -> i64 {
+        let mut coverage = self.coverage.clone();
+        for &(p, mask) in &stamp.cells {
+            coverage[p as usize] |= mask;
+        }
+        coverage
+            .iter()
+            .zip(&self.demand)
+            .map(|(m, &t)| self.pixel_error[t as usize][m.count_ones() as usize] as i64)
+            .sum()
+    }
+
+    fn set_coverage(&mut self, p: usize, new: u16) {
+        let old = self.coverage[p];
+        if old != new {
+            let t = self.demand[p] as usize;
+            let (c0, c1) = (old.count_ones() as usize, new.count_ones() as usize);
+            self.error += (self.pixel_error[t][c1] - self.pixel_error[t][c0]) as i64;
+            let block =
+                (p / self.width / UNMET_BLOCK) * self.unmet_cols + (p % self.width) / UNMET_BLOCK;
+            self.unmet[block] += (self.reachable[t][c1] - self.reachable[t][c0]) as i64;
+            self.coverage[p] = new;
+        }
+    }
+}
+
+/// MSE in [0,1] units from the canvas's integer error over `pixels` pixels.
+pub fn mse_from_error(error: i64, pixels: usize) -> f64 {
+    error as f64 / ERROR_SCALE / pixels.max(1) as f64
+}
+
+/// A round-capped stroke: the points within `radius` of the segment `a`–`b`.
+/// It is convex, so its intersection with a horizontal line is one interval:
+/// the hull of the intervals of its two end discs and its body rectangle.
+struct Capsule {
+    a: Point,
+    b: Point,
+    radius: f64,
+    /// Unit direction `a → b`, or `None` for a dot.
+    dir: Option<Vec2>,
+    len: f64,
+}
+
+impl Capsule {
+    fn new(a: Point, b: Point, radius: f64) -> Self {
+        let d = b - a;
+        let len = d.hypot();
+        let dir = (len > 1e-9).then(|| d / len);
+        Self {
+            a,
+            b,
+            radius,
+            dir,
+            len,
+        }
+    }
+
+    /// The x interval where the horizontal line at `y` meets the capsule.
+    fn row_span(&self, y: f64) -> Option<(f64, f64)> {
+        let mut span: Option<(f64, f64)> = None;
+        let mut hull = |s: Option<(f64, f64)>| {
+            if let Some((lo, hi)) = s {
+                span = Some(match span {
+                    Some((a, b)) => (a.min(lo), b.max(hi)),
+                    None => (lo, hi),
+                });
+            }
+        };
+        hull(disc_span(self.a, self.radius, y));
+        if let Some(u) = self.dir {
+            hull(disc_span(self.b, self.radius, y));
+            // Body: 0 ≤ u·(p−a) ≤ len and |n·(p−a)| ≤ r with n = (−u.y, u.x),
+            // for p = (x, y): each is a linear condition on x.
+            let dy = y - self.a.y;
+            let along = slab(u.x, u.y * dy - u.x * self.a.x, 0.0, self.len);
+            let across = slab(-u.y, u.x * dy + u.y * self.a.x, -self.radius, self.radius);
+            if let (Some((a0, a1)), Some((b0, b1))) = (along, across) {
+                let (lo, hi) = (a0.max(b0), a1.min(b1));
+                if lo <= hi {
+                    hull(Some((lo, hi)));
+                }
+            }
+        }
+        span
+    }
+}
+
+/// The x interval of a disc's chord at height `y`.
+fn disc_span(c: Point, r: f64, y: f64) -> Option<(f64, f64)> {
+    let dy = y - c.y;
+    let h2 = r * r - dy * dy;
+    (h2 >= 0.0).then(|| {
+        let h = h2.sqrt();
+        (c.x - h, c.x + h)
+    })
+}
+
+/// Solves `lo ≤ k·x + m ≤ hi` for x (all of ℝ when k = 0 and m is in range).
+fn slab(k: f64, m: f64, lo: f64, hi: f64) -> Option<(f64, f64)> {
+    if k.abs() < 1e-12 {
+        return (lo <= m && m <= hi).then_some((f64::NEG_INFINITY, f64::INFINITY));
+    }
+    let (x0, x1) = ((lo - m) / k, (hi - m) / k);
+    Some((x0.min(x1), x0.max(x1)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kurbo::ParamCurveNearest;
+    use rand::{RngExt, SeedableRng, rngs::Xoshiro256PlusPlus};
+
+    fn random_target(w: usize, h: usize, seed: u64) -> Target {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let demand = (0..w * h).map(|_| rng.random::<u8>()).collect();
+        Target::from_demand(w, h, demand)
+    }
+
+    fn full_error(c: &InkCanvas) -> i64 {
+        c.full_frame_error_with(&Stamp::new())
+    }
+
+    /// Brute-force coverage: every sub-pixel centre tested against the capsule.
+    fn brute_stamp(c: &InkCanvas, a: Point, b: Point, r: f64) -> Stamp {
+        let mut cells = Vec::new();
+        for py in 0..c.height {
+            for px in 0..c.width {
+                let mut mask = 0u16;
+                for sy in 0..SUB {
+                    for sx in 0..SUB {
+                        let p = Point::new(
+                            px as f64 + (sx as f64 + 0.5) / SUB as f64,
+                            py as f64 + (sy as f64 + 0.5) / SUB as f64,
+                        );
+                        let near = kurbo::Line::new(a, b).nearest(p, 1e-12);
+                        if near.distance_sq <= r * r {
+                            mask |= 1 << (sy * SUB + sx);
+                        }
+                    }
+                }
+                if mask != 0 {
+                    cells.push(((py * c.width + px) as u32, mask));
+                }
+            }
+        }
+        Stamp { cells }
+    }
+
+    #[test]
+    fn stamp_matches_brute_force_capsule() {
+        let target = random_target(23, 17, 1);
+        let canvas = InkCanvas::new(&target);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+        let mut stamp = Stamp::new();
+        let mut mismatched_bits = 0u32;
+        let mut total_bits = 0u32;
+        for _ in 0..400 {
+            let a = Point::new(rng.random_range(-2.0..25.0), rng.random_range(-2.0..19.0));
+            let b = if rng.random_bool(0.1) {
+                a
+            } else {
+                Point::new(rng.random_range(-2.0..25.0), rng.random_range(-2.0..19.0))
+            };
+            let r = rng.random_range(0.05..3.0);
+            canvas.stamp_segment(a, b, r, &mut stamp);
+            let brute = brute_stamp(&canvas, a, b, r);
+            // Sub-pixel centres exactly on the boundary may round either way.
+            let mut union = Stamp::new();
+            union.set_union(&stamp, &brute);
+            for &(p, m) in union.cells() {
+                let mine = stamp.cells.iter().find(|c| c.0 == p).map_or(0, |c| c.1);
+                let theirs = brute.cells.iter().find(|c| c.0 == p).map_or(0, |c| c.1);
+                mismatched_bits += (mine ^ theirs).count_ones();
+                total_bits += m.count_ones();
+            }
+        }
+        assert!(
+            total_bits > 10_000,
+            "strokes too small to test: {total_bits}"
+        );
+        assert!(
+            mismatched_bits * 10_000 <= total_bits,
+            "{mismatched_bits} of {total_bits} sub-pixels disagree with the brute-force capsule"
+        );
+    }
+
+    #[test]
+    fn incremental_error_equals_full_recompute() {
+        let target = random_target(40, 31, 3);
+        let mut canvas = InkCanvas::new(&target);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
+        let mut committed: Vec<Stamp> = Vec::new();
+        for step in 0..3000 {
+            let a = Point::new(rng.random_range(-1.0..41.0), rng.random_range(-1.0..32.0));
+            let b = Point::new(
+                a.x + rng.random_range(-12.0..12.0),
+                a.y + rng.random_range(-12.0..12.0),
+            );
+            let r = rng.random_range(0.1..2.5);
+            let mut stamp = Stamp::new();
+            canvas.stamp_segment(a, b, r, &mut stamp);
+            let before = canvas.error();
+            if !committed.is_empty() && rng.random_bool(0.3) {
+                // Score a replacement without touching the canvas, then do it.
+                let k = rng.random_range(0..committed.len());
+                let predicted = canvas.delta_replace(&committed[k], &stamp).error;
+                let old = std::mem::replace(&mut committed[k], stamp);
+                canvas.erase(&old);
+                canvas.commit(&committed[k]);
+                assert_eq!(canvas.error() - before, predicted, "replace, step {step}");
+            } else if !committed.is_empty() && rng.random_bool(0.2) {
+                let old = committed.swap_remove(rng.random_range(0..committed.len()));
+                canvas.erase(&old);
+            } else {
+                let predicted = canvas.delta(&stamp).error;
+                assert_eq!(canvas.full_frame_error_with(&stamp) - before, predicted);
+                canvas.commit(&stamp);
+                committed.push(stamp);
+                assert_eq!(canvas.error() - before, predicted, "append, step {step}");
+            }
+            assert_eq!(
+                canvas.error(),
+                full_error(&canvas),
+                "running error, step {step}"
+            );
+        }
+        for s in committed.drain(..) {
+            canvas.erase(&s);
+        }
+        assert_eq!(canvas.error(), InkCanvas::new(&target).error());
+        assert!(canvas.coverage.iter().all(|&m| m == 0));
+    }
+}

@@ -1,0 +1,281 @@
+//! The command line: parse flags, call the library, report. All printing
+//! happens here (the library never prints).
+
+use crate::output::file::{Format, check_writable, write_atomic};
+use crate::{Config, Drawing, Error, optimize};
+use clap::{Args, Parser, Subcommand};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "scribgen",
+    version,
+    about = "Scribble art for pen plotters from photographs"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Draw a scribble of INPUT.
+    Draw(DrawArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct DrawArgs {
+    /// The input image (PNG or JPEG).
+    pub input: PathBuf,
+    /// Output file; the format follows the extension (.svg, .png). Repeat for several.
+    #[arg(short, long = "output", required = true)]
+    pub outputs: Vec<PathBuf>,
+    /// Metaheuristic backbone.
+    #[arg(long, default_value = "ga")]
+    pub algo: String,
+    /// Generations, and so points of the scribble.
+    #[arg(long, default_value_t = 2000)]
+    pub points: usize,
+    /// Population size of the backbone.
+    #[arg(long, default_value_t = 100)]
+    pub population: usize,
+    /// Seed of the random generator; same seed, same drawing.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Long side of the working raster, pixels.
+    #[arg(long, default_value_t = 256)]
+    pub resolution: u32,
+    /// Gaussian blur of the LoG target, working pixels.
+    #[arg(long, default_value_t = 1.0)]
+    pub sigma: f64,
+    /// Pen width in working pixels.
+    #[arg(long, default_value_t = 1.0)]
+    pub pen_width: f64,
+    /// How a new point joins the path.
+    #[arg(long, value_enum, default_value_t = optimize::Grow::Append)]
+    pub grow: optimize::Grow,
+    /// Weight of the lookahead: how much a candidate is worth for the unmet
+    /// demand around it (0 = pure greedy, which loiters on finished edges).
+    #[arg(long, default_value_t = Config::default().lookahead)]
+    pub lookahead: f64,
+    /// ScribGA: probability that a child blends its parents.
+    #[arg(long, default_value_t = optimize::ga::GaParams::default().crossover_rate)]
+    pub crossover_rate: f64,
+    /// ScribGA: probability that a child is mutated.
+    #[arg(long, default_value_t = optimize::ga::GaParams::default().mutation_rate)]
+    pub mutation_rate: f64,
+    /// ScribGA: mutation step as a fraction of the long side.
+    #[arg(long, default_value_t = optimize::ga::GaParams::default().mutation_scale)]
+    pub mutation_scale: f64,
+    /// ScribGA: fraction of each generation drawn fresh where the target wants ink.
+    #[arg(long, default_value_t = optimize::ga::GaParams::default().immigrants)]
+    pub immigrants: f64,
+    /// ScribGA: individuals carried unchanged into the next generation.
+    #[arg(long, default_value_t = optimize::ga::GaParams::default().elite)]
+    pub elite: usize,
+    /// Long side of PNG outputs, pixels.
+    #[arg(long, default_value_t = 1024)]
+    pub png_size: u32,
+    /// Also write the LoG target (black = ink wanted) as a PNG.
+    #[arg(long)]
+    pub target_out: Option<PathBuf>,
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+impl DrawArgs {
+    fn config(&self) -> Config {
+        let mut config = Config {
+            algo: self.algo.clone(),
+            points: self.points,
+            pen_width_px: self.pen_width,
+            grow: self.grow,
+            lookahead: self.lookahead,
+            seed: self.seed,
+            ..Config::default()
+        };
+        config.target.resolution = self.resolution;
+        config.target.sigma = self.sigma;
+        config.backbone.population = self.population;
+        let ga = &mut config.backbone.ga;
+        ga.crossover_rate = self.crossover_rate;
+        ga.mutation_rate = self.mutation_rate;
+        ga.mutation_scale = self.mutation_scale;
+        ga.immigrants = self.immigrants;
+        ga.elite = self.elite;
+        config
+    }
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<(), Error> {
+    match cli.command {
+        Command::Draw(args) => draw(&args),
+    }
+}
+
+fn draw(args: &DrawArgs) -> Result<(), Error> {
+    let config = args.config();
+    config.validate()?;
+    if !(16..=16384).contains(&args.png_size) {
+        return Err(Error::usage(format!(
+            "--png-size {} is out of range: use a value from 16 to 16384",
+            args.png_size
+        )));
+    }
+    let mut outputs = Vec::new();
+    for path in &args.outputs {
+        outputs.push((path.as_path(), Format::from_path(path)?));
+    }
+    let extra: Vec<&Path> = args.target_out.iter().map(PathBuf::as_path).collect();
+    for path in args
+        .outputs
+        .iter()
+        .map(PathBuf::as_path)
+        .chain(extra.iter().copied())
+    {
+        refuse_input_as_output(&args.input, path)?;
+        check_writable(path)?;
+    }
+    let image = load_image(&args.input)?;
+
+    let started = Instant::now();
+    let mut bar = Progress::new(
+        config.points,
+        !args.quiet && std::io::stderr().is_terminal(),
+    );
+    let drawing = crate::draw(&image, &config, &mut |s| bar.update(s))?;
+    bar.finish();
+    let seconds = started.elapsed().as_secs_f64();
+
+    for &(path, format) in &outputs {
+        write_atomic(path, &render(&drawing, format, args.png_size)?)?;
+    }
+    if let Some(path) = &args.target_out {
+        let bytes = crate::output::png::encode_gray(&drawing.target.to_image())?;
+        write_atomic(path, &bytes)?;
+    }
+    if !args.quiet {
+        let q = &drawing.quality;
+        eprintln!(
+            "{} points · PSNR {:.2} dB · edge F1 {:.3} (r=1) · SSIM {:.3} · {:.2} s → {}",
+            drawing.run.points.len(),
+            q.psnr,
+            q.edge_r1.f1,
+            q.ssim,
+            seconds,
+            args.outputs
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(())
+}
+
+fn render(drawing: &Drawing, format: Format, png_size: u32) -> Result<Vec<u8>, Error> {
+    Ok(match format {
+        Format::Svg => crate::output::svg::to_svg(&drawing.document).into_bytes(),
+        Format::Png => crate::output::png::to_png(&drawing.document, png_size)?,
+    })
+}
+
+fn refuse_input_as_output(input: &Path, output: &Path) -> Result<(), Error> {
+    let same = match (input.canonicalize(), output.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => input == output,
+    };
+    if same {
+        return Err(Error::usage(format!(
+            "output '{}' is the input image: choose another output name",
+            output.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Reads and decodes an image, with a clear message for each failure.
+pub fn load_image(path: &Path) -> Result<image::DynamicImage, Error> {
+    if path.is_dir() {
+        return Err(Error::runtime(format!(
+            "cannot read '{}': it is a folder, not an image",
+            path.display()
+        )));
+    }
+    let reader = image::ImageReader::open(path)
+        .map_err(|e| Error::runtime(format!("cannot read '{}': {e}", path.display())))?
+        .with_guessed_format()
+        .map_err(|e| Error::runtime(format!("cannot read '{}': {e}", path.display())))?;
+    if reader.format().is_none() {
+        return Err(Error::runtime(format!(
+            "cannot decode '{}': not a PNG or JPEG image",
+            path.display()
+        )));
+    }
+    reader.decode().map_err(|e| {
+        Error::runtime(format!(
+            "cannot decode '{}': {e} (is the file complete and a PNG or JPEG?)",
+            path.display()
+        ))
+    })
+}
+
+/// A progress bar on stderr with ETA and the current PSNR, drawn at most
+/// every 100 ms and only when stderr is a terminal.
+struct Progress {
+    total: usize,
+    enabled: bool,
+    started: Instant,
+    last_draw: Option<Instant>,
+}
+
+impl Progress {
+    fn new(total: usize, enabled: bool) -> Self {
+        Self {
+            total,
+            enabled,
+            started: Instant::now(),
+            last_draw: None,
+        }
+    }
+
+    fn update(&mut self, s: &optimize::GenerationStats) {
+        if !self.enabled {
+            return;
+        }
+        let now = Instant::now();
+        if self
+            .last_draw
+            .is_some_and(|t| now - t < std::time::Duration::from_millis(100))
+        {
+            return;
+        }
+        self.last_draw = Some(now);
+        let done = s.generation + 1;
+        let fraction = done as f64 / self.total.max(1) as f64;
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let eta = if fraction > 0.0 {
+            elapsed * (1.0 - fraction) / fraction
+        } else {
+            0.0
+        };
+        let filled = (fraction * 30.0) as usize;
+        eprint!(
+            "\r[{}{}] {done}/{} · PSNR {:.2} dB · ETA {eta:.1} s ",
+            "=".repeat(filled),
+            " ".repeat(30 - filled),
+            self.total,
+            s.psnr
+        );
+    }
+
+    fn finish(&self) {
+        if self.enabled && self.last_draw.is_some() {
+            eprint!("\r{}\r", " ".repeat(72));
+        }
+    }
+}

@@ -1,0 +1,380 @@
+//! The progressive driver (the paper's method): one point per generation.
+//!
+//! Each generation the backbone's candidates are scored in one parallel batch
+//! by the error change of the stroke each would add; the best is added to the
+//! path and its ink committed. Scores are exact integers and ties go to the
+//! lowest candidate index, so the result is the same for any thread count.
+
+use super::{Backbone, Generation, Rng, SearchSpace, best_index};
+use crate::canvas::{Delta, InkCanvas, Stamp, mse_from_error};
+use crate::metrics::psnr_from_mse;
+use kurbo::Point;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Where a new point may join the path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Grow {
+    /// The new point joins the last one (the paper's text).
+    Append,
+    /// The new point may instead split a nearby segment A→B into A→P→B when
+    /// that scores better (the detours seen in the authors' frames).
+    Insert,
+}
+
+/// Settings of one progressive run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProgressiveParams {
+    /// Generations G, and so the number of points.
+    pub points: usize,
+    /// Pen radius in working pixels.
+    pub pen_radius: f64,
+    pub grow: Grow,
+    /// Segments longer than this (working pixels) are pen-up moves: no ink.
+    pub max_jump: Option<f64>,
+    /// Weight of the lookahead term: a candidate's score is its stroke's
+    /// error change minus `lookahead` × the error still to be won around it
+    /// ([`InkCanvas::unmet_near`]). 0 is the pure greedy rule.
+    pub lookahead: f64,
+}
+
+/// What one generation did.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GenerationStats {
+    pub generation: usize,
+    /// MSE of the whole drawing after this generation's point.
+    pub mse: f64,
+    pub psnr: f64,
+    /// Candidate evaluations so far in this run.
+    pub evaluations: u64,
+    /// The chosen point, working pixels.
+    pub x: f64,
+    pub y: f64,
+}
+
+/// The outcome of a run: the path in drawing order and its history.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunResult {
+    pub points: Vec<Point>,
+    pub stats: Vec<GenerationStats>,
+}
+
+/// Grows a path of `params.points` points on `canvas` (which may already
+/// hold ink, e.g. earlier composite layers), committing its ink as it goes.
+pub fn progressive(
+    canvas: &mut InkCanvas,
+    space: &SearchSpace,
+    backbone: &mut dyn Backbone,
+    params: &ProgressiveParams,
+    rng: &mut Rng,
+    progress: &mut dyn FnMut(&GenerationStats),
+) -> RunResult {
+    let mut path = GrowingPath::new(canvas.width(), canvas.height());
+    let mut stats = Vec::with_capacity(params.points);
+    let mut evaluations = 0u64;
+    for index in 0..params.points {
+        let generation = Generation {
+            index,
+            total: params.points,
+            space,
+            anchor: path.tail().map(|t| path.point(t)),
+        };
+        let candidates = backbone.ask(&generation, rng);
+        let scorer = Scorer {
+            canvas,
+            path: &path,
+            params,
+        };
+        let scored: Vec<(Delta, Placement)> = candidates
+            .par_iter()
+            .map_init(Scratch::default, |scratch, &p| scorer.score(p, scratch))
+            .collect();
+        evaluations += candidates.len() as u64;
+        let unmet_here = generation.anchor.map_or(0, |a| canvas.unmet_near(a));
+        let fitness: Vec<f64> = candidates
+            .iter()
+            .zip(&scored)
+            .map(|(&p, &(delta, placement))| {
+                if delta.fresh == 0 && placement != Placement::Start {
+                    // A stroke over existing ink only changes nothing: taking
+                    // it would let the drawing loiter on finished edges.
+                    return f64::MIN;
+                }
+                // The lookahead values moving the path's end towards unmet
+                // demand; an insertion leaves the end where it is.
+                let moved_to = match placement {
+                    Placement::Insert { .. } => unmet_here,
+                    _ => canvas.unmet_near(p),
+                };
+                params.lookahead * (moved_to - unmet_here) as f64 - delta.error as f64
+            })
+            .collect();
+        if let Some(best) = best_index(&fitness) {
+            let point = candidates[best];
+            path.place(canvas, point, scored[best].1, params);
+            let mse = mse_from_error(canvas.error(), canvas.width() * canvas.height());
+            let record = GenerationStats {
+                generation: index,
+                mse,
+                psnr: psnr_from_mse(mse),
+                evaluations,
+                x: point.x,
+                y: point.y,
+            };
+            progress(&record);
+            stats.push(record);
+        }
+        backbone.tell(&fitness, &generation, rng);
+    }
+    RunResult {
+        points: path.in_order(),
+        stats,
+    }
+}
+
+/// How a scored candidate would join the path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Placement {
+    /// The first point of the path.
+    Start,
+    /// After the last point.
+    Append,
+    /// Between point `after` and its successor.
+    Insert { after: u32 },
+}
+
+/// Per-thread buffers, so scoring allocates nothing in steady state.
+#[derive(Default)]
+struct Scratch {
+    first: Stamp,
+    second: Stamp,
+    both: Stamp,
+}
+
+/// Scores candidates against a frozen canvas and path.
+struct Scorer<'a> {
+    canvas: &'a InkCanvas,
+    path: &'a GrowingPath,
+    params: &'a ProgressiveParams,
+}
+
+impl Scorer<'_> {
+    /// The error change of the best way to add `p`, and that way.
+    fn score(&self, p: Point, s: &mut Scratch) -> (Delta, Placement) {
+        let Some(tail) = self.path.tail() else {
+            stroke(self.canvas, p, p, self.params, &mut s.first);
+            return (self.canvas.delta(&s.first), Placement::Start);
+        };
+        stroke(
+            self.canvas,
+            self.path.point(tail),
+            p,
+            self.params,
+            &mut s.first,
+        );
+        let mut best = (self.canvas.delta(&s.first), Placement::Append);
+        if self.params.grow == Grow::Insert {
+            for after in self.path.segments_near(p) {
+                let (a, b) = self.path.segment(after);
+                stroke(self.canvas, a, p, self.params, &mut s.first);
+                stroke(self.canvas, p, b, self.params, &mut s.second);
+                s.both.set_union(&s.first, &s.second);
+                let delta = self
+                    .canvas
+                    .delta_replace(self.path.segment_stamp(after), &s.both);
+                if delta.error < best.0.error {
+                    best = (delta, Placement::Insert { after });
+                }
+            }
+        }
+        best
+    }
+}
+
+/// The ink of the stroke `a → b`: none for a pen-up jump.
+fn stroke(canvas: &InkCanvas, a: Point, b: Point, params: &ProgressiveParams, out: &mut Stamp) {
+    if params.max_jump.is_some_and(|jump| a.distance(b) > jump) {
+        out.clear();
+    } else {
+        canvas.stamp_segment(a, b, params.pen_radius, out);
+    }
+}
+
+const NONE: u32 = u32::MAX;
+
+/// The path being grown: points in an arena linked in drawing order (so that
+/// insertion is O(1)), the committed ink of each segment (so that a split
+/// segment can be erased exactly), and a grid for finding segments near a
+/// point.
+struct GrowingPath {
+    points: Vec<Point>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    /// `stamps[i]`: the ink of the segment from point `i` to its successor.
+    stamps: Vec<Stamp>,
+    head: u32,
+    tail: u32,
+    grid: PointGrid,
+}
+
+impl GrowingPath {
+    fn new(width: usize, height: usize) -> Self {
+        Self {
+            points: Vec::new(),
+            next: Vec::new(),
+            prev: Vec::new(),
+            stamps: Vec::new(),
+            head: NONE,
+            tail: NONE,
+            grid: PointGrid::new(width, height),
+        }
+    }
+
+    fn tail(&self) -> Option<u32> {
+        (self.tail != NONE).then_some(self.tail)
+    }
+
+    fn point(&self, id: u32) -> Point {
+        self.points[id as usize]
+    }
+
+    /// The segment starting at point `after`.
+    fn segment(&self, after: u32) -> (Point, Point) {
+        (self.point(after), self.point(self.next[after as usize]))
+    }
+
+    fn segment_stamp(&self, after: u32) -> &Stamp {
+        &self.stamps[after as usize]
+    }
+
+    /// Starts of the segments that touch the points nearest to `p`.
+    fn segments_near(&self, p: Point) -> impl Iterator<Item = u32> + '_ {
+        let mut starts: Vec<u32> = Vec::with_capacity(2 * INSERT_NEIGHBOURS);
+        for id in self.grid.nearest(p, &self.points, INSERT_NEIGHBOURS) {
+            for start in [self.prev[id as usize], id] {
+                if start != NONE && self.next[start as usize] != NONE && !starts.contains(&start) {
+                    starts.push(start);
+                }
+            }
+        }
+        starts.into_iter()
+    }
+
+    fn push_point(&mut self, p: Point) -> u32 {
+        let id = self.points.len() as u32;
+        self.points.push(p);
+        self.next.push(NONE);
+        self.prev.push(NONE);
+        self.stamps.push(Stamp::new());
+        self.grid.insert(p, id);
+        id
+    }
+
+    /// Adds `p` as `placement` says and commits its ink to `canvas`.
+    fn place(
+        &mut self,
+        canvas: &mut InkCanvas,
+        p: Point,
+        placement: Placement,
+        params: &ProgressiveParams,
+    ) {
+        let id = self.push_point(p);
+        match placement {
+            Placement::Start => {
+                let mut dot = Stamp::new();
+                stroke(canvas, p, p, params, &mut dot);
+                canvas.commit(&dot);
+                self.head = id;
+                self.tail = id;
+            }
+            Placement::Append => {
+                let tail = self.tail as usize;
+                let mut ink = Stamp::new();
+                stroke(canvas, self.points[tail], p, params, &mut ink);
+                canvas.commit(&ink);
+                self.stamps[tail] = ink;
+                self.next[tail] = id;
+                self.prev[id as usize] = tail as u32;
+                self.tail = id;
+            }
+            Placement::Insert { after } => {
+                let (a, b) = self.segment(after);
+                let successor = self.next[after as usize];
+                canvas.erase(&self.stamps[after as usize]);
+                let (mut first, mut second) = (Stamp::new(), Stamp::new());
+                stroke(canvas, a, p, params, &mut first);
+                stroke(canvas, p, b, params, &mut second);
+                canvas.commit(&first);
+                canvas.commit(&second);
+                self.stamps[after as usize] = first;
+                self.stamps[id as usize] = second;
+                self.next[after as usize] = id;
+                self.prev[id as usize] = after;
+                self.next[id as usize] = successor;
+                self.prev[successor as usize] = id;
+            }
+        }
+    }
+
+    fn in_order(&self) -> Vec<Point> {
+        let mut out = Vec::with_capacity(self.points.len());
+        let mut id = self.head;
+        while id != NONE {
+            out.push(self.points[id as usize]);
+            id = self.next[id as usize];
+        }
+        out
+    }
+}
+
+/// How many nearby path points the insert mode considers.
+const INSERT_NEIGHBOURS: usize = 3;
+/// Cell side of the point grid, working pixels.
+const GRID_CELL: f64 = 8.0;
+
+/// A uniform grid of point ids for nearest-point queries.
+struct PointGrid {
+    cols: usize,
+    rows: usize,
+    cells: Vec<Vec<u32>>,
+}
+
+impl PointGrid {
+    fn new(width: usize, height: usize) -> Self {
+        let cols = (width as f64 / GRID_CELL).ceil().max(1.0) as usize;
+        let rows = (height as f64 / GRID_CELL).ceil().max(1.0) as usize;
+        Self {
+            cols,
+            rows,
+            cells: vec![Vec::new(); cols * rows],
+        }
+    }
+
+    fn cell_of(&self, p: Point) -> (usize, usize) {
+        let cx = ((p.x / GRID_CELL).floor().max(0.0) as usize).min(self.cols - 1);
+        let cy = ((p.y / GRID_CELL).floor().max(0.0) as usize).min(self.rows - 1);
+        (cx, cy)
+    }
+
+    fn insert(&mut self, p: Point, id: u32) {
+        let (cx, cy) = self.cell_of(p);
+        self.cells[cy * self.cols + cx].push(id);
+    }
+
+    /// Up to `k` ids nearest to `p` among the points in the 3 × 3 cells
+    /// around it (ties broken by id), nearest first.
+    fn nearest(&self, p: Point, points: &[Point], k: usize) -> Vec<u32> {
+        let (cx, cy) = self.cell_of(p);
+        let mut found: Vec<(f64, u32)> = Vec::new();
+        for y in cy.saturating_sub(1)..=(cy + 1).min(self.rows - 1) {
+            for x in cx.saturating_sub(1)..=(cx + 1).min(self.cols - 1) {
+                for &id in &self.cells[y * self.cols + x] {
+                    found.push((points[id as usize].distance_squared(p), id));
+                }
+            }
+        }
+        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        found.into_iter().take(k).map(|f| f.1).collect()
+    }
+}

@@ -1,0 +1,185 @@
+//! ScribGA: the real-coded genetic algorithm of the paper's Algorithm 1.
+//!
+//! Each generation the whole population is scored; the next one is bred from
+//! it: the `elite` best survive unchanged, the rest are children of two parents
+//! chosen by fitness-proportional (roulette-wheel) selection, blended by BLX-α
+//! crossover with probability `crossover_rate` and moved by Gaussian mutation
+//! with probability `mutation_rate`.
+//!
+//! A plain GA collapses onto the strongest edge: once the population has
+//! converged there, nothing brings it to the rest of the subject. So a
+//! fraction `immigrants` of every generation is drawn fresh from the search
+//! space, which in the drawing samples where the target wants ink. Those
+//! immigrants that land on unfinished edges win selection and pull the
+//! population there.
+
+use super::{Backbone, BackboneParams, Generation, Rng};
+use kurbo::Point;
+use rand::RngExt;
+
+/// ScribGA's settings.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct GaParams {
+    /// Probability that a child is a blend of its parents (else a copy).
+    pub crossover_rate: f64,
+    /// Probability that a child is mutated.
+    pub mutation_rate: f64,
+    /// Standard deviation of the mutation as a fraction of the long side.
+    pub mutation_scale: f64,
+    /// Fraction of each generation drawn fresh from the search space.
+    pub immigrants: f64,
+    /// Individuals carried unchanged into the next generation.
+    pub elite: usize,
+}
+
+impl Default for GaParams {
+    fn default() -> Self {
+        Self {
+            crossover_rate: 0.9,
+            mutation_rate: 0.3,
+            mutation_scale: 0.02,
+            immigrants: 0.3,
+            elite: 2,
+        }
+    }
+}
+
+/// Window of the local immigrants, as a fraction of the long side.
+const LOCAL_REACH: f64 = 0.1;
+
+/// BLX-α: children are drawn from the parents' interval widened by α on each side.
+const BLEND_ALPHA: f64 = 0.25;
+
+pub struct Ga {
+    size: usize,
+    params: GaParams,
+    population: Vec<Point>,
+}
+
+impl Ga {
+    pub fn new(params: &BackboneParams) -> Self {
+        Self {
+            size: params.population,
+            params: params.ga.clone(),
+            population: Vec::new(),
+        }
+    }
+}
+
+impl Backbone for Ga {
+    fn ask(&mut self, generation: &Generation, rng: &mut Rng) -> Vec<Point> {
+        if self.population.is_empty() {
+            self.population = (0..self.size)
+                .map(|_| generation.space.sample(rng))
+                .collect();
+        }
+        self.population.clone()
+    }
+
+    fn tell(&mut self, fitness: &[f64], generation: &Generation, rng: &mut Rng) {
+        let space = generation.space;
+        let mut order: Vec<usize> = (0..fitness.len()).collect();
+        order.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
+        let roulette = Roulette::new(fitness);
+        let sigma = self.params.mutation_scale * space.extent();
+        let immigrants = (self.params.immigrants * self.size as f64).round() as usize;
+        let elite = self.params.elite.min(self.size);
+        let bred = self.size.saturating_sub(elite + immigrants);
+
+        let mut next: Vec<Point> = order[..elite].iter().map(|&i| self.population[i]).collect();
+        for _ in 0..bred {
+            let a = self.population[roulette.pick(rng)];
+            let b = self.population[roulette.pick(rng)];
+            let mut child = if rng.random_bool(self.params.crossover_rate) {
+                Point::new(blend(a.x, b.x, rng), blend(a.y, b.y, rng))
+            } else {
+                a
+            };
+            if rng.random_bool(self.params.mutation_rate) {
+                child.x += sigma * gaussian(rng);
+                child.y += sigma * gaussian(rng);
+            }
+            next.push(space.clamp(child));
+        }
+        // Immigrants: half near the end of the drawing (strokes that can
+        // continue it), half anywhere ink is wanted (new regions).
+        while next.len() < self.size {
+            let local = next.len().is_multiple_of(2);
+            next.push(match generation.anchor {
+                Some(anchor) if local => {
+                    space.sample_near(anchor, LOCAL_REACH * space.extent(), rng)
+                }
+                _ => space.sample(rng),
+            });
+        }
+        self.population = next;
+    }
+}
+
+/// Fitness-proportional selection on fitness shifted so the worst has weight 0
+/// (uniform when all are equal).
+struct Roulette {
+    cumulative: Vec<f64>,
+}
+
+impl Roulette {
+    fn new(fitness: &[f64]) -> Self {
+        let worst = fitness.iter().copied().fold(f64::INFINITY, f64::min);
+        let mut total = 0.0;
+        let mut cumulative: Vec<f64> = fitness
+            .iter()
+            .map(|&f| {
+                total += f - worst;
+                total
+            })
+            .collect();
+        if total <= 0.0 {
+            cumulative = (1..=fitness.len()).map(|i| i as f64).collect();
+        }
+        Self { cumulative }
+    }
+
+    fn pick(&self, rng: &mut Rng) -> usize {
+        let total = *self.cumulative.last().expect("non-empty population");
+        let x = rng.random::<f64>() * total;
+        self.cumulative
+            .partition_point(|&c| c <= x)
+            .min(self.cumulative.len() - 1)
+    }
+}
+
+fn blend(a: f64, b: f64, rng: &mut Rng) -> f64 {
+    let u = rng.random_range(-BLEND_ALPHA..=1.0 + BLEND_ALPHA);
+    a + u * (b - a)
+}
+
+/// A standard normal deviate (Box–Muller).
+pub(crate) fn gaussian(rng: &mut Rng) -> f64 {
+    let u1 = 1.0 - rng.random::<f64>();
+    let u2 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_functions::*;
+    use super::*;
+    use crate::optimize::random::RandomSearch;
+
+    #[test]
+    fn ga_finds_the_sphere_minimum_and_beats_random() {
+        let params = BackboneParams::default();
+        let ga = minimise(&mut Ga::new(&params), sphere, 100, 7);
+        let random = minimise(&mut RandomSearch::new(&params), sphere, 100, 7);
+        assert!(ga < 1e-3, "GA reached {ga}");
+        assert!(ga < random, "GA {ga} vs random {random}");
+    }
+
+    #[test]
+    fn ga_escapes_rastrigin_local_minima() {
+        let params = BackboneParams::default();
+        let ga = minimise(&mut Ga::new(&params), rastrigin, 200, 11);
+        assert!(ga < 0.05, "GA reached {ga}");
+    }
+}

@@ -1,0 +1,268 @@
+//! The optimiser: a progressive driver plus an exchangeable metaheuristic
+//! backbone.
+//!
+//! Every backbone speaks the same ask/tell protocol: each generation it
+//! proposes the points to score ([`Backbone::ask`]), the driver scores all of
+//! them against the *current* canvas in one batch, and hands the fitness back
+//! ([`Backbone::tell`]). Because the driver re-scores everything a backbone
+//! asks for, remembered positions (personal bests, parents) are never compared
+//! by stale scores: a backbone that wants to keep one simply asks for it again.
+//!
+//! The same protocol runs the backbones on static test functions (see the
+//! tests), which is how their update rules are checked in isolation.
+
+mod driver;
+pub mod ga;
+pub mod random;
+
+pub use driver::{GenerationStats, Grow, ProgressiveParams, RunResult, progressive};
+
+use kurbo::{Point, Rect};
+use rand::RngExt;
+use rand::rngs::Xoshiro256PlusPlus;
+
+/// The portable seeded generator every run uses.
+pub type Rng = Xoshiro256PlusPlus;
+
+/// Where candidates live and how fresh ones are drawn.
+#[derive(Clone, Debug)]
+pub struct SearchSpace {
+    bounds: Rect,
+    /// Cumulative sampling weight per cell of a `cols × rows` grid over
+    /// `bounds`, for drawing points where the target wants ink. Empty means
+    /// uniform sampling.
+    cumulative: Vec<u64>,
+    cols: usize,
+    /// The sampling weights themselves, for local rejection sampling.
+    weights: Vec<u8>,
+}
+
+impl SearchSpace {
+    /// Uniform sampling over `bounds`.
+    pub fn uniform(bounds: Rect) -> Self {
+        Self {
+            bounds,
+            cumulative: Vec::new(),
+            cols: 0,
+            weights: Vec::new(),
+        }
+    }
+
+    /// Sampling over a `cols`-wide raster (cells of one unit, from the
+    /// origin) with probability proportional to `weights`; uniform when all
+    /// weights are zero.
+    pub fn weighted(cols: usize, weights: &[u8]) -> Self {
+        let rows = weights.len() / cols.max(1);
+        let bounds = Rect::new(0.0, 0.0, cols as f64, rows as f64);
+        let mut total = 0u64;
+        let cumulative: Vec<u64> = weights
+            .iter()
+            .map(|&w| {
+                total += w as u64;
+                total
+            })
+            .collect();
+        if total == 0 {
+            return Self::uniform(bounds);
+        }
+        Self {
+            bounds,
+            cumulative,
+            cols,
+            weights: weights.to_vec(),
+        }
+    }
+
+    pub fn bounds(&self) -> Rect {
+        self.bounds
+    }
+
+    /// A fresh point: where ink is wanted (weighted) or anywhere (uniform).
+    pub fn sample(&self, rng: &mut Rng) -> Point {
+        match self.cumulative.last() {
+            Some(&total) => {
+                let pick = rng.random_range(0..total);
+                let cell = self.cumulative.partition_point(|&c| c <= pick);
+                let (cx, cy) = ((cell % self.cols) as f64, (cell / self.cols) as f64);
+                Point::new(cx + rng.random::<f64>(), cy + rng.random::<f64>())
+            }
+            None => Point::new(
+                rng.random_range(self.bounds.x0..=self.bounds.x1),
+                rng.random_range(self.bounds.y0..=self.bounds.y1),
+            ),
+        }
+    }
+
+    /// A fresh point within `radius` (a square window) of `centre`, drawn
+    /// with the same weighting as [`sample`](Self::sample) by rejection
+    /// (a bounded number of tries, then uniform in the window).
+    pub fn sample_near(&self, centre: Point, radius: f64, rng: &mut Rng) -> Point {
+        let mut p = centre;
+        for _ in 0..32 {
+            p = self.clamp(Point::new(
+                centre.x + rng.random_range(-radius..=radius),
+                centre.y + rng.random_range(-radius..=radius),
+            ));
+            if self.weights.is_empty() {
+                break;
+            }
+            let rows = self.weights.len() / self.cols;
+            let (cx, cy) = (
+                (p.x as usize).min(self.cols - 1),
+                (p.y as usize).min(rows - 1),
+            );
+            if rng.random_range(0..255u32) < self.weights[cy * self.cols + cx] as u32 {
+                break;
+            }
+        }
+        p
+    }
+
+    /// `p` moved to the nearest point inside the bounds.
+    pub fn clamp(&self, p: Point) -> Point {
+        Point::new(
+            p.x.clamp(self.bounds.x0, self.bounds.x1),
+            p.y.clamp(self.bounds.y0, self.bounds.y1),
+        )
+    }
+
+    /// The longer side of the bounds, the natural scale for step sizes.
+    pub fn extent(&self) -> f64 {
+        self.bounds.width().max(self.bounds.height())
+    }
+}
+
+/// What a backbone knows about the current generation.
+#[derive(Clone, Copy, Debug)]
+pub struct Generation<'a> {
+    /// 0-based index of this generation.
+    pub index: usize,
+    /// Total generations `T` of the run, which drives every schedule.
+    pub total: usize,
+    pub space: &'a SearchSpace,
+    /// Where the drawing currently ends (the next stroke starts there), if
+    /// anywhere yet. Static problems have none.
+    pub anchor: Option<Point>,
+}
+
+impl Generation<'_> {
+    /// Progress `t / T` in [0,1).
+    pub fn progress(&self) -> f64 {
+        self.index as f64 / self.total.max(1) as f64
+    }
+}
+
+/// A population-based metaheuristic in ask/tell form. Fitness is "higher is
+/// better"; in the drawing it is the error reduction a point would bring.
+pub trait Backbone: Send {
+    /// The points to score this generation.
+    fn ask(&mut self, generation: &Generation, rng: &mut Rng) -> Vec<Point>;
+    /// The fitness of each asked point, in the same order, against the
+    /// current landscape.
+    fn tell(&mut self, fitness: &[f64], generation: &Generation, rng: &mut Rng);
+}
+
+/// Settings every backbone understands.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BackboneParams {
+    /// Population size N.
+    pub population: usize,
+    pub ga: ga::GaParams,
+}
+
+impl Default for BackboneParams {
+    fn default() -> Self {
+        Self {
+            population: 100,
+            ga: ga::GaParams::default(),
+        }
+    }
+}
+
+type Constructor = fn(&BackboneParams) -> Box<dyn Backbone>;
+
+/// The registered backbones: name, one-line description, constructor.
+/// Adding a backbone is one module plus one line here.
+pub const BACKBONES: &[(&str, &str, Constructor)] = &[
+    (
+        "ga",
+        "ScribGA: real-coded genetic algorithm (the paper's Algorithm 1)",
+        |p| Box::new(ga::Ga::new(p)),
+    ),
+    (
+        "random",
+        "uniform random candidates, the same evaluation budget (baseline)",
+        |p| Box::new(random::RandomSearch::new(p)),
+    ),
+];
+
+/// The names of all registered backbones.
+pub fn backbone_names() -> Vec<&'static str> {
+    BACKBONES.iter().map(|b| b.0).collect()
+}
+
+/// Builds the backbone called `name`, or `None` when there is no such one.
+pub fn backbone(name: &str, params: &BackboneParams) -> Option<Box<dyn Backbone>> {
+    BACKBONES
+        .iter()
+        .find(|b| b.0 == name)
+        .map(|b| (b.2)(params))
+}
+
+/// Index of the best fitness; ties go to the lowest index so that results do
+/// not depend on evaluation order.
+pub fn best_index(fitness: &[f64]) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (i, &f) in fitness.iter().enumerate() {
+        if best.is_none_or(|b| f > fitness[b]) {
+            best = Some(i);
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+pub(crate) mod test_functions {
+    //! Static 2-D test functions for checking update rules in isolation.
+    use super::*;
+    use rand::SeedableRng;
+
+    /// Runs `backbone` for `generations` on `f` (to be minimised) over
+    /// [-5.12, 5.12]² and returns the best value found.
+    pub fn minimise(
+        backbone: &mut dyn Backbone,
+        f: fn(Point) -> f64,
+        generations: usize,
+        seed: u64,
+    ) -> f64 {
+        let space = SearchSpace::uniform(Rect::new(-5.12, -5.12, 5.12, 5.12));
+        let mut rng = Rng::seed_from_u64(seed);
+        let mut best = f64::INFINITY;
+        for index in 0..generations {
+            let generation = Generation {
+                index,
+                total: generations,
+                space: &space,
+                anchor: None,
+            };
+            let points = backbone.ask(&generation, &mut rng);
+            let fitness: Vec<f64> = points.iter().map(|&p| -f(p)).collect();
+            for &v in &fitness {
+                best = best.min(-v);
+            }
+            backbone.tell(&fitness, &generation, &mut rng);
+        }
+        best
+    }
+
+    /// Shifted sphere, minimum 0 at (1, -2).
+    pub fn sphere(p: Point) -> f64 {
+        (p.x - 1.0).powi(2) + (p.y + 2.0).powi(2)
+    }
+
+    /// Rastrigin, minimum 0 at the origin, many local minima.
+    pub fn rastrigin(p: Point) -> f64 {
+        let tau = std::f64::consts::TAU;
+        20.0 + p.x * p.x - 10.0 * (tau * p.x).cos() + p.y * p.y - 10.0 * (tau * p.y).cos()
+    }
+}

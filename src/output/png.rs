@@ -1,0 +1,47 @@
+//! PNG output: the SVG rendered by resvg, pens in their colours on white.
+
+use crate::Error;
+use crate::document::Document;
+use image::{ImageEncoder, codecs::png::PngEncoder};
+use kurbo::Affine;
+use resvg::tiny_skia;
+
+/// The document rendered with its long side `long_side` pixels, as PNG bytes.
+pub fn to_png(doc: &Document, long_side: u32) -> Result<Vec<u8>, Error> {
+    let tree = crate::raster::parse_svg(&super::svg::to_svg(doc))?;
+    let scale = long_side as f64 / doc.width_mm.max(doc.height_mm);
+    let width = ((doc.width_mm * scale).round() as u32).max(1);
+    let height = ((doc.height_mm * scale).round() as u32).max(1);
+    let pixmap = crate::raster::render(
+        &tree,
+        width,
+        height,
+        Affine::scale(scale),
+        Some(tiny_skia::Color::WHITE),
+    )?;
+    encode_rgba(pixmap.data(), width, height)
+}
+
+/// PNG bytes of opaque RGBA pixels (premultiplied equals straight when every
+/// alpha is 255, as over a white page).
+pub fn encode_rgba(data: &[u8], width: u32, height: u32) -> Result<Vec<u8>, Error> {
+    let mut bytes = Vec::new();
+    PngEncoder::new(&mut bytes)
+        .write_image(data, width, height, image::ExtendedColorType::Rgba8)
+        .map_err(|e| Error::runtime(format!("cannot encode PNG: {e}")))?;
+    Ok(bytes)
+}
+
+/// PNG bytes of an 8-bit grayscale image.
+pub fn encode_gray(image: &image::GrayImage) -> Result<Vec<u8>, Error> {
+    let mut bytes = Vec::new();
+    PngEncoder::new(&mut bytes)
+        .write_image(
+            image.as_raw(),
+            image.width(),
+            image.height(),
+            image::ExtendedColorType::L8,
+        )
+        .map_err(|e| Error::runtime(format!("cannot encode PNG: {e}")))?;
+    Ok(bytes)
+}
