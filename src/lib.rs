@@ -23,6 +23,7 @@
 //! assert!(svg.contains("inkscape:groupmode=\"layer\""));
 //! ```
 
+pub mod baseline;
 pub mod canvas;
 pub mod cli;
 pub mod document;

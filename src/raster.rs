@@ -51,8 +51,43 @@ pub fn coverage(pixmap: &tiny_skia::Pixmap) -> Vec<f32> {
 /// Renders SVG text back onto a `width × height` working raster, where
 /// `frame` maps working pixels to the SVG's user units (mm): the darkness the
 /// metrics compare with the target.
+///
+/// tiny-skia draws strokes thinner than one device pixel as hairlines whose
+/// alpha only approximates their area (a 1 px line comes out ~20 % light),
+/// and working-raster pens are often that thin. So the page is rendered at
+/// `SUPERSAMPLE`× and box-averaged down: each working pixel gets the area
+/// fraction the ink covers, the quantity the ink model defines.
 pub fn svg_darkness(text: &str, width: u32, height: u32, frame: Affine) -> Result<Vec<f32>, Error> {
     let tree = parse_svg(text)?;
-    let pixmap = render(&tree, width, height, frame.inverse(), None)?;
-    Ok(coverage(&pixmap))
+    let k = SUPERSAMPLE;
+    let fine = render(
+        &tree,
+        width * k,
+        height * k,
+        Affine::scale(k as f64) * frame.inverse(),
+        None,
+    )?;
+    Ok(box_average(
+        &coverage(&fine),
+        (width * k) as usize,
+        k as usize,
+    ))
+}
+
+/// Supersampling factor of [`svg_darkness`].
+pub const SUPERSAMPLE: u32 = 4;
+
+/// Means of `k × k` blocks of a `fine_width`-wide raster.
+pub fn box_average(fine: &[f32], fine_width: usize, k: usize) -> Vec<f32> {
+    let (w, h) = (fine_width / k, fine.len() / fine_width / k);
+    let mut out = vec![0.0f32; w * h];
+    for (fy, row) in fine.chunks_exact(fine_width).enumerate() {
+        let out_row = &mut out[(fy / k) * w..(fy / k + 1) * w];
+        for (fx, &v) in row.iter().enumerate().take(w * k) {
+            out_row[fx / k] += v;
+        }
+    }
+    let norm = 1.0 / (k * k) as f32;
+    out.iter_mut().for_each(|v| *v *= norm);
+    out
 }

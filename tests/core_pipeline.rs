@@ -1,0 +1,103 @@
+//! The core pipeline end to end: what is written is what was optimised, the
+//! drawing traces the subject, and runs are reproducible.
+
+mod common;
+
+use common::load;
+use scribgen::{Config, metrics, raster};
+
+fn default_drawing(name: &str) -> scribgen::Drawing {
+    scribgen::draw(&load(name), &Config::default(), &mut |_| {}).unwrap()
+}
+
+#[test]
+fn svg_rendered_by_resvg_matches_the_optimisers_canvas() {
+    for name in ["camera.png", "horse.png"] {
+        let d = default_drawing(name);
+        let svg = scribgen::output::svg::to_svg(&d.document);
+        let (w, h) = (d.target.width() as u32, d.target.height() as u32);
+        let rendered = raster::svg_darkness(&svg, w, h, d.document.frame).unwrap();
+        let psnr = metrics::psnr_from_mse(metrics::mse(&rendered, &d.darkness));
+        assert!(psnr >= 30.0, "{name}: resvg vs canvas PSNR {psnr:.2} dB");
+    }
+}
+
+#[test]
+fn default_drawings_beat_a_same_ink_random_walk_threefold() {
+    for name in ["camera.png", "chelsea.png"] {
+        let d = default_drawing(name);
+        let f1 = d.quality.edge_r1.f1;
+        let walk = scribgen::baseline::random_walk_with_ink(
+            &d.target,
+            d.run.points.len(),
+            Config::default().pen_width_px / 2.0,
+            d.quality.ink,
+            99,
+        );
+        let walk_quality = metrics::quality(&d.target, &walk);
+        assert!(
+            (walk_quality.ink - d.quality.ink).abs() < 0.1 * d.quality.ink,
+            "{name}: walk ink {} vs drawing ink {}",
+            walk_quality.ink,
+            d.quality.ink
+        );
+        let walk_f1 = walk_quality.edge_r1.f1;
+        eprintln!(
+            "{name}: F1 {f1:.3} (recall {:.3}), random walk {walk_f1:.3}",
+            d.quality.edge_r1.recall
+        );
+        assert!(f1 >= 0.6, "{name}: edge F1 {f1:.3}");
+        assert!(
+            f1 >= 3.0 * walk_f1,
+            "{name}: F1 {f1:.3} vs random walk {walk_f1:.3}"
+        );
+        // Covering the whole subject: most of the edge strength is reached.
+        assert!(
+            d.quality.edge_r2.recall >= 0.75,
+            "{name}: recall(2) {:.3}",
+            d.quality.edge_r2.recall
+        );
+    }
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_drawing() {
+    let image = load("horse.png");
+    let svg = |seed| {
+        let config = Config {
+            seed,
+            points: 600,
+            ..Config::default()
+        };
+        let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+        scribgen::output::svg::to_svg(&d.document)
+    };
+    let (a, b, c) = (svg(5), svg(5), svg(6));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+}
+
+#[test]
+fn insert_growth_lays_exactly_the_ink_it_scored() {
+    let image = load("horse.png");
+    let config = Config {
+        points: 500,
+        grow: scribgen::optimize::Grow::Insert,
+        ..Config::default()
+    };
+    let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+    assert_eq!(d.run.points.len(), 500);
+    // The written path, rendered, is the optimiser's canvas: insertions were
+    // placed in the path where they were scored.
+    let svg = scribgen::output::svg::to_svg(&d.document);
+    let (w, h) = (d.target.width() as u32, d.target.height() as u32);
+    let rendered = raster::svg_darkness(&svg, w, h, d.document.frame).unwrap();
+    let psnr = metrics::psnr_from_mse(metrics::mse(&rendered, &d.darkness));
+    assert!(
+        psnr >= 30.0,
+        "insert mode: resvg vs canvas PSNR {psnr:.2} dB"
+    );
+    // The last stats record is the canvas's own error.
+    let last = d.run.stats.last().unwrap();
+    assert!((last.mse - metrics::mse(&d.target.demand_unit(), &d.darkness)).abs() < 1e-6);
+}
