@@ -92,14 +92,14 @@ pub fn progressive(
             .collect();
         evaluations += candidates.len() as u64;
         let unmet_here = generation.anchor.map_or(0, |a| canvas.unmet_near(a));
-        let fitness: Vec<f64> = candidates
+        let fitness: Vec<Option<f64>> = candidates
             .iter()
             .zip(&scored)
             .map(|(&p, &(delta, placement))| {
+                // A stroke over existing ink only changes nothing: taking it
+                // would let the drawing loiter on finished edges.
                 if delta.fresh == 0 && placement != Placement::Start {
-                    // A stroke over existing ink only changes nothing: taking
-                    // it would let the drawing loiter on finished edges.
-                    return f64::MIN;
+                    return None;
                 }
                 // The lookahead values moving the path's end towards unmet
                 // demand; an insertion leaves the end where it is.
@@ -107,9 +107,10 @@ pub fn progressive(
                     Placement::Insert { .. } => unmet_here,
                     _ => canvas.unmet_near(p),
                 };
-                params.lookahead * (moved_to - unmet_here) as f64 - delta.error as f64
+                Some(params.lookahead * (moved_to - unmet_here) as f64 - delta.error as f64)
             })
             .collect();
+        let fitness = rank_useless_last(&fitness);
         if let Some(best) = best_index(&fitness) {
             let point = candidates[best];
             path.place(canvas, point, scored[best].1, params);
@@ -131,6 +132,15 @@ pub fn progressive(
         points: path.in_order(),
         stats,
     }
+}
+
+/// Fitness for the backbone: useless candidates (`None`) get one unit less
+/// than the worst useful one, so they rank last without distorting any
+/// fitness-proportional rule; the drawing takes one only when all are.
+fn rank_useless_last(fitness: &[Option<f64>]) -> Vec<f64> {
+    let worst = fitness.iter().flatten().copied().fold(f64::INFINITY, f64::min);
+    let floor = if worst.is_finite() { worst - 1.0 } else { 0.0 };
+    fitness.iter().map(|f| f.unwrap_or(floor)).collect()
 }
 
 /// How a scored candidate would join the path.
@@ -163,17 +173,12 @@ impl Scorer<'_> {
     /// The error change of the best way to add `p`, and that way.
     fn score(&self, p: Point, s: &mut Scratch) -> (Delta, Placement) {
         let Some(tail) = self.path.tail() else {
-            stroke(self.canvas, p, p, self.params, &mut s.first);
-            return (self.canvas.delta(&s.first), Placement::Start);
+            return (self.stroke_delta(p, p), Placement::Start);
         };
-        stroke(
-            self.canvas,
-            self.path.point(tail),
-            p,
-            self.params,
-            &mut s.first,
+        let mut best = (
+            self.stroke_delta(self.path.point(tail), p),
+            Placement::Append,
         );
-        let mut best = (self.canvas.delta(&s.first), Placement::Append);
         if self.params.grow == Grow::Insert {
             for after in self.path.segments_near(p) {
                 let (a, b) = self.path.segment(after);
@@ -189,6 +194,21 @@ impl Scorer<'_> {
             }
         }
         best
+    }
+}
+
+impl Scorer<'_> {
+    /// What the stroke `a → b` would change: nothing for a pen-up jump.
+    fn stroke_delta(&self, a: Point, b: Point) -> Delta {
+        if self
+            .params
+            .max_jump
+            .is_some_and(|jump| a.distance(b) > jump)
+        {
+            Delta::default()
+        } else {
+            self.canvas.score_segment(a, b, self.params.pen_radius)
+        }
     }
 }
 

@@ -11,8 +11,12 @@
 //! The same protocol runs the backbones on static test functions (see the
 //! tests), which is how their update rules are checked in isolation.
 
+pub mod de;
 mod driver;
 pub mod ga;
+pub mod gsa;
+pub mod hho;
+pub mod pso;
 pub mod random;
 
 pub use driver::{GenerationStats, Grow, ProgressiveParams, RunResult, progressive};
@@ -188,6 +192,26 @@ pub const BACKBONES: &[(&str, &str, Constructor)] = &[
         "ga",
         "ScribGA: real-coded genetic algorithm (the paper's Algorithm 1)",
         |p| Box::new(ga::Ga::new(p)),
+    ),
+    (
+        "de",
+        "DE/rand/1/bin differential evolution (Storn & Price 1997)",
+        |p| Box::new(de::DifferentialEvolution::new(p)),
+    ),
+    (
+        "pso",
+        "particle swarm with linearly decreasing inertia (Kennedy & Eberhart 1995; Shi & Eberhart 1998)",
+        |p| Box::new(pso::ParticleSwarm::new(p)),
+    ),
+    (
+        "gsa",
+        "gravitational search algorithm (Rashedi et al. 2009)",
+        |p| Box::new(gsa::GravitationalSearch::new(p)),
+    ),
+    (
+        "hho",
+        "Harris hawks optimisation (Heidari et al. 2019)",
+        |p| Box::new(hho::HarrisHawks::new(p)),
     ),
     (
         "random",

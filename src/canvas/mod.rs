@@ -21,7 +21,10 @@
 //! with a full recompute bit for bit, and ties between candidates are exact.
 
 use crate::target::Target;
-use kurbo::{Point, Vec2};
+mod capsule;
+
+use capsule::Capsule;
+use kurbo::Point;
 
 /// Sub-pixels per pixel side.
 pub const SUB: usize = 4;
@@ -217,43 +220,31 @@ impl InkCanvas {
     /// to the stroke's pixel count.
     pub fn stamp_segment(&self, a: Point, b: Point, radius: f64, stamp: &mut Stamp) {
         stamp.cells.clear();
-        let capsule = Capsule::new(a, b, radius);
-        let sub = SUB as f64;
-        let max_col = (self.width * SUB) as i64 - 1;
-        let y_lo = (a.y.min(b.y) - radius).floor().max(0.0) as i64;
-        let y_hi = ((a.y.max(b.y) + radius).floor() as i64).min(self.height as i64 - 1);
-        for py in y_lo..=y_hi {
-            // Sub-pixel column range covered on each of the pixel row's sub-rows.
-            let mut spans = [(1i64, 0i64); SUB];
-            let (mut first, mut last) = (i64::MAX, i64::MIN);
-            for (sy, span) in spans.iter_mut().enumerate() {
-                let yc = py as f64 + (sy as f64 + 0.5) / sub;
-                if let Some((x0, x1)) = capsule.row_span(yc) {
-                    let c0 = ((x0 * sub - 0.5).ceil() as i64).max(0);
-                    let c1 = ((x1 * sub - 0.5).floor() as i64).min(max_col);
-                    if c0 <= c1 {
-                        *span = (c0, c1);
-                        first = first.min(c0 / SUB as i64);
-                        last = last.max(c1 / SUB as i64);
-                    }
-                }
-            }
-            let row_base = py as u32 * self.width as u32;
-            for px in first.max(0)..=last {
-                let base = px * SUB as i64;
-                let mut mask = 0u16;
-                for (sy, &(c0, c1)) in spans.iter().enumerate() {
-                    let lo = c0.max(base) - base;
-                    let hi = c1.min(base + SUB as i64 - 1) - base;
-                    if lo <= hi {
-                        let bits = ((1u16 << (hi + 1)) - (1u16 << lo)) & 0xF;
-                        mask |= bits << (SUB * sy);
-                    }
-                }
-                if mask != 0 {
-                    stamp.cells.push((row_base + px as u32, mask));
-                }
-            }
+        Capsule::new(a, b, radius).rasterise(self.width, self.height, |p, mask| {
+            stamp.cells.push((p, mask))
+        });
+    }
+
+    /// What committing the stroke `a → b` of radius `radius` would change:
+    /// [`delta`](Self::delta) of its stamp, without building the stamp.
+    pub fn score_segment(&self, a: Point, b: Point, radius: f64) -> Delta {
+        let mut delta = Delta::default();
+        Capsule::new(a, b, radius).rasterise(self.width, self.height, |p, mask| {
+            self.accumulate(&mut delta, p, mask)
+        });
+        delta
+    }
+
+    #[inline]
+    fn accumulate(&self, delta: &mut Delta, p: u32, mask: u16) {
+        let old = self.coverage[p as usize];
+        let fresh = mask & !old;
+        if fresh != 0 {
+            let row = &self.pixel_error[self.demand[p as usize] as usize];
+            let c0 = old.count_ones() as usize;
+            let c1 = c0 + fresh.count_ones() as usize;
+            delta.error += (row[c1] - row[c0]) as i64;
+            delta.fresh += fresh.count_ones();
         }
     }
 
@@ -261,15 +252,7 @@ impl InkCanvas {
     pub fn delta(&self, stamp: &Stamp) -> Delta {
         let mut delta = Delta::default();
         for &(p, mask) in &stamp.cells {
-            let old = self.coverage[p as usize];
-            let fresh = mask & !old;
-            if fresh != 0 {
-                let row = &self.pixel_error[self.demand[p as usize] as usize];
-                let c0 = old.count_ones() as usize;
-                let c1 = c0 + fresh.count_ones() as usize;
-                delta.error += (row[c1] - row[c0]) as i64;
-                delta.fresh += fresh.count_ones();
-            }
+            self.accumulate(&mut delta, p, mask);
         }
         delta
     }
@@ -390,81 +373,6 @@ impl InkCanvas {
 /// MSE in [0,1] units from the canvas's integer error over `pixels` pixels.
 pub fn mse_from_error(error: i64, pixels: usize) -> f64 {
     error as f64 / ERROR_SCALE / pixels.max(1) as f64
-}
-
-/// A round-capped stroke: the points within `radius` of the segment `a`–`b`.
-/// It is convex, so its intersection with a horizontal line is one interval:
-/// the hull of the intervals of its two end discs and its body rectangle.
-struct Capsule {
-    a: Point,
-    b: Point,
-    radius: f64,
-    /// Unit direction `a → b`, or `None` for a dot.
-    dir: Option<Vec2>,
-    len: f64,
-}
-
-impl Capsule {
-    fn new(a: Point, b: Point, radius: f64) -> Self {
-        let d = b - a;
-        let len = d.hypot();
-        let dir = (len > 1e-9).then(|| d / len);
-        Self {
-            a,
-            b,
-            radius,
-            dir,
-            len,
-        }
-    }
-
-    /// The x interval where the horizontal line at `y` meets the capsule.
-    fn row_span(&self, y: f64) -> Option<(f64, f64)> {
-        let mut span: Option<(f64, f64)> = None;
-        let mut hull = |s: Option<(f64, f64)>| {
-            if let Some((lo, hi)) = s {
-                span = Some(match span {
-                    Some((a, b)) => (a.min(lo), b.max(hi)),
-                    None => (lo, hi),
-                });
-            }
-        };
-        hull(disc_span(self.a, self.radius, y));
-        if let Some(u) = self.dir {
-            hull(disc_span(self.b, self.radius, y));
-            // Body: 0 ≤ u·(p−a) ≤ len and |n·(p−a)| ≤ r with n = (−u.y, u.x),
-            // for p = (x, y): each is a linear condition on x.
-            let dy = y - self.a.y;
-            let along = slab(u.x, u.y * dy - u.x * self.a.x, 0.0, self.len);
-            let across = slab(-u.y, u.x * dy + u.y * self.a.x, -self.radius, self.radius);
-            if let (Some((a0, a1)), Some((b0, b1))) = (along, across) {
-                let (lo, hi) = (a0.max(b0), a1.min(b1));
-                if lo <= hi {
-                    hull(Some((lo, hi)));
-                }
-            }
-        }
-        span
-    }
-}
-
-/// The x interval of a disc's chord at height `y`.
-fn disc_span(c: Point, r: f64, y: f64) -> Option<(f64, f64)> {
-    let dy = y - c.y;
-    let h2 = r * r - dy * dy;
-    (h2 >= 0.0).then(|| {
-        let h = h2.sqrt();
-        (c.x - h, c.x + h)
-    })
-}
-
-/// Solves `lo ≤ k·x + m ≤ hi` for x (all of ℝ when k = 0 and m is in range).
-fn slab(k: f64, m: f64, lo: f64, hi: f64) -> Option<(f64, f64)> {
-    if k.abs() < 1e-12 {
-        return (lo <= m && m <= hi).then_some((f64::NEG_INFINITY, f64::INFINITY));
-    }
-    let (x0, x1) = ((lo - m) / k, (hi - m) / k);
-    Some((x0.min(x1), x0.max(x1)))
 }
 
 #[cfg(test)]

@@ -1,0 +1,166 @@
+//! Particle swarm optimisation (Kennedy & Eberhart 1995, "Particle Swarm
+//! Optimization", Proc. ICNN) with the linearly decreasing inertia weight of
+//! Shi & Eberhart (1998, "A Modified Particle Swarm Optimizer", Proc. IEEE
+//! ICEC).
+//!
+//! Every particle `i` has a position `x_i`, a velocity `v_i` and a personal
+//! best `p_i`; `g` is the best personal best of the swarm (the global-best
+//! topology). Per coordinate, with fresh `r1, r2 ~ U(0,1)`:
+//!
+//! ```text
+//! v_i ← w(t)·v_i + c1·r1·(p_i − x_i) + c2·r2·(g − x_i)
+//! v_i ← clamp(v_i, −v_max, v_max),   v_max = 0.2 · extent
+//! x_i ← x_i + v_i
+//! w(t) = w_max − (w_max − w_min) · t / T,   w_max = 0.9, w_min = 0.4
+//! ```
+//!
+//! with the acceleration coefficients `c1 = c2 = 2.0` of both papers (the
+//! inertia-weight form, *not* Clerc's constriction with `c = 1.49445`).
+//! Positions are clamped into the search space after the move (the velocity
+//! is kept).
+//!
+//! Personal bests are remembered positions whose scores go stale as the
+//! landscape changes, so each generation asks for the `N` positions *and* the
+//! `N` personal bests (`2N` points, positions first; only the `N` positions in
+//! the first generation, before any personal best exists). `p_i` becomes
+//! `x_i` when `f(x_i) > f(p_i)` in the same batch, and `g` is the personal
+//! best with the highest fresh score.
+
+use super::{Backbone, BackboneParams, Generation, Rng, best_index};
+use kurbo::{Point, Vec2};
+use rand::RngExt;
+
+/// Inertia weight at the start of the run.
+pub const W_MAX: f64 = 0.9;
+/// Inertia weight at the end of the run.
+pub const W_MIN: f64 = 0.4;
+/// Cognitive acceleration coefficient `c1`.
+pub const C1: f64 = 2.0;
+/// Social acceleration coefficient `c2`.
+pub const C2: f64 = 2.0;
+/// Velocity clamp as a fraction of the search space's long side.
+pub const V_MAX: f64 = 0.2;
+
+pub struct ParticleSwarm {
+    size: usize,
+    positions: Vec<Point>,
+    velocities: Vec<Vec2>,
+    /// Personal bests `p_i`; empty until the first generation is told.
+    personal: Vec<Point>,
+}
+
+impl ParticleSwarm {
+    pub fn new(params: &BackboneParams) -> Self {
+        Self {
+            size: params.population,
+            positions: Vec::new(),
+            velocities: Vec::new(),
+            personal: Vec::new(),
+        }
+    }
+}
+
+impl Backbone for ParticleSwarm {
+    fn ask(&mut self, generation: &Generation, rng: &mut Rng) -> Vec<Point> {
+        if self.positions.is_empty() {
+            let v_max = V_MAX * generation.space.extent();
+            self.positions = (0..self.size)
+                .map(|_| generation.space.sample(rng))
+                .collect();
+            self.velocities = (0..self.size)
+                .map(|_| {
+                    Vec2::new(
+                        rng.random_range(-v_max..=v_max),
+                        rng.random_range(-v_max..=v_max),
+                    )
+                })
+                .collect();
+        }
+        let mut asked = self.positions.clone();
+        asked.extend_from_slice(&self.personal);
+        asked
+    }
+
+    fn tell(&mut self, fitness: &[f64], generation: &Generation, rng: &mut Rng) {
+        let n = self.positions.len();
+        if n == 0 {
+            return;
+        }
+        let (current, remembered) = fitness.split_at(n);
+        // Fresh scores of the personal bests after the update.
+        let mut personal_fitness = current.to_vec();
+        if self.personal.is_empty() {
+            self.personal = self.positions.clone();
+        } else {
+            debug_assert_eq!(remembered.len(), n);
+            for i in 0..n {
+                if current[i] > remembered[i] {
+                    self.personal[i] = self.positions[i];
+                } else {
+                    personal_fitness[i] = remembered[i];
+                }
+            }
+        }
+        let global = self.personal[best_index(&personal_fitness).expect("non-empty swarm")];
+
+        let space = generation.space;
+        let v_max = V_MAX * space.extent();
+        let w = W_MAX - (W_MAX - W_MIN) * generation.progress();
+        for i in 0..n {
+            let x = self.positions[i];
+            let p = self.personal[i];
+            let v = self.velocities[i];
+            let mut axis = |v: f64, x: f64, p: f64, g: f64| {
+                let (r1, r2) = (rng.random::<f64>(), rng.random::<f64>());
+                (w * v + C1 * r1 * (p - x) + C2 * r2 * (g - x)).clamp(-v_max, v_max)
+            };
+            let v = Vec2::new(axis(v.x, x.x, p.x, global.x), axis(v.y, x.y, p.y, global.y));
+            self.velocities[i] = v;
+            self.positions[i] = space.clamp(x + v);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_functions::{minimise, rastrigin, sphere};
+    use super::*;
+    use crate::optimize::random::RandomSearch;
+
+    /// Random search with the same number of evaluations (2N a generation).
+    fn random_params() -> BackboneParams {
+        let params = BackboneParams::default();
+        BackboneParams {
+            population: 2 * params.population,
+            ..params
+        }
+    }
+
+    #[test]
+    fn pso_finds_the_sphere_minimum_and_beats_random() {
+        let params = BackboneParams::default();
+        let pso = minimise(&mut ParticleSwarm::new(&params), sphere, 100, 7);
+        let random = minimise(&mut RandomSearch::new(&random_params()), sphere, 100, 7);
+        // Measured over seeds 0..20: at most 1.5e-12.
+        assert!(pso < 1e-9, "PSO reached {pso}");
+        assert!(pso < random, "PSO {pso} vs random {random}");
+    }
+
+    #[test]
+    fn pso_escapes_rastrigin_local_minima() {
+        let params = BackboneParams::default();
+        let pso = minimise(&mut ParticleSwarm::new(&params), rastrigin, 200, 11);
+        let random = minimise(&mut RandomSearch::new(&random_params()), rastrigin, 200, 11);
+        // Measured: exactly 0 (the global minimum) for every seed in 0..20.
+        assert!(pso < 1e-6, "PSO reached {pso}");
+        assert!(pso < random, "PSO {pso} vs random {random}");
+    }
+
+    #[test]
+    fn pso_is_deterministic() {
+        let params = BackboneParams::default();
+        let a = minimise(&mut ParticleSwarm::new(&params), rastrigin, 50, 3);
+        let b = minimise(&mut ParticleSwarm::new(&params), rastrigin, 50, 3);
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+}
