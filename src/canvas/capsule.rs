@@ -20,63 +20,34 @@ pub struct Capsule {
     body: Option<Body>,
 }
 
-/// The capsule's body rectangle: `0 ≤ u·(p − a) ≤ len` and
+/// The capsule's body rectangle, `0 ≤ u·(p − a) ≤ len` and
 /// `|n·(p − a)| ≤ r` with `u` the unit direction and `n = (−u.y, u.x)`.
-/// For `p = (x, y)` each condition is an interval of `x` whose ends move
-/// linearly with `y`; `None` when the condition does not depend on `x`.
+/// For `p = (x, y)` each condition is linear in `x`: when its `x`
+/// coefficient is non-zero it bounds `x` between two lines in `y`;
+/// otherwise it bounds `y` alone. So the chord of the body at height `y` is
+/// `[max(lo lines), min(hi lines)]` for `y` in `[y_min, y_max]`.
 struct Body {
-    along: Slab,
-    across: Slab,
+    y_min: f64,
+    y_max: f64,
+    /// `x ≥ c + s·y` for both `(c, s)`.
+    lo: [(f64, f64); 2],
+    /// `x ≤ c + s·y` for both `(c, s)`.
+    hi: [(f64, f64); 2],
 }
 
-/// `lo ≤ k·x + m(y) ≤ hi` with `m(y) = m0 + m1·y`.
-enum Slab {
-    /// k ≠ 0: `x ∈ [(lo − m)/k, (hi − m)/k]` (ends swapped when k < 0).
-    Sloped {
-        inv_k: f64,
-        m0: f64,
-        m1: f64,
-        lo: f64,
-        hi: f64,
-    },
-    /// k = 0: every x or none, depending on `m(y)` alone.
-    Level { m0: f64, m1: f64, lo: f64, hi: f64 },
-}
-
-impl Slab {
-    fn new(k: f64, m0: f64, m1: f64, lo: f64, hi: f64) -> Self {
-        if k.abs() < 1e-12 {
-            Slab::Level { m0, m1, lo, hi }
-        } else {
-            Slab::Sloped {
-                inv_k: 1.0 / k,
-                m0,
-                m1,
-                lo,
-                hi,
-            }
-        }
-    }
-
-    #[inline]
-    fn at(&self, y: f64) -> Option<(f64, f64)> {
-        match *self {
-            Slab::Sloped {
-                inv_k,
-                m0,
-                m1,
-                lo,
-                hi,
-            } => {
-                let m = m0 + m1 * y;
-                let (x0, x1) = ((lo - m) * inv_k, (hi - m) * inv_k);
-                Some(if x0 <= x1 { (x0, x1) } else { (x1, x0) })
-            }
-            Slab::Level { m0, m1, lo, hi } => {
-                let m = m0 + m1 * y;
-                (lo <= m && m <= hi).then_some((f64::NEG_INFINITY, f64::INFINITY))
-            }
-        }
+/// A condition `lo ≤ k·x + m0 + m1·y ≤ hi`, folded into a [`Body`].
+fn add_condition(body: &mut Body, slot: usize, k: f64, m0: f64, m1: f64, lo: f64, hi: f64) {
+    if k.abs() > 1e-12 {
+        let (c_lo, c_hi, slope) = ((lo - m0) / k, (hi - m0) / k, -m1 / k);
+        let (low, high) = if k > 0.0 { (c_lo, c_hi) } else { (c_hi, c_lo) };
+        body.lo[slot] = (low, slope);
+        body.hi[slot] = (high, slope);
+    } else if m1.abs() > 1e-12 {
+        let (y0, y1) = ((lo - m0) / m1, (hi - m0) / m1);
+        body.y_min = body.y_min.max(y0.min(y1));
+        body.y_max = body.y_max.min(y0.max(y1));
+    } else if !(lo <= m0 && m0 <= hi) {
+        body.y_min = f64::INFINITY;
     }
 }
 
@@ -86,34 +57,46 @@ impl Capsule {
         let len = d.hypot();
         let body = (len > 1e-9).then(|| {
             let u = d / len;
-            // u·(p − a) = u.x·x + (u.y·y − u.x·a.x − u.y·a.y)
-            let along = Slab::new(u.x, -u.x * a.x - u.y * a.y, u.y, 0.0, len);
-            // n·(p − a) = −u.y·x + (u.x·y + u.y·a.x − u.x·a.y)
-            let across = Slab::new(-u.y, u.y * a.x - u.x * a.y, u.x, -radius, radius);
-            Body { along, across }
+            let mut body = Body {
+                y_min: f64::NEG_INFINITY,
+                y_max: f64::INFINITY,
+                lo: [(f64::NEG_INFINITY, 0.0); 2],
+                hi: [(f64::INFINITY, 0.0); 2],
+            };
+            // u·(p − a) = u.x·x + (−u.x·a.x − u.y·a.y) + u.y·y ∈ [0, len]
+            add_condition(&mut body, 0, u.x, -u.x * a.x - u.y * a.y, u.y, 0.0, len);
+            // n·(p − a) = −u.y·x + (u.y·a.x − u.x·a.y) + u.x·y ∈ [−r, r]
+            add_condition(&mut body, 1, -u.y, u.y * a.x - u.x * a.y, u.x, -radius, radius);
+            body
         });
         Self { a, b, radius, body }
     }
 
     /// The x interval where the horizontal line at `y` meets the capsule.
+    /// `caps`: whether `y` may be within the radius of an end (else the end
+    /// discs are skipped, as they cannot reach past the body there).
     #[inline]
-    pub fn span(&self, y: f64) -> Option<(f64, f64)> {
+    pub fn span(&self, y: f64, caps: bool) -> Option<(f64, f64)> {
         let mut lo = f64::INFINITY;
         let mut hi = f64::NEG_INFINITY;
-        let r2 = self.radius * self.radius;
-        for c in [self.a, self.b] {
-            let dy = y - c.y;
-            let h2 = r2 - dy * dy;
-            if h2 >= 0.0 {
-                let h = h2.sqrt();
-                lo = lo.min(c.x - h);
-                hi = hi.max(c.x + h);
+        if caps {
+            let r2 = self.radius * self.radius;
+            for c in [self.a, self.b] {
+                let dy = y - c.y;
+                let h2 = r2 - dy * dy;
+                if h2 >= 0.0 {
+                    let h = h2.sqrt();
+                    lo = lo.min(c.x - h);
+                    hi = hi.max(c.x + h);
+                }
             }
         }
         if let Some(body) = &self.body
-            && let (Some((a0, a1)), Some((b0, b1))) = (body.along.at(y), body.across.at(y))
+            && y >= body.y_min
+            && y <= body.y_max
         {
-            let (x0, x1) = (a0.max(b0), a1.min(b1));
+            let x0 = (body.lo[0].0 + body.lo[0].1 * y).max(body.lo[1].0 + body.lo[1].1 * y);
+            let x1 = (body.hi[0].0 + body.hi[0].1 * y).min(body.hi[1].0 + body.hi[1].1 * y);
             if x0 <= x1 {
                 lo = lo.min(x0);
                 hi = hi.max(x1);
@@ -134,15 +117,18 @@ impl Capsule {
         let r = self.radius;
         let y_lo = (self.a.y.min(self.b.y) - r).floor().max(0.0) as i64;
         let y_hi = ((self.a.y.max(self.b.y) + r).floor() as i64).min(height as i64 - 1);
+        let reach = r + 0.5;
         for py in y_lo..=y_hi {
+            let mid = py as f64 + 0.5;
+            let caps = (mid - self.a.y).abs() <= reach || (mid - self.b.y).abs() <= reach;
             // Covered sub-pixel columns [c0, c1] on each of the row's sub-rows.
             let mut spans = [(0i64, -1i64); SUB];
             let (mut first, mut last) = (i64::MAX, i64::MIN);
             for (sy, span) in spans.iter_mut().enumerate() {
                 let yc = py as f64 + (sy as f64 + 0.5) / sub;
-                if let Some((x0, x1)) = self.span(yc) {
-                    let c0 = ((x0 * sub - 0.5).ceil().max(0.0)) as i64;
-                    let c1 = ((x1 * sub - 0.5).floor().min(max_col as f64)) as i64;
+                if let Some((x0, x1)) = self.span(yc, caps) {
+                    let c0 = ceil_column(x0 * sub - 0.5, max_col);
+                    let c1 = floor_column(x1 * sub - 0.5, max_col);
                     if c0 <= c1 {
                         *span = (c0, c1);
                         first = first.min(c0 / S);
@@ -172,6 +158,33 @@ impl Capsule {
             }
         }
     }
+}
+
+/// `x` (a sub-pixel column coordinate, possibly infinite) clamped to
+/// `[-1, max_col + 1]`; NaN becomes -1. The result is in range for a plain
+/// conversion.
+#[inline]
+fn clamp_column(x: f64, max_col: i64) -> f64 {
+    x.max(-1.0).min(max_col as f64 + 1.0)
+}
+
+/// ⌈x⌉ as a column in `[0, max_col + 1]`, without a libm call (x86-64's
+/// baseline has no rounding instruction) or saturation checks.
+#[inline]
+fn ceil_column(x: f64, max_col: i64) -> i64 {
+    let x = clamp_column(x, max_col);
+    // SAFETY: `x` is finite and within [-1, max_col + 1], far inside i32.
+    let i = unsafe { x.to_int_unchecked::<i32>() } as i64;
+    (i + ((i as f64) < x) as i64).max(0)
+}
+
+/// ⌊x⌋ as a column in `[-1, max_col]`, as [`ceil_column`].
+#[inline]
+fn floor_column(x: f64, max_col: i64) -> i64 {
+    let x = clamp_column(x, max_col);
+    // SAFETY: as in `ceil_column`.
+    let i = unsafe { x.to_int_unchecked::<i32>() } as i64;
+    (i - ((i as f64) > x) as i64).min(max_col)
 }
 
 /// Bits `lo..=hi` of a 64-bit word, clipped to the word.
