@@ -33,6 +33,7 @@ fn run_once(target: &Target, algo: &str, grow: Grow) -> (f64, Vec<Point>) {
         grow,
         max_jump: None,
         lookahead: config.lookahead,
+        immigrants: (config.immigrants * config.backbone.population as f64).round() as usize,
     };
     let t = Instant::now();
     let run = optimize::progressive(

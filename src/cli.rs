@@ -69,8 +69,9 @@ pub struct DrawArgs {
     /// ScribGA: mutation step as a fraction of the long side.
     #[arg(long, default_value_t = optimize::ga::GaParams::default().mutation_scale)]
     pub mutation_scale: f64,
-    /// ScribGA: fraction of each generation drawn fresh where the target wants ink.
-    #[arg(long, default_value_t = optimize::ga::GaParams::default().immigrants)]
+    /// Fraction of the population replaced each generation by random
+    /// immigrants, half near the drawing's end, half where ink is wanted.
+    #[arg(long, default_value_t = Config::default().immigrants)]
     pub immigrants: f64,
     /// ScribGA: individuals carried unchanged into the next generation.
     #[arg(long, default_value_t = optimize::ga::GaParams::default().elite)]
@@ -94,6 +95,7 @@ impl DrawArgs {
             pen_width_px: self.pen_width,
             grow: self.grow,
             lookahead: self.lookahead,
+            immigrants: self.immigrants,
             seed: self.seed,
             ..Config::default()
         };
@@ -104,7 +106,6 @@ impl DrawArgs {
         ga.crossover_rate = self.crossover_rate;
         ga.mutation_rate = self.mutation_rate;
         ga.mutation_scale = self.mutation_scale;
-        ga.immigrants = self.immigrants;
         ga.elite = self.elite;
         config
     }

@@ -60,6 +60,9 @@ pub struct Config {
     pub grow: Grow,
     /// Lookahead weight (see [`ProgressiveParams::lookahead`]).
     pub lookahead: f64,
+    /// Fraction of the population replaced by random immigrants each
+    /// generation (see [`ProgressiveParams::immigrants`]).
+    pub immigrants: f64,
     /// Seed of the run's random generator.
     pub seed: u64,
 }
@@ -74,6 +77,7 @@ impl Default for Config {
             pen_width_px: 1.0,
             grow: Grow::Append,
             lookahead: 0.1,
+            immigrants: 0.3,
             seed: 1,
         }
     }
@@ -107,7 +111,7 @@ impl Config {
         range("--crossover-rate", ga.crossover_rate, 0.0, 1.0)?;
         range("--mutation-rate", ga.mutation_rate, 0.0, 1.0)?;
         range("--mutation-scale", ga.mutation_scale, 0.0, 1.0)?;
-        range("--immigrants", ga.immigrants, 0.0, 1.0)?;
+        range("--immigrants", self.immigrants, 0.0, 1.0)?;
         range(
             "--elite",
             ga.elite as f64,
@@ -174,6 +178,7 @@ pub fn draw(
         grow: config.grow,
         max_jump: None,
         lookahead: config.lookahead,
+        immigrants: (config.immigrants * config.backbone.population as f64).round() as usize,
     };
     let run = optimize::progressive(
         &mut canvas,

@@ -30,7 +30,7 @@
 //! Bound handling, which the original leaves open: trial vectors are clamped
 //! into the search space.
 
-use super::{Backbone, BackboneParams, Generation, Rng};
+use super::{Backbone, BackboneParams, Generation, Rng, worst_indices};
 use kurbo::Point;
 use rand::RngExt;
 
@@ -45,6 +45,8 @@ pub struct DifferentialEvolution {
     population: Vec<Point>,
     /// The trial vectors `u_i` asked for this generation.
     trials: Vec<Point>,
+    /// Fresh fitness of each member, from the last selection.
+    fitness: Vec<f64>,
 }
 
 impl DifferentialEvolution {
@@ -53,6 +55,7 @@ impl DifferentialEvolution {
             size: params.population,
             population: Vec::new(),
             trials: Vec::new(),
+            fitness: Vec::new(),
         }
     }
 
@@ -120,10 +123,21 @@ impl Backbone for DifferentialEvolution {
         let n = self.population.len();
         debug_assert_eq!(fitness.len(), 2 * n);
         let (parents, trials) = fitness.split_at(n);
+        self.fitness = parents.to_vec();
         for i in 0..n {
             if trials[i] >= parents[i] {
                 self.population[i] = self.trials[i];
+                self.fitness[i] = trials[i];
             }
+        }
+    }
+
+    fn immigrate(&mut self, points: &[Point]) {
+        for (&i, &p) in worst_indices(&self.fitness, points.len())
+            .iter()
+            .zip(points)
+        {
+            self.population[i] = p;
         }
     }
 }

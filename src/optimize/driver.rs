@@ -37,7 +37,14 @@ pub struct ProgressiveParams {
     /// error change minus `lookahead` × the error still to be won around it
     /// ([`InkCanvas::unmet_near`]). 0 is the pure greedy rule.
     pub lookahead: f64,
+    /// Random immigrants per generation ([`Backbone::immigrate`]): half
+    /// drawn near the end of the drawing (strokes that can continue it),
+    /// half anywhere ink is wanted (new regions).
+    pub immigrants: usize,
 }
+
+/// Window of the local immigrants, as a fraction of the long side.
+const LOCAL_REACH: f64 = 0.1;
 
 /// What one generation did.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -127,6 +134,14 @@ pub fn progressive(
             stats.push(record);
         }
         backbone.tell(&fitness, &generation, rng);
+        let anchor = path.tail().map(|t| path.point(t));
+        let immigrants: Vec<Point> = (0..params.immigrants)
+            .map(|i| match anchor {
+                Some(a) if i % 2 == 0 => space.sample_near(a, LOCAL_REACH * space.extent(), rng),
+                _ => space.sample(rng),
+            })
+            .collect();
+        backbone.immigrate(&immigrants);
     }
     RunResult {
         points: path.in_order(),
@@ -138,7 +153,11 @@ pub fn progressive(
 /// than the worst useful one, so they rank last without distorting any
 /// fitness-proportional rule; the drawing takes one only when all are.
 fn rank_useless_last(fitness: &[Option<f64>]) -> Vec<f64> {
-    let worst = fitness.iter().flatten().copied().fold(f64::INFINITY, f64::min);
+    let worst = fitness
+        .iter()
+        .flatten()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
     let floor = if worst.is_finite() { worst - 1.0 } else { 0.0 };
     fitness.iter().map(|f| f.unwrap_or(floor)).collect()
 }

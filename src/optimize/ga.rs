@@ -7,11 +7,10 @@
 //! with probability `mutation_rate`.
 //!
 //! A plain GA collapses onto the strongest edge: once the population has
-//! converged there, nothing brings it to the rest of the subject. So a
-//! fraction `immigrants` of every generation is drawn fresh from the search
-//! space, which in the drawing samples where the target wants ink. Those
-//! immigrants that land on unfinished edges win selection and pull the
-//! population there.
+//! converged there, nothing brings it to the rest of the subject. The
+//! driver's random immigrants ([`Backbone::immigrate`]) replace the last
+//! bred children each generation; those that land on unfinished edges win
+//! selection and pull the population there.
 
 use super::{Backbone, BackboneParams, Generation, Rng};
 use kurbo::Point;
@@ -27,8 +26,6 @@ pub struct GaParams {
     pub mutation_rate: f64,
     /// Standard deviation of the mutation as a fraction of the long side.
     pub mutation_scale: f64,
-    /// Fraction of each generation drawn fresh from the search space.
-    pub immigrants: f64,
     /// Individuals carried unchanged into the next generation.
     pub elite: usize,
 }
@@ -39,14 +36,10 @@ impl Default for GaParams {
             crossover_rate: 0.9,
             mutation_rate: 0.3,
             mutation_scale: 0.02,
-            immigrants: 0.3,
             elite: 2,
         }
     }
 }
-
-/// Window of the local immigrants, as a fraction of the long side.
-const LOCAL_REACH: f64 = 0.1;
 
 /// BLX-α: children are drawn from the parents' interval widened by α on each side.
 const BLEND_ALPHA: f64 = 0.25;
@@ -83,9 +76,8 @@ impl Backbone for Ga {
         order.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
         let roulette = Roulette::new(fitness);
         let sigma = self.params.mutation_scale * space.extent();
-        let immigrants = (self.params.immigrants * self.size as f64).round() as usize;
         let elite = self.params.elite.min(self.size);
-        let bred = self.size.saturating_sub(elite + immigrants);
+        let bred = self.size - elite;
 
         let mut next: Vec<Point> = order[..elite].iter().map(|&i| self.population[i]).collect();
         for _ in 0..bred {
@@ -102,18 +94,15 @@ impl Backbone for Ga {
             }
             next.push(space.clamp(child));
         }
-        // Immigrants: half near the end of the drawing (strokes that can
-        // continue it), half anywhere ink is wanted (new regions).
-        while next.len() < self.size {
-            let local = next.len().is_multiple_of(2);
-            next.push(match generation.anchor {
-                Some(anchor) if local => {
-                    space.sample_near(anchor, LOCAL_REACH * space.extent(), rng)
-                }
-                _ => space.sample(rng),
-            });
-        }
         self.population = next;
+    }
+
+    /// The bred children are in random order and unscored, so the last ones
+    /// make way (the elites at the front never do).
+    fn immigrate(&mut self, points: &[Point]) {
+        let keep = self.population.len().saturating_sub(points.len());
+        self.population.truncate(keep);
+        self.population.extend_from_slice(points);
     }
 }
 

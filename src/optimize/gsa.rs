@@ -21,9 +21,7 @@
 //! `Kbest` is the set of the `K(t)` heaviest agents, `K` shrinking linearly
 //! from `N` at the start to 1 at the end: `K(t) = round(N − (N − 1) · t / T)`.
 //! As the paper writes them, `rand_j` is one scalar per pair (for both
-//! coordinates) and `rand_i` one scalar per agent. Scores of `f64::MIN` (the
-//! driver's mark for useless candidates) are kept out of `worst`; see
-//! `masses`.
+//! coordinates) and `rand_i` one scalar per agent.
 //!
 //! `α = 20` as in the paper. The paper's `G0 = 100` is tuned for its benchmark
 //! domains of side 200 (`[−100, 100]ⁿ`), and `G(t)` has the units of a step
@@ -36,7 +34,7 @@
 //! Every agent is re-scored every generation (the update uses only the
 //! current generation's fitness), so the batch is the `N` agents.
 
-use super::{Backbone, BackboneParams, Generation, Rng};
+use super::{Backbone, BackboneParams, Generation, Rng, worst_indices};
 use kurbo::{Point, Vec2};
 use rand::RngExt;
 
@@ -54,6 +52,8 @@ pub struct GravitationalSearch {
     size: usize,
     positions: Vec<Point>,
     velocities: Vec<Vec2>,
+    /// Fresh fitness of each agent's last position, from the last `tell`.
+    fitness: Vec<f64>,
 }
 
 impl GravitationalSearch {
@@ -62,33 +62,23 @@ impl GravitationalSearch {
             size: params.population,
             positions: Vec::new(),
             velocities: Vec::new(),
+            fitness: Vec::new(),
         }
     }
 }
 
-/// The normalised masses `M_i` of the agents with `fitness`.
-///
-/// The driver scores useless candidates as `f64::MIN`; taken as `worst`, that
-/// sentinel would round every real agent's `m_i` to the same value and erase
-/// the ranking. So `worst` is the worst score above the sentinel, and
-/// sentinel-scored agents get `m_i = 0` like the worst real agent.
+/// The normalised masses `M_i` of the agents with `fitness`:
+/// `m_i = (fit_i − worst) / (best − worst)`, `M_i = m_i / Σ m_j`, and equal
+/// masses when all agents score alike (the paper's `best = worst` case).
 fn masses(fitness: &[f64]) -> Vec<f64> {
-    let real = || fitness.iter().copied().filter(|&f| f > f64::MIN);
-    let best = real().fold(f64::NEG_INFINITY, f64::max);
-    let worst = real().fold(f64::INFINITY, f64::min);
+    let best = fitness.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let worst = fitness.iter().copied().fold(f64::INFINITY, f64::min);
     let m: Vec<f64> = if best > worst {
         fitness
             .iter()
-            .map(|&f| (f.max(worst) - worst) / (best - worst))
-            .collect()
-    } else if best == worst {
-        // All real agents alike: equal masses (the paper's `best = worst`).
-        fitness
-            .iter()
-            .map(|&f| if f >= worst { 1.0 } else { 0.0 })
+            .map(|&f| (f - worst) / (best - worst))
             .collect()
     } else {
-        // Only sentinels.
         vec![1.0; fitness.len()]
     };
     let total: f64 = m.iter().sum();
@@ -139,6 +129,18 @@ impl Backbone for GravitationalSearch {
             next.push(space.clamp(xi + v));
         }
         self.positions = next;
+        self.fitness = fitness.to_vec();
+    }
+
+    /// The lightest agents (worst last score) restart at the immigrants, at rest.
+    fn immigrate(&mut self, points: &[Point]) {
+        for (&i, &p) in worst_indices(&self.fitness, points.len())
+            .iter()
+            .zip(points)
+        {
+            self.positions[i] = p;
+            self.velocities[i] = Vec2::ZERO;
+        }
     }
 }
 
@@ -149,15 +151,9 @@ mod tests {
     use crate::optimize::random::RandomSearch;
 
     #[test]
-    fn masses_are_normalised_and_survive_sentinel_scores() {
+    fn masses_are_normalised() {
         assert_eq!(masses(&[-3.0, -1.0, -2.0]), vec![0.0, 2.0 / 3.0, 1.0 / 3.0]);
-        assert_eq!(
-            masses(&[f64::MIN, -3.0, -1.0, -2.0]),
-            vec![0.0, 0.0, 2.0 / 3.0, 1.0 / 3.0]
-        );
         assert_eq!(masses(&[2.0, 2.0]), vec![0.5, 0.5]);
-        assert_eq!(masses(&[f64::MIN, 2.0]), vec![0.0, 1.0]);
-        assert_eq!(masses(&[f64::MIN, f64::MIN]), vec![0.5, 0.5]);
     }
 
     #[test]

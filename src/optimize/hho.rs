@@ -47,7 +47,7 @@
 //! the second generation on) and two points per diving hawk: at most
 //! `3N + 1`, in the order hawks, rabbit, dive candidates.
 
-use super::{Backbone, BackboneParams, Generation, Rng, best_index, ga::gaussian};
+use super::{Backbone, BackboneParams, Generation, Rng, best_index, ga::gaussian, worst_indices};
 use kurbo::{Point, Vec2};
 use rand::RngExt;
 
@@ -80,6 +80,8 @@ pub struct HarrisHawks {
     rabbit: Option<Point>,
     /// Mantegna's σ for [`BETA`].
     sigma: f64,
+    /// Fresh fitness of each hawk's resolved position, from the last `tell`.
+    fitness: Vec<f64>,
 }
 
 impl HarrisHawks {
@@ -89,6 +91,7 @@ impl HarrisHawks {
             moves: Vec::new(),
             rabbit: None,
             sigma: mantegna_sigma(BETA),
+            fitness: Vec::new(),
         }
     }
 
@@ -200,6 +203,7 @@ impl Backbone for HarrisHawks {
             _ => hawks[best],
         };
         self.rabbit = Some(rabbit);
+        self.fitness = hawk_fitness;
 
         // The next moves.
         let space = generation.space;
@@ -254,6 +258,16 @@ impl Backbone for HarrisHawks {
                 Move::To(p) => Move::To(space.clamp(p)),
                 dive => dive,
             };
+        }
+    }
+
+    /// The hawks that ended worst in the last `tell` perch at the immigrants.
+    fn immigrate(&mut self, points: &[Point]) {
+        for (&i, &p) in worst_indices(&self.fitness, points.len())
+            .iter()
+            .zip(points)
+        {
+            self.moves[i] = Move::To(p);
         }
     }
 }

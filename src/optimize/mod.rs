@@ -164,6 +164,20 @@ pub trait Backbone: Send {
     /// The fitness of each asked point, in the same order, against the
     /// current landscape.
     fn tell(&mut self, fitness: &[f64], generation: &Generation, rng: &mut Rng);
+    /// Random immigrants for a changing landscape (Grefenstette 1992): the
+    /// members that scored worst in the last `tell` are replaced by
+    /// `points`, forgetting their memory (velocity, personal best). The
+    /// driver calls this for every backbone alike, after each `tell`.
+    fn immigrate(&mut self, points: &[Point]);
+}
+
+/// Indices of the `k` lowest fitness values, worst first (ties to the
+/// higher index, so that early members, e.g. elites, survive ties).
+pub fn worst_indices(fitness: &[f64], k: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..fitness.len()).collect();
+    order.sort_by(|&a, &b| fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a)));
+    order.truncate(k);
+    order
 }
 
 /// Settings every backbone understands.

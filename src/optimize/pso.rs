@@ -26,7 +26,7 @@
 //! `x_i` when `f(x_i) > f(p_i)` in the same batch, and `g` is the personal
 //! best with the highest fresh score.
 
-use super::{Backbone, BackboneParams, Generation, Rng, best_index};
+use super::{Backbone, BackboneParams, Generation, Rng, best_index, worst_indices};
 use kurbo::{Point, Vec2};
 use rand::RngExt;
 
@@ -47,6 +47,8 @@ pub struct ParticleSwarm {
     velocities: Vec<Vec2>,
     /// Personal bests `p_i`; empty until the first generation is told.
     personal: Vec<Point>,
+    /// Fresh fitness of each personal best, from the last `tell`.
+    personal_fitness: Vec<f64>,
 }
 
 impl ParticleSwarm {
@@ -56,6 +58,7 @@ impl ParticleSwarm {
             positions: Vec::new(),
             velocities: Vec::new(),
             personal: Vec::new(),
+            personal_fitness: Vec::new(),
         }
     }
 }
@@ -102,6 +105,7 @@ impl Backbone for ParticleSwarm {
             }
         }
         let global = self.personal[best_index(&personal_fitness).expect("non-empty swarm")];
+        self.personal_fitness = personal_fitness;
 
         let space = generation.space;
         let v_max = V_MAX * space.extent();
@@ -117,6 +121,19 @@ impl Backbone for ParticleSwarm {
             let v = Vec2::new(axis(v.x, x.x, p.x, global.x), axis(v.y, x.y, p.y, global.y));
             self.velocities[i] = v;
             self.positions[i] = space.clamp(x + v);
+        }
+    }
+
+    /// The particles with the worst personal bests restart at the
+    /// immigrants, at rest, with the immigrant as their personal best.
+    fn immigrate(&mut self, points: &[Point]) {
+        for (&i, &p) in worst_indices(&self.personal_fitness, points.len())
+            .iter()
+            .zip(points)
+        {
+            self.positions[i] = p;
+            self.velocities[i] = Vec2::ZERO;
+            self.personal[i] = p;
         }
     }
 }

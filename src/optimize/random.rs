@@ -25,4 +25,7 @@ impl Backbone for RandomSearch {
     }
 
     fn tell(&mut self, _fitness: &[f64], _generation: &Generation, _rng: &mut Rng) {}
+
+    /// Every generation is fresh already.
+    fn immigrate(&mut self, _points: &[Point]) {}
 }
