@@ -15,6 +15,10 @@ use std::time::Instant;
     about = "Scribble art for pen plotters from photographs"
 )]
 pub struct Cli {
+    /// Worker threads for scoring candidates (default: all cores, or
+    /// RAYON_NUM_THREADS when set). Results do not depend on it.
+    #[arg(long, global = true)]
+    pub threads: Option<usize>,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -23,6 +27,8 @@ pub struct Cli {
 pub enum Command {
     /// Draw a scribble of INPUT.
     Draw(DrawArgs),
+    /// Draw INPUT with several backbones and compare them side by side.
+    Compare(CompareArgs),
 }
 
 #[derive(Args, Debug)]
@@ -32,6 +38,48 @@ pub struct DrawArgs {
     /// Output file; the format follows the extension (.svg, .png). Repeat for several.
     #[arg(short, long = "output", required = true)]
     pub outputs: Vec<PathBuf>,
+    #[command(flatten)]
+    pub scribble: ScribbleArgs,
+    /// Long side of PNG outputs, pixels.
+    #[arg(long, default_value_t = 1024)]
+    pub png_size: u32,
+    /// Also write the LoG target (black = ink wanted) as a PNG.
+    #[arg(long)]
+    pub target_out: Option<PathBuf>,
+    /// Per-generation statistics (best MSE, PSNR, evaluations, chosen point) as .json or .csv.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// The convergence curve (PSNR per generation) as an SVG chart.
+    #[arg(long)]
+    pub convergence: Option<PathBuf>,
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// The input image (PNG or JPEG).
+    pub input: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(short, long = "output")]
+    pub out_dir: PathBuf,
+    /// Backbones to compare, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "ga,de,pso,gsa,hho")]
+    pub algos: Vec<String>,
+    #[command(flatten)]
+    pub scribble: ScribbleArgs,
+    /// Long side of the PNG outputs, pixels.
+    #[arg(long, default_value_t = 1024)]
+    pub png_size: u32,
+    /// No summary on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The flags that decide a drawing (everything in [`Config`]).
+#[derive(Args, Debug)]
+pub struct ScribbleArgs {
     /// Metaheuristic backbone.
     #[arg(long, default_value = "ga")]
     pub algo: String,
@@ -57,9 +105,13 @@ pub struct DrawArgs {
     #[arg(long, value_enum, default_value_t = optimize::Grow::Append)]
     pub grow: optimize::Grow,
     /// Weight of the lookahead: how much a candidate is worth for the unmet
-    /// demand around it (0 = pure greedy, which loiters on finished edges).
+    /// demand around it (0 = pure greedy).
     #[arg(long, default_value_t = Config::default().lookahead)]
     pub lookahead: f64,
+    /// Fraction of the population replaced each generation by random
+    /// immigrants, half near the drawing's end, half where ink is wanted.
+    #[arg(long, default_value_t = Config::default().immigrants)]
+    pub immigrants: f64,
     /// ScribGA: probability that a child blends its parents.
     #[arg(long, default_value_t = optimize::ga::GaParams::default().crossover_rate)]
     pub crossover_rate: f64,
@@ -69,25 +121,12 @@ pub struct DrawArgs {
     /// ScribGA: mutation step as a fraction of the long side.
     #[arg(long, default_value_t = optimize::ga::GaParams::default().mutation_scale)]
     pub mutation_scale: f64,
-    /// Fraction of the population replaced each generation by random
-    /// immigrants, half near the drawing's end, half where ink is wanted.
-    #[arg(long, default_value_t = Config::default().immigrants)]
-    pub immigrants: f64,
     /// ScribGA: individuals carried unchanged into the next generation.
     #[arg(long, default_value_t = optimize::ga::GaParams::default().elite)]
     pub elite: usize,
-    /// Long side of PNG outputs, pixels.
-    #[arg(long, default_value_t = 1024)]
-    pub png_size: u32,
-    /// Also write the LoG target (black = ink wanted) as a PNG.
-    #[arg(long)]
-    pub target_out: Option<PathBuf>,
-    /// No progress bar and no summary.
-    #[arg(long, short)]
-    pub quiet: bool,
 }
 
-impl DrawArgs {
+impl ScribbleArgs {
     fn config(&self) -> Config {
         let mut config = Config {
             algo: self.algo.clone(),
@@ -113,31 +152,74 @@ impl DrawArgs {
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<(), Error> {
+    if let Some(threads) = cli.threads {
+        if !(1..=1024).contains(&threads) {
+            return Err(Error::usage(format!(
+                "--threads {threads} is out of range: use a value from 1 to 1024"
+            )));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+            .map_err(|e| Error::runtime(format!("cannot start {threads} threads: {e}")))?;
+    }
     match cli.command {
         Command::Draw(args) => draw(&args),
+        Command::Compare(args) => compare(&args),
+    }
+}
+
+fn check_png_size(size: u32) -> Result<(), Error> {
+    if (16..=16384).contains(&size) {
+        Ok(())
+    } else {
+        Err(Error::usage(format!(
+            "--png-size {size} is out of range: use a value from 16 to 16384"
+        )))
+    }
+}
+
+/// Checks the optional side outputs' extensions.
+fn side_output_format(path: &Path, flag: &str, allowed: &[&str]) -> Result<(), Error> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if ext.as_deref().is_some_and(|e| allowed.contains(&e)) {
+        Ok(())
+    } else {
+        Err(Error::usage(format!(
+            "{flag} '{}': use a file ending in .{}",
+            path.display(),
+            allowed.join(" or .")
+        )))
     }
 }
 
 fn draw(args: &DrawArgs) -> Result<(), Error> {
-    let config = args.config();
+    let config = args.scribble.config();
     config.validate()?;
-    if !(16..=16384).contains(&args.png_size) {
-        return Err(Error::usage(format!(
-            "--png-size {} is out of range: use a value from 16 to 16384",
-            args.png_size
-        )));
-    }
+    check_png_size(args.png_size)?;
     let mut outputs = Vec::new();
     for path in &args.outputs {
         outputs.push((path.as_path(), Format::from_path(path)?));
     }
-    let extra: Vec<&Path> = args.target_out.iter().map(PathBuf::as_path).collect();
-    for path in args
+    if let Some(p) = &args.target_out {
+        side_output_format(p, "--target-out", &["png"])?;
+    }
+    if let Some(p) = &args.stats {
+        side_output_format(p, "--stats", &["json", "csv"])?;
+    }
+    if let Some(p) = &args.convergence {
+        side_output_format(p, "--convergence", &["svg"])?;
+    }
+    let side = [&args.target_out, &args.stats, &args.convergence];
+    let all_outputs = args
         .outputs
         .iter()
-        .map(PathBuf::as_path)
-        .chain(extra.iter().copied())
-    {
+        .chain(side.iter().copied().flatten())
+        .map(PathBuf::as_path);
+    for path in all_outputs {
         refuse_input_as_output(&args.input, path)?;
         check_writable(path)?;
     }
@@ -159,6 +241,23 @@ fn draw(args: &DrawArgs) -> Result<(), Error> {
         let bytes = crate::output::png::encode_gray(&drawing.target.to_image())?;
         write_atomic(path, &bytes)?;
     }
+    if let Some(path) = &args.stats {
+        let csv = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+        let text = if csv {
+            crate::output::stats::to_csv(&drawing.run.stats)
+        } else {
+            crate::output::stats::to_json(&drawing.run.stats)
+        };
+        write_atomic(path, text.as_bytes())?;
+    }
+    if let Some(path) = &args.convergence {
+        let title = format!("{} on {}", config.algo, args.input.display());
+        let chart =
+            crate::output::chart::convergence_svg(&title, &[(&config.algo, &drawing.run.stats)]);
+        write_atomic(path, chart.as_bytes())?;
+    }
     if !args.quiet {
         let q = &drawing.quality;
         eprintln!(
@@ -174,6 +273,68 @@ fn draw(args: &DrawArgs) -> Result<(), Error> {
                 .collect::<Vec<_>>()
                 .join(", ")
         );
+    }
+    Ok(())
+}
+
+fn compare(args: &CompareArgs) -> Result<(), Error> {
+    let config = args.scribble.config();
+    config.validate()?;
+    check_png_size(args.png_size)?;
+    for algo in &args.algos {
+        Config {
+            algo: algo.clone(),
+            ..config.clone()
+        }
+        .validate()?;
+    }
+    std::fs::create_dir_all(&args.out_dir).map_err(|e| {
+        Error::runtime(format!(
+            "cannot create folder '{}': {e}",
+            args.out_dir.display()
+        ))
+    })?;
+    check_writable(&args.out_dir.join("summary.md"))?;
+    let image = load_image(&args.input)?;
+    let entries = crate::compare::compare(&image, &config, &args.algos)?;
+    let dir = &args.out_dir;
+    for e in &entries {
+        write_atomic(
+            &dir.join(format!("{}.svg", e.algo)),
+            &render(&e.drawing, Format::Svg, args.png_size)?,
+        )?;
+        write_atomic(
+            &dir.join(format!("{}.png", e.algo)),
+            &render(&e.drawing, Format::Png, args.png_size)?,
+        )?;
+    }
+    let sheet = crate::output::contact_sheet::contact_sheet(&image, &entries, 256)?;
+    let bytes = crate::output::png::encode_rgba(sheet.as_raw(), sheet.width(), sheet.height())?;
+    write_atomic(&dir.join("contact-sheet.png"), &bytes)?;
+    let series: Vec<(&str, &[optimize::GenerationStats])> = entries
+        .iter()
+        .map(|e| (e.algo.as_str(), e.drawing.run.stats.as_slice()))
+        .collect();
+    let title = format!("convergence on {}", args.input.display());
+    write_atomic(
+        &dir.join("convergence.svg"),
+        crate::output::chart::convergence_svg(&title, &series).as_bytes(),
+    )?;
+    let input = args.input.display().to_string();
+    write_atomic(
+        &dir.join("summary.md"),
+        crate::compare::summary_markdown(&input, &config, &entries).as_bytes(),
+    )?;
+    write_atomic(
+        &dir.join("summary.json"),
+        crate::compare::summary_json(&config, &entries).as_bytes(),
+    )?;
+    if !args.quiet {
+        eprint!(
+            "{}",
+            crate::compare::summary_markdown(&input, &config, &entries)
+        );
+        eprintln!("→ {}", dir.display());
     }
     Ok(())
 }

@@ -25,6 +25,7 @@
 
 pub mod baseline;
 pub mod canvas;
+pub mod compare;
 pub mod cli;
 pub mod document;
 mod error;

@@ -66,7 +66,15 @@ impl Capsule {
             // u·(p − a) = u.x·x + (−u.x·a.x − u.y·a.y) + u.y·y ∈ [0, len]
             add_condition(&mut body, 0, u.x, -u.x * a.x - u.y * a.y, u.y, 0.0, len);
             // n·(p − a) = −u.y·x + (u.y·a.x − u.x·a.y) + u.x·y ∈ [−r, r]
-            add_condition(&mut body, 1, -u.y, u.y * a.x - u.x * a.y, u.x, -radius, radius);
+            add_condition(
+                &mut body,
+                1,
+                -u.y,
+                u.y * a.x - u.x * a.y,
+                u.x,
+                -radius,
+                radius,
+            );
             body
         });
         Self { a, b, radius, body }

@@ -1,6 +1,9 @@
 //! Writers: each turns the [`Document`](crate::document::Document) into one
 //! file format.
 
+pub mod chart;
+pub mod contact_sheet;
 pub mod file;
 pub mod png;
+pub mod stats;
 pub mod svg;

@@ -1,0 +1,141 @@
+//! Every backbone draws the subject (issue: all five metaheuristic
+//! backbones), and threads never change a result.
+
+mod common;
+
+use common::{data, load, scratch_dir, scribgen};
+use scribgen::{Config, metrics};
+
+#[test]
+fn every_backbone_beats_a_same_ink_random_walk_threefold() {
+    for name in ["camera.png", "chelsea.png"] {
+        let image = load(name);
+        for algo in ["ga", "de", "pso", "gsa", "hho"] {
+            let config = Config {
+                algo: algo.into(),
+                ..Config::default()
+            };
+            let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+            let walk = scribgen::baseline::random_walk_with_ink(
+                &d.target,
+                d.run.points.len(),
+                config.pen_width_px / 2.0,
+                d.quality.ink,
+                99,
+            );
+            let walk_f1 = metrics::quality(&d.target, &walk).edge_r1.f1;
+            let f1 = d.quality.edge_r1.f1;
+            eprintln!(
+                "{name} {algo}: F1 {f1:.3}, PSNR {:.2}, random walk F1 {walk_f1:.3}",
+                d.quality.psnr
+            );
+            assert!(f1 >= 0.55, "{name} {algo}: edge F1 {f1:.3}");
+            assert!(
+                f1 >= 3.0 * walk_f1,
+                "{name} {algo}: F1 {f1:.3} vs walk {walk_f1:.3}"
+            );
+        }
+    }
+}
+
+#[test]
+fn every_backbone_beats_random_search_on_psnr() {
+    let image = load("chelsea.png");
+    let psnr = |algo: &str| {
+        let config = Config {
+            algo: algo.into(),
+            points: 1000,
+            ..Config::default()
+        };
+        scribgen::draw(&image, &config, &mut |_| {})
+            .unwrap()
+            .quality
+            .psnr
+    };
+    let random = psnr("random");
+    for algo in ["ga", "de", "pso", "gsa", "hho"] {
+        let p = psnr(algo);
+        assert!(
+            p > random + 0.5,
+            "{algo}: PSNR {p:.2} vs random {random:.2}"
+        );
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bytes() {
+    let dir = scratch_dir("threads");
+    for algo in ["ga", "de", "pso", "gsa", "hho", "random"] {
+        let mut outputs = Vec::new();
+        for threads in ["1", "2"] {
+            let out = dir.join(format!("{algo}-{threads}.svg"));
+            let stats = dir.join(format!("{algo}-{threads}.csv"));
+            let (code, _, err) = scribgen(&[
+                "--threads",
+                threads,
+                "draw",
+                &data("horse.png").display().to_string(),
+                "-o",
+                &out.display().to_string(),
+                "--stats",
+                &stats.display().to_string(),
+                "--algo",
+                algo,
+                "--points",
+                "400",
+                "--quiet",
+            ]);
+            assert_eq!(code, 0, "{err}");
+            outputs.push((std::fs::read(&out).unwrap(), std::fs::read(&stats).unwrap()));
+        }
+        assert_eq!(outputs[0], outputs[1], "{algo}: 1 vs 2 threads");
+    }
+}
+
+#[test]
+fn compare_writes_every_figure() {
+    let dir = scratch_dir("compare");
+    let (code, _, err) = scribgen(&[
+        "compare",
+        &data("horse.png").display().to_string(),
+        "-o",
+        &dir.display().to_string(),
+        "--algos",
+        "ga,pso",
+        "--points",
+        "300",
+        "--png-size",
+        "256",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for f in [
+        "ga.svg",
+        "ga.png",
+        "pso.svg",
+        "pso.png",
+        "contact-sheet.png",
+        "convergence.svg",
+        "summary.md",
+        "summary.json",
+    ] {
+        assert!(dir.join(f).is_file(), "missing {f}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let rows = summary["backbones"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[1]["algo"], "pso");
+    assert!(rows[0]["edge_f1"].as_f64().unwrap() > 0.3);
+    let sheet = image::open(dir.join("contact-sheet.png")).unwrap();
+    assert!(
+        sheet.width() > 4 * sheet.height(),
+        "four panels side by side"
+    );
+    let chart = std::fs::read_to_string(dir.join("convergence.svg")).unwrap();
+    assert_eq!(
+        chart.matches(r#"stroke-width="1.5""#).count(),
+        2,
+        "one curve per backbone"
+    );
+}
