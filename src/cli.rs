@@ -29,6 +29,26 @@ pub enum Command {
     Draw(DrawArgs),
     /// Draw INPUT with several backbones and compare them side by side.
     Compare(CompareArgs),
+    /// Measure a written drawing (.svg or .png) against the LoG target of its input.
+    Eval(EvalArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// The drawing: .svg (rendered by resvg) or .png.
+    pub file: PathBuf,
+    /// The input image the drawing was made from.
+    #[arg(long)]
+    pub target: PathBuf,
+    /// Long side of the working raster (an SVG from draw records its own).
+    #[arg(long, default_value_t = 256)]
+    pub resolution: u32,
+    /// Gaussian blur of the target (an SVG from draw records its own).
+    #[arg(long, default_value_t = 1.0)]
+    pub sigma: f64,
+    /// Print one JSON object on stdout instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -55,6 +75,9 @@ pub struct DrawArgs {
     /// No progress bar and no summary.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Print one JSON summary object on stdout (logs stay on stderr).
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -166,6 +189,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Draw(args) => draw(&args),
         Command::Compare(args) => compare(&args),
+        Command::Eval(args) => eval(&args),
     }
 }
 
@@ -258,6 +282,21 @@ fn draw(args: &DrawArgs) -> Result<(), Error> {
             crate::output::chart::convergence_svg(&title, &[(&config.algo, &drawing.run.stats)]);
         write_atomic(path, chart.as_bytes())?;
     }
+    if args.json {
+        let summary = serde_json::json!({
+            "input": args.input.display().to_string(),
+            "outputs": args.outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            "points": drawing.run.points.len(),
+            "evaluations": drawing.run.stats.last().map_or(0, |s| s.evaluations),
+            "seconds": seconds,
+            "quality": &drawing.quality,
+            "pen_down_mm": drawing.document.pen_down_mm(),
+            "pen_up_mm": drawing.document.pen_up_mm(),
+            "paths": drawing.document.path_count(),
+            "config": &config,
+        });
+        println!("{summary}");
+    }
     if !args.quiet {
         let q = &drawing.quality;
         eprintln!(
@@ -337,6 +376,77 @@ fn compare(args: &CompareArgs) -> Result<(), Error> {
         eprintln!("→ {}", dir.display());
     }
     Ok(())
+}
+
+fn eval(args: &EvalArgs) -> Result<(), Error> {
+    let fallback = crate::target::TargetParams {
+        resolution: args.resolution,
+        sigma: args.sigma,
+        ..Default::default()
+    };
+    Config {
+        target: fallback.clone(),
+        ..Config::default()
+    }
+    .validate()?;
+    let kind = args
+        .file
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let image = load_image(&args.target)?;
+    let evaluation = match kind.as_deref() {
+        Some("svg") => {
+            let text = std::fs::read_to_string(&args.file).map_err(|e| {
+                Error::runtime(format!("cannot read '{}': {e}", args.file.display()))
+            })?;
+            let params = crate::eval::target_params_from_svg(&text, &fallback)?;
+            let target = crate::target::Target::from_image(&image, &params);
+            crate::eval::evaluate_svg(&text, &target, None)?
+        }
+        Some("png") => {
+            let drawing = load_image(&args.file)?;
+            let target = crate::target::Target::from_image(&image, &fallback);
+            let placement = crate::eval::Placement::image_page(&target);
+            crate::eval::evaluate_png(&drawing, &target, placement)?
+        }
+        _ => {
+            return Err(Error::usage(format!(
+                "cannot evaluate '{}': use a .svg or .png file",
+                args.file.display()
+            )));
+        }
+    };
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&evaluation).expect("evaluation serialises")
+        );
+    } else {
+        print!("{}", evaluation_table(&evaluation));
+    }
+    Ok(())
+}
+
+fn evaluation_table(e: &crate::eval::Evaluation) -> String {
+    let q = &e.quality;
+    let mut out = String::new();
+    let mut row = |k: &str, v: String| out.push_str(&format!("{k:<24} {v}\n"));
+    row("MSE", format!("{:.6}", q.mse));
+    row("PSNR", format!("{:.2} dB", q.psnr));
+    row("SSIM", format!("{:.4}", q.ssim));
+    for (r, s) in [(1, &q.edge_r1), (2, &q.edge_r2)] {
+        row(
+            &format!("edge P / R / F1 (r={r})"),
+            format!("{:.3} / {:.3} / {:.3}", s.precision, s.recall, s.f1),
+        );
+    }
+    row("ink (mean darkness)", format!("{:.4}", q.ink));
+    if let (Some(down), Some(up), Some(paths)) = (e.pen_down_mm, e.pen_up_mm, e.paths) {
+        row("pen down / up", format!("{down:.1} mm / {up:.1} mm"));
+        row("paths", paths.to_string());
+    }
+    out
 }
 
 fn render(drawing: &Drawing, format: Format, png_size: u32) -> Result<Vec<u8>, Error> {

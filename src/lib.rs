@@ -25,14 +25,16 @@
 
 pub mod baseline;
 pub mod canvas;
-pub mod compare;
 pub mod cli;
+pub mod compare;
 pub mod document;
 mod error;
+pub mod eval;
 pub mod metrics;
 pub mod optimize;
 pub mod output;
 pub mod raster;
+pub mod svg_reader;
 pub mod target;
 
 pub use error::{Error, ErrorKind};
@@ -222,6 +224,8 @@ fn image_page_document(
             "working_size".into(),
             format!("{}x{}", target.width(), target.height()),
         ),
+        ("resolution".into(), config.target.resolution.to_string()),
+        ("sigma".into(), config.target.sigma.to_string()),
         ("frame".into(), affine_to_string(frame)),
         ("psnr".into(), format!("{:.3}", quality.psnr)),
         ("edge_f1_r1".into(), format!("{:.4}", quality.edge_r1.f1)),

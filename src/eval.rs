@@ -1,0 +1,164 @@
+//! Measuring a written file against the target of its input image: the file
+//! is rendered back onto the working raster (SVG by resvg, PNG resampled)
+//! and scored with the fixed metric definitions of [`crate::metrics`].
+
+use crate::document::Document;
+use crate::metrics::Quality;
+use crate::target::{Target, TargetParams};
+use crate::{Error, svg_reader};
+use kurbo::Affine;
+use serde::Serialize;
+
+/// What `scribgen eval` reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct Evaluation {
+    pub quality: Quality,
+    /// Drawn length, mm (vector files only).
+    pub pen_down_mm: Option<f64>,
+    /// Pen-up travel in the file's order, mm (vector files only).
+    pub pen_up_mm: Option<f64>,
+    /// Pen-down strokes (vector files only).
+    pub paths: Option<usize>,
+}
+
+/// How a file's page maps onto the working raster of the target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    /// Working pixels → page mm.
+    pub frame: Affine,
+    /// Page size, mm.
+    pub page_mm: (f64, f64),
+}
+
+impl Placement {
+    /// The `image` page: the page is the working raster at
+    /// [`crate::IMAGE_PAGE_MM_PER_PX`].
+    pub fn image_page(target: &Target) -> Self {
+        let s = crate::IMAGE_PAGE_MM_PER_PX;
+        Self {
+            frame: Affine::scale(s),
+            page_mm: (target.width() as f64 * s, target.height() as f64 * s),
+        }
+    }
+}
+
+/// Target parameters recorded by `draw` in an SVG's metadata, else `fallback`.
+pub fn target_params_from_svg(text: &str, fallback: &TargetParams) -> Result<TargetParams, Error> {
+    let mut params = fallback.clone();
+    if let Some(meta) = svg_reader::metadata(text)? {
+        let num = |k: &str| {
+            meta.get(k)
+                .and_then(|v| v.as_str())
+                .and_then(|s| s.parse::<f64>().ok())
+        };
+        if let Some(r) = num("resolution") {
+            params.resolution = r as u32;
+        }
+        if let Some(s) = num("sigma") {
+            params.sigma = s;
+        }
+    }
+    Ok(params)
+}
+
+/// Evaluates SVG text against `target`. The page is placed by the SVG's
+/// scribgen metadata, else by `placement` (the layout flags given to
+/// `draw`), else the call fails saying so.
+pub fn evaluate_svg(
+    text: &str,
+    target: &Target,
+    placement: Option<Placement>,
+) -> Result<Evaluation, Error> {
+    let recorded = svg_reader::metadata(text)?
+        .as_ref()
+        .and_then(svg_reader::frame_from_metadata);
+    let frame = match (recorded, placement) {
+        (Some((frame, size)), _) => {
+            if size != (target.width() as u32, target.height() as u32) {
+                return Err(Error::usage(format!(
+                    "the SVG was drawn on a {}×{} working raster but the target is {}×{}: give the same --resolution as to draw",
+                    size.0,
+                    size.1,
+                    target.width(),
+                    target.height()
+                )));
+            }
+            frame
+        }
+        (None, Some(p)) => p.frame,
+        (None, None) => {
+            return Err(Error::usage(
+                "cannot place this SVG on the image: it has no scribgen metadata; give the --page, --orientation and --margin used to draw it",
+            ));
+        }
+    };
+    let darkness =
+        crate::raster::svg_darkness(text, target.width() as u32, target.height() as u32, frame)?;
+    let doc = svg_reader::document(text)?;
+    Ok(with_document(
+        crate::metrics::quality(target, &darkness),
+        &doc,
+    ))
+}
+
+/// Evaluates a PNG rendering of the page (dark ink on light paper) placed by
+/// `placement`.
+pub fn evaluate_png(
+    image: &image::DynamicImage,
+    target: &Target,
+    placement: Placement,
+) -> Result<Evaluation, Error> {
+    let darkness = page_raster_darkness(image, target, placement)?;
+    Ok(Evaluation {
+        quality: crate::metrics::quality(target, &darkness),
+        pen_down_mm: None,
+        pen_up_mm: None,
+        paths: None,
+    })
+}
+
+/// Attaches the vector facts of `doc` to a quality record.
+pub fn with_document(quality: Quality, doc: &Document) -> Evaluation {
+    Evaluation {
+        quality,
+        pen_down_mm: Some(doc.pen_down_mm()),
+        pen_up_mm: Some(doc.pen_up_mm()),
+        paths: Some(doc.path_count()),
+    }
+}
+
+/// Darkness on the working raster of a raster image of the whole page:
+/// each working pixel averages the page pixels it covers.
+fn page_raster_darkness(
+    image: &image::DynamicImage,
+    target: &Target,
+    placement: Placement,
+) -> Result<Vec<f32>, Error> {
+    let gray = image.to_luma32f();
+    let (pw, ph) = (gray.width() as f64, gray.height() as f64);
+    let (page_w, page_h) = placement.page_mm;
+    let page_px = Affine::scale_non_uniform(pw / page_w, ph / page_h) * placement.frame;
+    let (w, h) = (target.width(), target.height());
+    let mut out = Vec::with_capacity(w * h);
+    // 4 × 4 samples per working pixel, bilinear-free nearest sampling.
+    for y in 0..h {
+        for x in 0..w {
+            let mut ink = 0.0f32;
+            for sy in 0..4 {
+                for sx in 0..4 {
+                    let p = page_px
+                        * kurbo::Point::new(
+                            x as f64 + (sx as f64 + 0.5) / 4.0,
+                            y as f64 + (sy as f64 + 0.5) / 4.0,
+                        );
+                    let (ix, iy) = (p.x.floor(), p.y.floor());
+                    if ix >= 0.0 && iy >= 0.0 && ix < pw && iy < ph {
+                        ink += 1.0 - gray.get_pixel(ix as u32, iy as u32).0[0].clamp(0.0, 1.0);
+                    }
+                }
+            }
+            out.push(ink / 16.0);
+        }
+    }
+    Ok(out)
+}

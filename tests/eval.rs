@@ -1,0 +1,106 @@
+//! `scribgen eval`: what is written, measured back, agrees with what the
+//! optimiser measured, and the metric cannot be gamed.
+
+mod common;
+
+use common::{data, scratch_dir, scribgen};
+use scribgen::{Config, metrics, target::Target};
+
+fn eval_json(file: &std::path::Path, input: &std::path::Path) -> serde_json::Value {
+    let (code, out, err) = scribgen(&[
+        "eval",
+        &file.display().to_string(),
+        "--target",
+        &input.display().to_string(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    serde_json::from_str(&out).expect("one JSON object on stdout")
+}
+
+#[test]
+fn svg_and_png_evaluations_agree_with_the_optimiser() {
+    let dir = scratch_dir("eval");
+    let input = data("chelsea.png");
+    let (svg, png) = (dir.join("d.svg"), dir.join("d.png"));
+    let (code, out, err) = scribgen(&[
+        "draw",
+        &input.display().to_string(),
+        "-o",
+        &svg.display().to_string(),
+        "-o",
+        &png.display().to_string(),
+        "--json",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let own: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let own_f1 = own["quality"]["edge_r1"]["f1"].as_f64().unwrap();
+    for file in [&svg, &png] {
+        let e = eval_json(file, &input);
+        let f1 = e["quality"]["edge_r1"]["f1"].as_f64().unwrap();
+        assert!(
+            (f1 - own_f1).abs() <= 0.02,
+            "{}: F1 {f1:.4} vs optimiser {own_f1:.4}",
+            file.display()
+        );
+    }
+    let e = eval_json(&svg, &input);
+    assert_eq!(e["paths"], 1);
+    assert!(e["pen_down_mm"].as_f64().unwrap() > 1000.0);
+}
+
+#[test]
+fn an_empty_page_has_zero_recall_and_a_random_walk_a_low_f1() {
+    let image = common::load("camera.png");
+    let target = Target::from_image(&image, &Config::default().target);
+    let empty = metrics::quality(&target, &vec![0.0; target.width() * target.height()]);
+    assert_eq!(empty.edge_r1.recall, 0.0);
+    assert_eq!(empty.edge_r1.f1, 0.0);
+    // A dense walk inks everywhere: high recall, low precision, low F1.
+    let walk = scribgen::baseline::random_walk(&target, 20_000, 3.0, 0.5, 7);
+    let q = metrics::quality(&target, &walk);
+    assert!(
+        q.edge_r1.recall > 0.5,
+        "the walk reaches edges: {}",
+        q.edge_r1.recall
+    );
+    assert!(
+        q.edge_r1.f1 < 0.25,
+        "F1 of scribbling everywhere: {}",
+        q.edge_r1.f1
+    );
+    // The same through the CLI on a written empty page.
+    let dir = scratch_dir("eval-empty");
+    let page = dir.join("empty.png");
+    image::RgbImage::from_pixel(256, 256, image::Rgb([255, 255, 255]))
+        .save(&page)
+        .unwrap();
+    let e = eval_json(&page, &data("camera.png"));
+    assert_eq!(e["quality"]["edge_r1"]["recall"].as_f64().unwrap(), 0.0);
+}
+
+#[test]
+fn eval_refuses_what_it_cannot_place() {
+    let dir = scratch_dir("eval-foreign");
+    let foreign = dir.join("foreign.svg");
+    std::fs::write(&foreign, r#"<svg xmlns="http://www.w3.org/2000/svg" width="10mm" height="10mm"><path d="M1 1L9 9" stroke="black"/></svg>"#).unwrap();
+    let (code, _, err) = scribgen(&[
+        "eval",
+        &foreign.display().to_string(),
+        "--target",
+        &data("camera.png").display().to_string(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no scribgen metadata"), "{err}");
+    let (code, _, err) = scribgen(&[
+        "eval",
+        &data("camera.png")
+            .display()
+            .to_string()
+            .replace(".png", ".bmp"),
+        "--target",
+        &data("camera.png").display().to_string(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+}
