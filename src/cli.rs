@@ -470,30 +470,9 @@ fn refuse_input_as_output(input: &Path, output: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-/// Reads and decodes an image, with a clear message for each failure.
+/// Reads and decodes an image ([`crate::input::open`]).
 pub fn load_image(path: &Path) -> Result<image::DynamicImage, Error> {
-    if path.is_dir() {
-        return Err(Error::runtime(format!(
-            "cannot read '{}': it is a folder, not an image",
-            path.display()
-        )));
-    }
-    let reader = image::ImageReader::open(path)
-        .map_err(|e| Error::runtime(format!("cannot read '{}': {e}", path.display())))?
-        .with_guessed_format()
-        .map_err(|e| Error::runtime(format!("cannot read '{}': {e}", path.display())))?;
-    if reader.format().is_none() {
-        return Err(Error::runtime(format!(
-            "cannot decode '{}': not a PNG or JPEG image",
-            path.display()
-        )));
-    }
-    reader.decode().map_err(|e| {
-        Error::runtime(format!(
-            "cannot decode '{}': {e} (is the file complete and a PNG or JPEG?)",
-            path.display()
-        ))
-    })
+    crate::input::open(path)
 }
 
 /// A progress bar on stderr with ETA and the current PSNR, drawn at most

@@ -30,6 +30,7 @@ pub mod compare;
 pub mod document;
 mod error;
 pub mod eval;
+pub mod input;
 pub mod metrics;
 pub mod optimize;
 pub mod output;

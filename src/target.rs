@@ -48,6 +48,16 @@ pub struct Target {
 impl Target {
     /// Computes the target of `image`.
     pub fn from_image(image: &DynamicImage, params: &TargetParams) -> Self {
+        // Shrink large photos in their own pixel type first, so a
+        // 100-megapixel input never becomes a 1.6 GB float buffer.
+        let limit = params.resolution.saturating_mul(2);
+        let shrunk;
+        let image = if image.width().max(image.height()) > limit {
+            shrunk = image.resize(limit, limit, imageops::FilterType::Triangle);
+            &shrunk
+        } else {
+            image
+        };
         let gray = grayscale_over_white(image);
         let (w, h) = working_size(gray.width(), gray.height(), params.resolution);
         let resized = imageops::resize(&gray, w, h, imageops::FilterType::Triangle);
