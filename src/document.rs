@@ -92,3 +92,88 @@ pub fn polyline(points: &[Point]) -> BezPath {
     }
     path
 }
+
+/// Colours of the default pens, in layer order: distinct on paper and in
+/// previews.
+pub const DEFAULT_COLORS: [&str; 8] = [
+    "black", "#c02020", "#2060c0", "#20a040", "#e08000", "#8040c0", "#00a0a0", "#806040",
+];
+
+/// A pen as the user asks for it: colour and width in mm.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct PenSpec {
+    pub color: String,
+    pub width_mm: f64,
+}
+
+impl PenSpec {
+    /// Parses `"black:0.3,#c02020:0.5"`: comma-separated `colour:width_mm`.
+    pub fn parse_list(text: &str) -> Result<Vec<PenSpec>, crate::Error> {
+        let bad = |item: &str, why: &str| {
+            crate::Error::usage(format!(
+                "--pens '{item}': {why}; write pens as colour:width_mm, e.g. \"black:0.3,#c02020:0.5\""
+            ))
+        };
+        text.split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(|item| {
+                let (color, width) = item.rsplit_once(':').ok_or_else(|| bad(item, "no width"))?;
+                let width_mm: f64 = width
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad(item, "the width is not a number"))?;
+                if !(width_mm.is_finite() && (0.01..=20.0).contains(&width_mm)) {
+                    return Err(bad(item, "the width must be from 0.01 to 20 mm"));
+                }
+                let color = color.trim();
+                if !is_color(color) {
+                    return Err(bad(item, "the colour must be a name like black or #rrggbb"));
+                }
+                Ok(PenSpec {
+                    color: color.to_string(),
+                    width_mm,
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .and_then(|pens| {
+                if pens.is_empty() {
+                    Err(bad(text, "no pens given"))
+                } else {
+                    Ok(pens)
+                }
+            })
+    }
+}
+
+/// An SVG colour scribgen writes as is: a CSS name or `#rgb` / `#rrggbb`.
+fn is_color(s: &str) -> bool {
+    match s.strip_prefix('#') {
+        Some(hex) => {
+            (hex.len() == 3 || hex.len() == 6) && hex.chars().all(|c| c.is_ascii_hexdigit())
+        }
+        None => !s.is_empty() && s.chars().all(|c| c.is_ascii_alphabetic()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pens_parse_and_refuse_nonsense() {
+        let pens = PenSpec::parse_list("black:0.3, #c02020:0.5").unwrap();
+        assert_eq!(pens.len(), 2);
+        assert_eq!(
+            pens[1],
+            PenSpec {
+                color: "#c02020".into(),
+                width_mm: 0.5
+            }
+        );
+        for bad in ["black", "black:x", "black:-1", "bl@ck:0.3", "#12:0.3", ""] {
+            let err = PenSpec::parse_list(bad).unwrap_err();
+            assert!(err.message.contains("--pens"), "{bad}: {}", err.message);
+        }
+    }
+}

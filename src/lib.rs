@@ -27,6 +27,7 @@ pub mod baseline;
 pub mod canvas;
 pub mod cli;
 pub mod compare;
+pub mod compose;
 pub mod document;
 mod error;
 pub mod eval;

@@ -104,8 +104,15 @@ pub fn progressive(
             .zip(&scored)
             .map(|(&p, &(delta, placement))| {
                 // A stroke over existing ink only changes nothing: taking it
-                // would let the drawing loiter on finished edges.
-                if delta.fresh == 0 && placement != Placement::Start {
+                // would let the drawing loiter on finished edges. A pen-up
+                // jump lays no ink either, but moves the pen; the lookahead
+                // below must pay for it.
+                let jump = placement == Placement::Append
+                    && generation
+                        .anchor
+                        .zip(params.max_jump)
+                        .is_some_and(|(a, j)| a.distance(p) > j);
+                if delta.fresh == 0 && placement != Placement::Start && !jump {
                     return None;
                 }
                 // The lookahead values moving the path's end towards unmet

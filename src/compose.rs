@@ -1,0 +1,166 @@
+//! Continuous and composite generation (the paper's two modes): one run of
+//! G generations, or K runs of G/K generations blended, each run its own pen
+//! layer.
+
+use crate::Error;
+use crate::canvas::{InkCanvas, Stamp};
+use crate::optimize::{
+    self, BackboneParams, GenerationStats, Grow, ProgressiveParams, Rng, RunResult, SearchSpace,
+};
+use crate::target::Target;
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+
+/// How the runs of a composite see each other.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum CompositeMode {
+    /// Each run draws on its own blank canvas (the paper's composite).
+    Independent,
+    /// Each run sees the ink of the earlier ones, so layers complement each
+    /// other instead of retracing the same edges.
+    Shared,
+}
+
+/// One run of a composite.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSpec {
+    pub algo: String,
+    pub points: usize,
+    /// Pen radius, working pixels.
+    pub pen_radius: f64,
+    pub seed: u64,
+}
+
+/// Settings every run shares.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Common {
+    pub backbone: BackboneParams,
+    pub grow: Grow,
+    pub lookahead: f64,
+    /// Random immigrants per generation.
+    pub immigrants: usize,
+    /// Pen-up jumps longer than this, working pixels.
+    pub max_jump: Option<f64>,
+}
+
+/// The runs' results and the ink of all of them together.
+pub struct Composition {
+    pub runs: Vec<RunResult>,
+    /// The union of every run's strokes: what the page shows.
+    pub canvas: InkCanvas,
+}
+
+/// The seed of run `k` of a composite: SplitMix64 of the run's seed and
+/// index, so runs are independent streams and run 0 is not the parent seed.
+pub fn derive_seed(seed: u64, k: usize) -> u64 {
+    splitmix64(seed ^ splitmix64(k as u64 + 1))
+}
+
+fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Runs every spec in order on `target`. `progress` sees each generation
+/// with its index counted across all runs.
+pub fn compose(
+    target: &Target,
+    specs: &[RunSpec],
+    mode: CompositeMode,
+    common: &Common,
+    progress: &mut dyn FnMut(&GenerationStats),
+) -> Result<Composition, Error> {
+    let space = SearchSpace::weighted(target.width(), target.demand());
+    let mut shared = InkCanvas::new(target);
+    let mut runs = Vec::with_capacity(specs.len());
+    let mut offset = 0;
+    for spec in specs {
+        let mut backbone = optimize::backbone(&spec.algo, &common.backbone).ok_or_else(|| {
+            Error::usage(format!(
+                "unknown backbone '{}': choose from {}",
+                spec.algo,
+                optimize::backbone_names().join(", ")
+            ))
+        })?;
+        let params = ProgressiveParams {
+            points: spec.points,
+            pen_radius: spec.pen_radius,
+            grow: common.grow,
+            max_jump: common.max_jump,
+            lookahead: common.lookahead,
+            immigrants: common.immigrants,
+        };
+        let mut own;
+        let canvas = match mode {
+            CompositeMode::Shared => &mut shared,
+            CompositeMode::Independent => {
+                own = InkCanvas::new(target);
+                &mut own
+            }
+        };
+        let mut rng = Rng::seed_from_u64(spec.seed);
+        let run = optimize::progressive(
+            canvas,
+            &space,
+            backbone.as_mut(),
+            &params,
+            &mut rng,
+            &mut |s| {
+                progress(&GenerationStats {
+                    generation: s.generation + offset,
+                    ..s.clone()
+                })
+            },
+        );
+        offset += spec.points;
+        runs.push(run);
+    }
+    let canvas = match mode {
+        CompositeMode::Shared => shared,
+        CompositeMode::Independent => {
+            // The page shows the union of all layers.
+            let mut union = InkCanvas::new(target);
+            for (run, spec) in runs.iter().zip(specs) {
+                lay(&mut union, &run.points, spec.pen_radius, common.max_jump);
+            }
+            union
+        }
+    };
+    Ok(Composition { runs, canvas })
+}
+
+/// Commits the strokes of a path (pen-up jumps excepted) to `canvas`.
+fn lay(canvas: &mut InkCanvas, points: &[kurbo::Point], radius: f64, max_jump: Option<f64>) {
+    let mut stamp = Stamp::new();
+    if let Some(&first) = points.first() {
+        canvas.stamp_segment(first, first, radius, &mut stamp);
+        canvas.commit(&stamp);
+    }
+    for w in points.windows(2) {
+        if max_jump.is_some_and(|j| w[0].distance(w[1]) > j) {
+            continue;
+        }
+        canvas.stamp_segment(w[0], w[1], radius, &mut stamp);
+        canvas.commit(&stamp);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn derived_seeds_differ_per_run_and_from_the_parent() {
+        let seeds: Vec<u64> = (0..8).map(|k| derive_seed(42, k)).collect();
+        for (i, a) in seeds.iter().enumerate() {
+            assert_ne!(*a, 42);
+            for b in &seeds[i + 1..] {
+                assert_ne!(a, b);
+            }
+        }
+        assert_eq!(derive_seed(42, 3), derive_seed(42, 3));
+    }
+}
