@@ -4,6 +4,10 @@
 pub mod chart;
 pub mod contact_sheet;
 pub mod file;
+pub mod gcode;
+pub mod hpgl;
+pub mod plot;
 pub mod png;
 pub mod stats;
 pub mod svg;
+pub mod animation;

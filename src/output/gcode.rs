@@ -1,0 +1,340 @@
+//! G-code for GRBL-style pen plotters: `G21` (mm) and `G90` (absolute), the
+//! profile's header, then for each stroke a `G0` travel, the profile's
+//! pen-down lines, `G1` moves at the drawing feed, and its pen-up lines; a
+//! final `G0` to the park position and the footer. The pen is lifted before
+//! the first move, since a machine may start with it down.
+//!
+//! GRBL moves `G0` at its own rapid rate but keeps the `F` word as the feed
+//! for later `G1`s, so the travel feed rides on each `G0` (for firmwares that
+//! honour it) and the drawing feed is restated on each stroke's first `G1`.
+//! When the pen changes (with pens to spare in the profile), `M0` pauses for
+//! the swap.
+//!
+//! Coordinates are written on a 0.001 mm grid, inside the bed range only.
+
+use super::plot::{PlotOptions, Stroke, pen_slot, place};
+use super::svg::number;
+use crate::Error;
+use crate::document::Document;
+use crate::profile::{Gcode, Language, Paper, Profile};
+use kurbo::Point;
+
+/// Grid steps per millimetre.
+const STEPS_PER_MM: f64 = 1000.0;
+
+/// The placeholders header and footer templates may use.
+pub const PLACEHOLDERS: [&str; 4] = ["profile", "paper", "width_mm", "height_mm"];
+
+/// The document as a G-code program for `profile` on `paper`.
+pub fn to_gcode(
+    doc: &Document,
+    profile: &Profile,
+    paper: &Paper,
+    options: &PlotOptions,
+) -> Result<String, Error> {
+    let gcode = match (profile.language, &profile.gcode) {
+        (Language::Gcode, Some(gcode)) => gcode,
+        _ => {
+            return Err(Error::usage(format!(
+                "plotter profile '{}' does not speak G-code: write an .hpgl file or choose a G-code profile",
+                profile.name
+            )));
+        }
+    };
+    if options.relative {
+        return Err(Error::usage(
+            "relative coordinates are for HP-GL: G-code is written absolute (G90), drop --relative",
+        ));
+    }
+    let values = [
+        profile.name.clone(),
+        paper.name.clone(),
+        number(doc.width_mm),
+        number(doc.height_mm),
+    ];
+    let header = expand(&gcode.header, "header", profile, &values)?;
+    let footer = expand(&gcode.footer, "footer", profile, &values)?;
+    let placed = place(doc, profile, paper, options, STEPS_PER_MM)?;
+
+    let mut out = Program::default();
+    out.lines("G21\nG90");
+    out.lines(&header);
+    out.lines(&gcode.pen_up);
+    let mut slot = None;
+    for Stroke { pen, points } in &placed.strokes {
+        let wanted = pen_slot(*pen, profile);
+        if slot.is_some_and(|s| s != wanted) {
+            out.lines(&format!("M0 ; put in pen {wanted}, then resume"));
+        }
+        slot = Some(wanted);
+        out.travel(points[0], gcode);
+        out.lines(&gcode.pen_down);
+        for (i, &p) in points[1..].iter().enumerate() {
+            let feed = if i == 0 {
+                format!(" F{}", number(gcode.feed_draw))
+            } else {
+                String::new()
+            };
+            out.lines(&format!("G1 {}{feed}", xy(p)));
+        }
+        out.lines(&gcode.pen_up);
+    }
+    if let Some(park) = placed.park {
+        out.travel(park, gcode);
+    }
+    out.lines(&footer);
+    Ok(out.text)
+}
+
+/// `template` with each `{name}` replaced by its value (in the order of
+/// [`PLACEHOLDERS`]); an unknown or unclosed placeholder is a usage error
+/// naming the profile field.
+fn expand(
+    template: &str,
+    field: &str,
+    profile: &Profile,
+    values: &[String],
+) -> Result<String, Error> {
+    let bad = |what: String| {
+        Error::usage(format!(
+            "plotter profile '{}': gcode.{field} {what}: use {}",
+            profile.name,
+            PLACEHOLDERS.map(|p| format!("{{{p}}}")).join(", ")
+        ))
+    };
+    let mut out = String::new();
+    let mut rest = template;
+    while let Some(open) = rest.find('{') {
+        out.push_str(&rest[..open]);
+        let after = &rest[open + 1..];
+        let close = after
+            .find('}')
+            .ok_or_else(|| bad(format!("has an unclosed '{{' in '{template}'")))?;
+        let name = &after[..close];
+        let index = PLACEHOLDERS
+            .iter()
+            .position(|p| *p == name)
+            .ok_or_else(|| bad(format!("uses {{{name}}}, which is not a placeholder")))?;
+        out.push_str(&values[index]);
+        rest = &after[close + 1..];
+    }
+    out.push_str(rest);
+    Ok(out)
+}
+
+#[derive(Default)]
+struct Program {
+    text: String,
+}
+
+impl Program {
+    /// Appends `lines` (one or more, `\n`-separated), each trimmed and
+    /// ended; blank lines are left out.
+    fn lines(&mut self, lines: &str) {
+        for line in lines.lines().map(str::trim).filter(|l| !l.is_empty()) {
+            self.text.push_str(line);
+            self.text.push('\n');
+        }
+    }
+
+    fn travel(&mut self, p: Point, gcode: &Gcode) {
+        self.lines(&format!("G0 {} F{}", xy(p), number(gcode.feed_travel)));
+    }
+}
+
+fn xy(p: Point) -> String {
+    format!("X{} Y{}", number(p.x), number(p.y))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::plot::fixtures::{pen, random_drawing, tiny};
+    use rand::{RngExt, SeedableRng};
+
+    fn grbl() -> Profile {
+        Profile::builtin("grbl-pen").unwrap()
+    }
+
+    fn coarse() -> PlotOptions {
+        PlotOptions {
+            flatten_mm: 1.0,
+            ..PlotOptions::default()
+        }
+    }
+
+    #[test]
+    fn golden_gcode() {
+        let grbl = grbl();
+        let out = to_gcode(
+            &tiny(148.0, 105.0),
+            &grbl,
+            grbl.paper("a6").unwrap(),
+            &coarse(),
+        )
+        .unwrap();
+        assert_eq!(
+            out,
+            include_str!("../../tests/golden/tiny-grbl-pen-a6.gcode")
+        );
+    }
+
+    /// Every X/Y value of every G0/G1 line.
+    fn coordinates(text: &str) -> Vec<(f64, f64)> {
+        text.lines()
+            .filter(|l| l.starts_with("G0 ") || l.starts_with("G1 "))
+            .map(|l| {
+                let word = |axis: char| {
+                    l.split(' ')
+                        .find_map(|w| w.strip_prefix(axis))
+                        .and_then(|v| v.parse::<f64>().ok())
+                        .unwrap_or_else(|| panic!("no {axis} in {l}"))
+                };
+                (word('X'), word('Y'))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_written_coordinate_lies_on_the_bed() {
+        let grbl = grbl();
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(99);
+        let (mut refused, mut written) = (0, 0);
+        for case in 0..200 {
+            let paper = &grbl.papers[rng.random_range(0..grbl.papers.len())];
+            let [w, h] = paper.size_mm;
+            let (w, h) = if rng.random_bool(0.5) { (w, h) } else { (h, w) };
+            // Negative margins draw past the page edge, beyond the bed.
+            let margin = rng.random_range(-10.0..10.0);
+            let doc = random_drawing(&mut rng, w, h, margin);
+            let options = PlotOptions {
+                fit_plottable: rng.random_bool(0.5),
+                ..PlotOptions::default()
+            };
+            match to_gcode(&doc, &grbl, paper, &options) {
+                Ok(text) => {
+                    written += 1;
+                    for (x, y) in coordinates(&text) {
+                        assert!(
+                            (paper.x_range[0]..=paper.x_range[1]).contains(&x)
+                                && (paper.y_range[0]..=paper.y_range[1]).contains(&y),
+                            "case {case}: {} ({x}, {y})",
+                            paper.name
+                        );
+                    }
+                }
+                Err(e) => {
+                    assert!(!options.fit_plottable, "case {case}: {e}");
+                    assert!(e.message.contains("--fit-plottable"), "{e}");
+                    refused += 1;
+                }
+            }
+        }
+        assert!(
+            refused > 10 && written > 10,
+            "{refused} refused, {written} written"
+        );
+    }
+
+    #[test]
+    fn out_of_bed_is_refused_and_fitting_fits() {
+        let grbl = grbl();
+        let a6 = grbl.paper("a6").unwrap();
+        // A page larger than the paper, drawn to its corners.
+        let mut doc = tiny(200.0, 120.0);
+        doc.layers[0].paths.push(crate::document::polyline(&[
+            Point::new(0.0, 0.0),
+            Point::new(200.0, 120.0),
+        ]));
+        let e = to_gcode(&doc, &grbl, a6, &coarse()).unwrap_err();
+        // x reaches 200 on a 148 mm range; y reaches 120 on a 105 mm one.
+        assert!(e.message.contains("52.00 mm past the right edge"), "{e}");
+        assert!(e.message.contains("15.00 mm past the bottom edge"), "{e}");
+        let fit = PlotOptions {
+            fit_plottable: true,
+            ..coarse()
+        };
+        let text = to_gcode(&doc, &grbl, a6, &fit).unwrap();
+        let coords = coordinates(&text);
+        assert!(coords.iter().any(|&(x, _)| x == 148.0) && coords.iter().any(|&(x, _)| x == 0.0));
+        assert!(
+            coords
+                .iter()
+                .all(|&(x, y)| (0.0..=148.0).contains(&x) && (0.0..=105.0).contains(&y))
+        );
+    }
+
+    #[test]
+    fn pen_changes_pause_when_the_profile_has_pens() {
+        let mut two = grbl();
+        two.pens = 2;
+        let out = to_gcode(
+            &tiny(148.0, 105.0),
+            &two,
+            two.paper("a6").unwrap(),
+            &coarse(),
+        )
+        .unwrap();
+        assert_eq!(
+            out.matches("M0 ; put in pen 2, then resume").count(),
+            1,
+            "{out}"
+        );
+        let mut doc = tiny(148.0, 105.0);
+        doc.layers[1].pen = pen(3);
+        let out = to_gcode(&doc, &two, two.paper("a6").unwrap(), &coarse()).unwrap();
+        assert!(
+            !out.contains("M0"),
+            "pen 3 wraps to pen 1 on two pens: {out}"
+        );
+    }
+
+    #[test]
+    fn templates_name_bad_placeholders() {
+        let mut bad = grbl();
+        bad.gcode.as_mut().unwrap().footer = "; done with {pen}".into();
+        let e = to_gcode(
+            &tiny(148.0, 105.0),
+            &bad,
+            bad.paper("a6").unwrap(),
+            &coarse(),
+        )
+        .unwrap_err();
+        assert!(
+            e.message.contains("gcode.footer uses {pen}, which is not a placeholder: use {profile}, {paper}, {width_mm}, {height_mm}"),
+            "{e}"
+        );
+        bad.gcode.as_mut().unwrap().header = "; {paper".into();
+        let e = to_gcode(
+            &tiny(148.0, 105.0),
+            &bad,
+            bad.paper("a6").unwrap(),
+            &coarse(),
+        )
+        .unwrap_err();
+        assert!(
+            e.message.contains("gcode.header has an unclosed '{'"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn wrong_language_and_relative_are_refused() {
+        let hp = Profile::builtin("hp7475a").unwrap();
+        let e = to_gcode(&tiny(297.0, 210.0), &hp, hp.paper("a4").unwrap(), &coarse()).unwrap_err();
+        assert!(e.message.contains("does not speak G-code"), "{e}");
+        let grbl = grbl();
+        let relative = PlotOptions {
+            relative: true,
+            ..coarse()
+        };
+        let e = to_gcode(
+            &tiny(148.0, 105.0),
+            &grbl,
+            grbl.paper("a6").unwrap(),
+            &relative,
+        )
+        .unwrap_err();
+        assert!(e.message.contains("drop --relative"), "{e}");
+    }
+}

@@ -1,0 +1,650 @@
+//! Plotter profiles: what a physical plotter accepts (language, plotter unit,
+//! pens, speed) and where each paper it takes lies in its coordinates. One
+//! TOML file per plotter under `plotter-profiles/`, described field by field
+//! in `plotter-profiles/README.md`; the built-in ones are compiled into the
+//! binary so an installed `scribgen` works without the repository.
+//!
+//! Profiles are checked when read, so a writer can trust every number: a bad
+//! file is refused with its name, the line and the field.
+
+mod spans;
+
+use crate::Error;
+use crate::document::Document;
+use serde::{Deserialize, Deserializer};
+use spans::KeyPath;
+use std::path::Path;
+
+/// One plotter.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Profile {
+    /// The name used to pick the profile (the file stem for built-ins).
+    pub name: String,
+    /// Other names accepted for it.
+    #[serde(default)]
+    pub aliases: Vec<String>,
+    /// One line for the user: the machine and how to set it up.
+    pub info: String,
+    pub language: Language,
+    /// Millimetres per plotter unit.
+    pub unit_mm: f64,
+    /// Pen slots; layers' pen numbers wrap at this count.
+    pub pens: u32,
+    pub velocity: Velocity,
+    /// Time one pen lift takes (up, and down again at the next path), s.
+    pub pen_lift_s: f64,
+    /// The pen and feed commands of a G-code machine.
+    #[serde(default)]
+    pub gcode: Option<Gcode>,
+    pub papers: Vec<Paper>,
+}
+
+/// The command language a plotter speaks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Language {
+    Hpgl,
+    Gcode,
+}
+
+/// Pen speed.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Velocity {
+    /// Average pen speed for the time estimate, mm/s. Below the commanded
+    /// speed, since short strokes spend their time accelerating.
+    pub mm_s: f64,
+    /// The HP-GL `VS` value written (cm/s); HP-GL profiles only.
+    #[serde(default)]
+    pub vs: Option<u32>,
+}
+
+/// The commands of a G-code pen plotter.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gcode {
+    /// Lines that lift the pen (`\n` between lines).
+    pub pen_up: String,
+    /// Lines that lower the pen.
+    pub pen_down: String,
+    /// Drawing feed rate, mm/min.
+    pub feed_draw: f64,
+    /// Travel feed rate, mm/min.
+    pub feed_travel: f64,
+    /// Template written after `G21`/`G90`; see `output::gcode` for the
+    /// placeholders.
+    #[serde(default)]
+    pub header: String,
+    /// Template written at the end, after the park move.
+    #[serde(default)]
+    pub footer: String,
+}
+
+/// One paper a plotter takes, in one orientation.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Paper {
+    pub name: String,
+    #[serde(default)]
+    pub aliases: Vec<String>,
+    /// Width and height in mm, in the orientation this entry describes.
+    #[serde(deserialize_with = "pair")]
+    pub size_mm: [f64; 2],
+    /// Plottable range of x, plotter units: `[min, max]`.
+    #[serde(deserialize_with = "pair")]
+    pub x_range: [f64; 2],
+    /// Plottable range of y, plotter units: `[min, max]`.
+    #[serde(deserialize_with = "pair")]
+    pub y_range: [f64; 2],
+    /// The plotter origin, measured from the sheet's top-left corner (mm,
+    /// x right, y down) after any `rotate_180`.
+    #[serde(deserialize_with = "pair")]
+    pub origin_mm: [f64; 2],
+    /// Whether the plotter's y axis points up the page.
+    pub y_up: bool,
+    /// Whether the plotter sees the sheet turned by 180°.
+    #[serde(default)]
+    pub rotate_180: bool,
+    /// The HP-GL `PS` (paper size select) number to send.
+    #[serde(default)]
+    pub ps: Option<u32>,
+    /// Where the pen goes, up, when the plot is done (plotter units).
+    #[serde(default, deserialize_with = "optional_pair")]
+    pub park: Option<[f64; 2]>,
+}
+
+/// `[a, b]`, refusing other lengths (a plain `[f64; 2]` would silently
+/// ignore extra numbers).
+fn pair<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    <[f64; 2]>::try_from(v.as_slice())
+        .map_err(|_| serde::de::Error::invalid_length(v.len(), &"two numbers"))
+}
+
+fn optional_pair<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    pair(d).map(Some)
+}
+
+/// The built-in profiles: (name, TOML text).
+const BUILTIN: [(&str, &str); 6] = [
+    ("hp7475a", include_str!("../plotter-profiles/hp7475a.toml")),
+    ("hp7440a", include_str!("../plotter-profiles/hp7440a.toml")),
+    ("hp7550a", include_str!("../plotter-profiles/hp7550a.toml")),
+    (
+        "roland-dxy",
+        include_str!("../plotter-profiles/roland-dxy.toml"),
+    ),
+    (
+        "roland-sketchmate",
+        include_str!("../plotter-profiles/roland-sketchmate.toml"),
+    ),
+    (
+        "grbl-pen",
+        include_str!("../plotter-profiles/grbl-pen.toml"),
+    ),
+];
+
+/// Names of the built-in profiles.
+pub fn builtin_names() -> Vec<&'static str> {
+    BUILTIN.iter().map(|b| b.0).collect()
+}
+
+impl Profile {
+    /// The built-in profile called `name_or_alias` (any letter case).
+    pub fn builtin(name_or_alias: &str) -> Result<Self, Error> {
+        for (name, text) in BUILTIN {
+            let profile = Self::from_toml(text, &format!("built-in {name}.toml"))?;
+            if matches(name_or_alias, &profile.name, &profile.aliases) {
+                return Ok(profile);
+            }
+        }
+        Err(Error::usage(format!(
+            "unknown plotter profile '{name_or_alias}': choose one of {}, or give the path of a profile TOML file",
+            builtin_names().join(", ")
+        )))
+    }
+
+    /// Reads a profile file.
+    pub fn from_file(path: &Path) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Error::runtime(format!(
+                "cannot read plotter profile '{}': {e}",
+                path.display()
+            ))
+        })?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parses and checks profile TOML; `source` names it in messages.
+    pub fn from_toml(text: &str, source: &str) -> Result<Self, Error> {
+        let profile: Self = toml::from_str(text).map_err(|e| {
+            let offset = e.span().map(|s| s.start);
+            malformed(
+                source,
+                offset.map(|o| spans::line_number(text, o)),
+                offset.and_then(|o| spans::path_at(text, o)),
+                e.message(),
+            )
+        })?;
+        profile.check().map_err(|(path, problem)| {
+            malformed(source, spans::line_of(text, &path), Some(path), &problem)
+        })?;
+        Ok(profile)
+    }
+
+    /// The paper called `name_or_alias` (any letter case).
+    pub fn paper(&self, name_or_alias: &str) -> Result<&Paper, Error> {
+        self.papers
+            .iter()
+            .find(|p| matches(name_or_alias, &p.name, &p.aliases))
+            .ok_or_else(|| {
+                let names: Vec<String> = self.papers.iter().map(paper_label).collect();
+                Error::usage(format!(
+                    "plotter profile '{}' has no paper '{name_or_alias}': choose one of {}",
+                    self.name,
+                    names.join(", ")
+                ))
+            })
+    }
+
+    /// Checks what serde cannot: values in range and fields that belong
+    /// together, as (field, problem and fix).
+    fn check(&self) -> Result<(), (KeyPath, String)> {
+        let root = KeyPath::default();
+        let at = |field: &str, problem: String| Err((root.field(field), problem));
+        if self.name.trim().is_empty() {
+            return at("name", "is empty: give the profile a name".into());
+        }
+        if !(self.unit_mm.is_finite() && self.unit_mm > 0.0) {
+            return at(
+                "unit_mm",
+                format!(
+                    "{} is not a positive length: give mm per plotter unit (0.025 for most HP-GL plotters)",
+                    self.unit_mm
+                ),
+            );
+        }
+        if self.pens == 0 {
+            return at(
+                "pens",
+                "is 0: give the number of pen slots (1 or more)".into(),
+            );
+        }
+        if !(self.pen_lift_s.is_finite() && self.pen_lift_s >= 0.0) {
+            return at(
+                "pen_lift_s",
+                format!("{} is not a time: give seconds, 0 or more", self.pen_lift_s),
+            );
+        }
+        let velocity = root.field("velocity");
+        if !(self.velocity.mm_s.is_finite() && self.velocity.mm_s > 0.0) {
+            return Err((
+                velocity.field("mm_s"),
+                format!(
+                    "{} is not a positive speed: give the average pen speed in mm/s",
+                    self.velocity.mm_s
+                ),
+            ));
+        }
+        match (self.language, self.velocity.vs, &self.gcode) {
+            (Language::Hpgl, None, _) => {
+                return Err((
+                    velocity,
+                    "has no vs: HP-GL profiles need the VS value (cm/s) to send".into(),
+                ));
+            }
+            (Language::Hpgl, Some(0), _) => {
+                return Err((
+                    velocity.field("vs"),
+                    "is 0: give the VS value in cm/s (1 or more)".into(),
+                ));
+            }
+            (Language::Hpgl, _, Some(_)) => {
+                return at(
+                    "gcode",
+                    "belongs to G-code profiles: remove it or set language = \"gcode\"".into(),
+                );
+            }
+            (Language::Gcode, Some(_), _) => {
+                return Err((
+                    velocity.field("vs"),
+                    "is an HP-GL command: remove it from this G-code profile".into(),
+                ));
+            }
+            (Language::Gcode, None, None) => {
+                return at(
+                    "language",
+                    "is gcode but there is no [gcode] table: add pen_up, pen_down, feed_draw and feed_travel".into(),
+                );
+            }
+            (Language::Gcode, None, Some(gcode)) => {
+                if self.unit_mm != 1.0 {
+                    return at(
+                        "unit_mm",
+                        format!(
+                            "is {}: G-code is written in millimetres (G21), set unit_mm = 1",
+                            self.unit_mm
+                        ),
+                    );
+                }
+                let table = root.field("gcode");
+                for (field, feed) in [
+                    ("feed_draw", gcode.feed_draw),
+                    ("feed_travel", gcode.feed_travel),
+                ] {
+                    if !(feed.is_finite() && feed > 0.0) {
+                        return Err((
+                            table.field(field),
+                            format!("{feed} is not a positive feed rate: give mm/min"),
+                        ));
+                    }
+                }
+            }
+            (Language::Hpgl, Some(_), None) => {}
+        }
+        if self.papers.is_empty() {
+            return at(
+                "papers",
+                "is empty: add at least one [[papers]] table".into(),
+            );
+        }
+        let mut names: Vec<String> = Vec::new();
+        for (i, paper) in self.papers.iter().enumerate() {
+            let path = root.field("papers").index(i);
+            for name in std::iter::once(&paper.name).chain(&paper.aliases) {
+                let name = name.to_ascii_lowercase();
+                if names.contains(&name) {
+                    return Err((
+                        path.field("name"),
+                        format!(
+                            "'{name}' names two papers: give each paper and alias its own name"
+                        ),
+                    ));
+                }
+                names.push(name);
+            }
+            self.check_paper(paper)
+                .map_err(|(field, problem)| (path.field(field), problem))?;
+        }
+        Ok(())
+    }
+
+    fn check_paper(&self, paper: &Paper) -> Result<(), (&'static str, String)> {
+        let finite = |v: [f64; 2]| v.iter().all(|c| c.is_finite());
+        if !(finite(paper.size_mm) && paper.size_mm.iter().all(|&s| s > 0.0)) {
+            return Err((
+                "size_mm",
+                "must be [width, height] in mm, both positive".into(),
+            ));
+        }
+        for (field, range) in [("x_range", paper.x_range), ("y_range", paper.y_range)] {
+            if !(finite(range) && range[0] < range[1]) {
+                return Err((
+                    field,
+                    format!(
+                        "[{}, {}] is not a range: give [min, max] in plotter units with min below max",
+                        range[0], range[1]
+                    ),
+                ));
+            }
+        }
+        if !finite(paper.origin_mm) {
+            return Err(("origin_mm", "must be two finite numbers (mm)".into()));
+        }
+        if let Some([x, y]) = paper.park {
+            let inside = |v: f64, r: [f64; 2]| v >= r[0] && v <= r[1];
+            if !(inside(x, paper.x_range) && inside(y, paper.y_range)) {
+                return Err((
+                    "park",
+                    format!(
+                        "[{x}, {y}] lies outside x_range and y_range: the pen must never leave them, move park inside"
+                    ),
+                ));
+            }
+        }
+        if self.language == Language::Gcode && paper.ps.is_some() {
+            return Err((
+                "ps",
+                "is an HP-GL command: remove it from this G-code profile".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Estimated plotting time in seconds: drawn and travelled length at the
+/// profile's average speed, plus one pen lift per path.
+pub fn plot_time_s(doc: &Document, profile: &Profile) -> f64 {
+    (doc.pen_down_mm() + doc.pen_up_mm()) / profile.velocity.mm_s
+        + doc.path_count() as f64 * profile.pen_lift_s
+}
+
+fn matches(wanted: &str, name: &str, aliases: &[String]) -> bool {
+    std::iter::once(name)
+        .chain(aliases.iter().map(String::as_str))
+        .any(|n| n.eq_ignore_ascii_case(wanted.trim()))
+}
+
+/// `letter (a, ansi-a)`: a paper's name with its aliases.
+fn paper_label(paper: &Paper) -> String {
+    if paper.aliases.is_empty() {
+        paper.name.clone()
+    } else {
+        format!("{} ({})", paper.name, paper.aliases.join(", "))
+    }
+}
+
+fn malformed(source: &str, line: Option<usize>, path: Option<KeyPath>, problem: &str) -> Error {
+    let mut place = format!("plotter profile '{source}'");
+    if let Some(line) = line {
+        place.push_str(&format!(", line {line}"));
+    }
+    if let Some(path) = path {
+        place.push_str(&format!(", field {path}"));
+    }
+    Error::usage(format!(
+        "{place}: {problem} (plotter-profiles/README.md describes every field)"
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::document::{Layer, Pen, polyline};
+    use kurbo::{Affine, Point};
+
+    #[test]
+    fn every_builtin_parses_under_its_own_name() {
+        for name in builtin_names() {
+            let profile = Profile::builtin(name).unwrap();
+            assert_eq!(profile.name, name);
+            assert!(!profile.papers.is_empty());
+        }
+    }
+
+    #[test]
+    fn builtins_are_found_by_alias_in_any_case() {
+        assert_eq!(Profile::builtin("HP7475A").unwrap().name, "hp7475a");
+        assert_eq!(Profile::builtin("7550a").unwrap().name, "hp7550a");
+        assert_eq!(Profile::builtin("DXY-1300").unwrap().name, "roland-dxy");
+        assert_eq!(Profile::builtin("grbl").unwrap().name, "grbl-pen");
+    }
+
+    #[test]
+    fn profile_numbers_match_the_device_table() {
+        let hp = Profile::builtin("hp7475a").unwrap();
+        assert_eq!(
+            (hp.unit_mm, hp.pens, hp.language),
+            (0.02488, 6, Language::Hpgl)
+        );
+        let a4 = hp.paper("a4").unwrap();
+        assert_eq!(a4.x_range, [0.0, 11040.0]);
+        assert_eq!(a4.y_range, [0.0, 7721.0]);
+        assert_eq!(a4.origin_mm, [10.0, 206.0]);
+        assert_eq!((a4.ps, a4.park), (Some(4), Some([11040.0, 7721.0])));
+        let hp7550 = Profile::builtin("hp7550a").unwrap();
+        assert_eq!(
+            hp7550.unit_mm, 0.025,
+            "not vpype's 0.02488: vpype issue #848"
+        );
+        assert_eq!(hp7550.paper("tabloid").unwrap().x_range, [0.0, 16540.0]);
+        let sketchmate = Profile::builtin("sketchmate").unwrap();
+        let a4 = sketchmate.paper("a4").unwrap();
+        assert!(a4.rotate_180 && a4.y_up);
+        assert_eq!(a4.x_range, [400.0, 11480.0]);
+        let grbl = Profile::builtin("grbl-pen").unwrap();
+        assert_eq!(grbl.language, Language::Gcode);
+        assert_eq!(grbl.paper("bed").unwrap().size_mm, [300.0, 200.0]);
+        assert!(grbl.gcode.is_some());
+    }
+
+    #[test]
+    fn papers_are_found_by_alias_in_any_case() {
+        let hp = Profile::builtin("hp7475a").unwrap();
+        assert_eq!(hp.paper("A3").unwrap().name, "a3");
+        assert_eq!(hp.paper("ansi_b").unwrap().name, "tabloid");
+    }
+
+    #[test]
+    fn unknown_profile_lists_the_valid_names() {
+        let e = Profile::builtin("hp7474").unwrap_err();
+        assert_eq!(e.kind, crate::ErrorKind::Usage);
+        assert!(e.message.contains("'hp7474'"), "{e}");
+        for name in builtin_names() {
+            assert!(e.message.contains(name), "{e}");
+        }
+    }
+
+    #[test]
+    fn unknown_paper_lists_the_valid_names() {
+        let e = Profile::builtin("hp7475a")
+            .unwrap()
+            .paper("a5")
+            .unwrap_err();
+        assert_eq!(e.kind, crate::ErrorKind::Usage);
+        assert!(
+            e.message
+                .contains("choose one of a4, a3, letter (a, ansi-a, ansi_a), tabloid"),
+            "{e}"
+        );
+    }
+
+    const GOOD: &str = include_str!("../plotter-profiles/hp7440a.toml");
+
+    fn error_for(text: &str) -> String {
+        let e = Profile::from_toml(text, "my-plotter.toml").unwrap_err();
+        assert_eq!(e.kind, crate::ErrorKind::Usage);
+        assert!(
+            e.message
+                .starts_with("plotter profile 'my-plotter.toml', line "),
+            "{e}"
+        );
+        e.message
+    }
+
+    fn line_of(text: &str, needle: &str) -> usize {
+        spans::line_number(text, text.find(needle).unwrap())
+    }
+
+    #[test]
+    fn malformed_toml_names_file_line_and_field() {
+        let text = GOOD.replace("unit_mm = 0.02488", "unit_mm = \"fine\"");
+        let e = error_for(&text);
+        let line = line_of(&text, "unit_mm = \"fine\"");
+        assert!(
+            e.contains(&format!("line {line}, field unit_mm: invalid type")),
+            "{e}"
+        );
+
+        let text = GOOD.replace("y_range = [0, 7721]", "y_range = [0, 7721, 9]");
+        let e = error_for(&text);
+        let line = line_of(&text, "y_range");
+        assert!(
+            e.contains(&format!(
+                "line {line}, field papers[0].y_range: invalid length 3"
+            )),
+            "{e}"
+        );
+
+        let text = GOOD.replace("pens = 8", "penz = 8");
+        let e = error_for(&text);
+        assert!(e.contains("field penz: unknown field `penz`"), "{e}");
+
+        let text = GOOD.replace("y_up = true\n", "");
+        let e = error_for(&text);
+        assert!(e.contains("field papers[0]: missing field `y_up`"), "{e}");
+
+        let e = error_for("name = [\n");
+        assert!(
+            e.contains("line 1: unclosed array"),
+            "a syntax error has a line but no field: {e}"
+        );
+    }
+
+    #[test]
+    fn checks_after_parsing_name_line_and_field() {
+        let cases = [
+            (
+                "x_range = [0, 11040]",
+                "x_range = [11040, 0]",
+                "papers[0].x_range: [11040, 0] is not a range",
+            ),
+            (
+                "park = [0, 7721]",
+                "park = [0, 7722]",
+                "papers[0].park: [0, 7722] lies outside",
+            ),
+            (
+                "unit_mm = 0.02488",
+                "unit_mm = 0",
+                "unit_mm: 0 is not a positive length",
+            ),
+            ("vs = 20", "vs = 0", "velocity.vs: is 0"),
+            (
+                "mm_s = 150",
+                "mm_s = -1",
+                "velocity.mm_s: -1 is not a positive speed",
+            ),
+            (
+                "name = \"a4\"",
+                "name = \"a4\"\naliases = [\"A4\", \"a4\"]",
+                "papers[0].name: 'a4' names two papers",
+            ),
+        ];
+        for (from, to, expected) in cases {
+            let text = GOOD.replace(from, to);
+            assert_ne!(text, GOOD, "{from}");
+            let e = error_for(&text);
+            let line = line_of(&text, to);
+            assert!(e.contains(&format!("line {line}, field {expected}")), "{e}");
+        }
+    }
+
+    #[test]
+    fn language_and_tables_must_agree() {
+        let no_vs = GOOD.replace("vs = 20\n", "");
+        assert!(error_for(&no_vs).contains("field velocity: has no vs"));
+        let grbl = include_str!("../plotter-profiles/grbl-pen.toml");
+        let inch = grbl.replace("unit_mm = 1", "unit_mm = 25.4");
+        assert!(error_for(&inch).contains("set unit_mm = 1"));
+        let start = grbl.find("[gcode]").unwrap();
+        let end = grbl.find("[[papers]]").unwrap();
+        let no_table = format!("{}{}", &grbl[..start], &grbl[end..]);
+        assert!(
+            error_for(&no_table).contains("field language: is gcode but there is no [gcode] table")
+        );
+        let hpgl_with_gcode = format!(
+            "{GOOD}\n[gcode]\npen_up = \"\"\npen_down = \"\"\nfeed_draw = 1\nfeed_travel = 1\n"
+        );
+        assert!(error_for(&hpgl_with_gcode).contains("field gcode: belongs to G-code profiles"));
+    }
+
+    #[test]
+    fn from_file_reads_and_names_the_file() {
+        let dir = std::env::temp_dir().join(format!("scribgen-profile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("good.toml");
+        std::fs::write(&good, GOOD).unwrap();
+        assert_eq!(Profile::from_file(&good).unwrap().name, "hp7440a");
+        let bad = dir.join("bad.toml");
+        let text = GOOD.replace("pens = 8", "pens = -8");
+        std::fs::write(&bad, &text).unwrap();
+        let e = Profile::from_file(&bad).unwrap_err();
+        let line = line_of(&text, "pens = -8");
+        assert!(
+            e.message.contains(&format!(
+                "bad.toml', line {line}, field pens: invalid value"
+            )),
+            "{e}"
+        );
+        let e = Profile::from_file(&dir.join("missing.toml")).unwrap_err();
+        assert_eq!(e.kind, crate::ErrorKind::Runtime);
+        assert!(e.message.contains("cannot read plotter profile"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn plot_time_adds_drawing_travel_and_lifts() {
+        let profile = Profile::builtin("hp7475a").unwrap();
+        let doc = Document {
+            width_mm: 297.0,
+            height_mm: 210.0,
+            layers: vec![Layer {
+                pen: Pen {
+                    number: 1,
+                    color: "black".into(),
+                    width_mm: 0.3,
+                },
+                paths: vec![
+                    polyline(&[Point::new(0.0, 0.0), Point::new(150.0, 0.0)]),
+                    polyline(&[Point::new(150.0, 300.0), Point::new(150.0, 150.0)]),
+                ],
+            }],
+            frame: Affine::IDENTITY,
+            metadata: vec![],
+        };
+        // 300 mm drawn + 300 mm travelled at 150 mm/s, two lifts of 0.1 s.
+        assert!((plot_time_s(&doc, &profile) - 4.2).abs() < 1e-9);
+    }
+}
