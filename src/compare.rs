@@ -66,7 +66,7 @@ impl From<&Entry> for SummaryRow {
             edge_f1: q.edge_r1.f1,
             edge_f1_r2: q.edge_r2.f1,
             ink: q.ink,
-            evaluations: e.drawing.run.stats.last().map_or(0, |s| s.evaluations),
+            evaluations: e.drawing.evaluations(),
             seconds: e.seconds,
         }
     }

@@ -8,9 +8,12 @@
 //!    O(segment) scoring of candidate strokes;
 //! 3. [`optimize`]: a metaheuristic backbone proposes points, the progressive
 //!    driver adds the best one per generation;
-//! 4. [`document`]: the point sequence becomes pen layers on a page in mm;
-//! 5. [`output`]: writers for SVG and PNG;
-//! 6. [`metrics`] and [`raster`]: what was written, rendered back and measured.
+//! 4. [`compose`]: one run (continuous) or several (composite), each a pen;
+//! 5. [`scribble`]: the point sequences become a [`document`] of pen layers on
+//!    a page in mm ([`layout`], smoothing, joining, ordering in [`vector`]);
+//! 6. [`output`]: writers for SVG, PNG, HPGL and G-code;
+//! 7. [`metrics`], [`raster`] and [`eval`]: what was written, rendered back
+//!    and measured.
 //!
 //! ```
 //! let image = image::DynamicImage::ImageLuma8(image::GrayImage::from_fn(64, 64, |x, y| {
@@ -18,7 +21,7 @@
 //! }));
 //! let config = scribgen::Config { points: 200, ..Default::default() };
 //! let drawing = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
-//! assert_eq!(drawing.run.points.len(), 200);
+//! assert_eq!(drawing.point_count(), 200);
 //! let svg = scribgen::output::svg::to_svg(&drawing.document);
 //! assert!(svg.contains("inkscape:groupmode=\"layer\""));
 //! ```
@@ -33,45 +36,71 @@ mod error;
 pub mod eval;
 pub mod hpgl_reader;
 pub mod input;
+pub mod layout;
 pub mod metrics;
 pub mod optimize;
 pub mod output;
 pub mod profile;
 pub mod raster;
+pub mod scribble;
 pub mod svg_reader;
 pub mod target;
+pub mod vector;
 
 pub use error::{Error, ErrorKind};
 
-use canvas::InkCanvas;
-use document::{Document, Layer, Pen};
-use kurbo::{Affine, Point};
-use optimize::{
-    BackboneParams, GenerationStats, Grow, ProgressiveParams, Rng, RunResult, SearchSpace,
-};
-use rand::SeedableRng;
+use compose::{Common, CompositeMode, RunSpec};
+use document::{Document, PenSpec};
+use layout::{Layout, Orientation, PageSize};
+use optimize::{BackboneParams, GenerationStats, Grow, RunResult};
 use target::{Target, TargetParams};
+use vector::smooth::Smoothing;
 
-/// Everything that decides a drawing. Same config and image → same drawing.
+/// Everything that decides a drawing. Same config and image → same drawing,
+/// byte for byte, on any number of threads: the seed covers the backbones'
+/// initial populations and every random choice of their updates, the
+/// immigrants, and (derived per run) each composite run.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct Config {
     pub target: TargetParams,
     /// Backbone name, one of [`optimize::backbone_names`].
     pub algo: String,
+    /// Backbones of the composite runs, used in turn; empty = `algo` for all.
+    pub algos: Vec<String>,
     pub backbone: BackboneParams,
-    /// Generations, and so points of the scribble.
+    /// Generations, and so points of the scribble (shared by composite runs).
     pub points: usize,
-    /// Pen width in working pixels.
+    /// Pen width in working pixels, used when no `pens` are given.
     pub pen_width_px: f64,
     pub grow: Grow,
-    /// Lookahead weight (see [`ProgressiveParams::lookahead`]).
+    /// Lookahead weight (see [`optimize::ProgressiveParams::lookahead`]).
     pub lookahead: f64,
     /// Fraction of the population replaced by random immigrants each
-    /// generation (see [`ProgressiveParams::immigrants`]).
+    /// generation (see [`optimize::ProgressiveParams::immigrants`]).
     pub immigrants: f64,
     /// Seed of the run's random generator.
     pub seed: u64,
+    /// Runs of a composite (1 = continuous generation); each is a pen layer.
+    pub composite: usize,
+    pub composite_mode: CompositeMode,
+    /// Page: `a4`, `a3`, `a5`, `letter`, `tabloid`, `WxHmm` or `image`.
+    pub page: String,
+    /// `portrait`, `landscape` or `auto`.
+    pub orientation: String,
+    pub margin_mm: f64,
+    /// Pens (colour, width in mm) the layers take in turn; empty = default
+    /// colours at `pen_width_px`.
+    pub pens: Vec<PenSpec>,
+    /// `none`, `catmull-rom` or `fit`.
+    pub smooth: String,
+    /// Tolerance of the `fit` smoothing, mm.
+    pub tolerance_mm: f64,
+    /// Strokes longer than this become pen-up moves (the optimiser knows
+    /// they lay no ink), mm.
+    pub max_jump_mm: Option<f64>,
+    /// Break strokes after this much drawn length (ink refills), mm.
+    pub split_dist_mm: Option<f64>,
 }
 
 impl Default for Config {
@@ -79,6 +108,7 @@ impl Default for Config {
         Self {
             target: TargetParams::default(),
             algo: "ga".into(),
+            algos: Vec::new(),
             backbone: BackboneParams::default(),
             points: 2000,
             pen_width_px: 1.0,
@@ -86,6 +116,16 @@ impl Default for Config {
             lookahead: 0.1,
             immigrants: 0.3,
             seed: 1,
+            composite: 1,
+            composite_mode: CompositeMode::Independent,
+            page: "image".into(),
+            orientation: "auto".into(),
+            margin_mm: layout::DEFAULT_MARGIN_MM,
+            pens: Vec::new(),
+            smooth: "none".into(),
+            tolerance_mm: 0.1,
+            max_jump_mm: None,
+            split_dist_mm: None,
         }
     }
 }
@@ -94,6 +134,9 @@ impl Default for Config {
 pub const MAX_POINTS: usize = 50_000;
 pub const MAX_POPULATION: usize = 10_000;
 pub const MAX_RESOLUTION: u32 = 4096;
+/// Largest `points × population`: the candidate evaluations of one run.
+pub const MAX_EVALUATIONS: usize = 50_000_000;
+pub const MAX_COMPOSITE: usize = 64;
 
 impl Config {
     /// Checks every value, with a message naming the flag and the valid range.
@@ -105,6 +148,14 @@ impl Config {
             2.0,
             MAX_POPULATION as f64,
         )?;
+        if self.points * self.backbone.population > MAX_EVALUATIONS {
+            return Err(Error::usage(format!(
+                "--points {} × --population {} is {} candidate evaluations, more than the {MAX_EVALUATIONS} allowed: lower one of them",
+                self.points,
+                self.backbone.population,
+                self.points * self.backbone.population
+            )));
+        }
         range(
             "--resolution",
             self.target.resolution as f64,
@@ -114,25 +165,96 @@ impl Config {
         range("--sigma", self.target.sigma, 0.0, 20.0)?;
         range("--pen-width", self.pen_width_px, 0.05, 64.0)?;
         range("--lookahead", self.lookahead, 0.0, 100.0)?;
+        range("--immigrants", self.immigrants, 0.0, 1.0)?;
+        range(
+            "--composite",
+            self.composite as f64,
+            1.0,
+            MAX_COMPOSITE as f64,
+        )?;
+        if self.composite > self.points {
+            return Err(Error::usage(format!(
+                "--composite {} needs at least one point per run: give --points {} or more",
+                self.composite, self.composite
+            )));
+        }
+        range("--margin", self.margin_mm, 0.0, 1000.0)?;
+        range("--tolerance", self.tolerance_mm, 0.001, 10.0)?;
+        if let Some(j) = self.max_jump_mm {
+            range("--max-jump", j, 0.01, 10_000.0)?;
+        }
+        if let Some(d) = self.split_dist_mm {
+            range("--split-dist", d, 1.0, 1_000_000.0)?;
+        }
         let ga = &self.backbone.ga;
         range("--crossover-rate", ga.crossover_rate, 0.0, 1.0)?;
         range("--mutation-rate", ga.mutation_rate, 0.0, 1.0)?;
         range("--mutation-scale", ga.mutation_scale, 0.0, 1.0)?;
-        range("--immigrants", self.immigrants, 0.0, 1.0)?;
         range(
             "--elite",
             ga.elite as f64,
             0.0,
             self.backbone.population as f64,
         )?;
-        if optimize::backbone(&self.algo, &self.backbone).is_none() {
-            return Err(Error::usage(format!(
-                "unknown --algo '{}': choose one of {}",
-                self.algo,
-                optimize::backbone_names().join(", ")
-            )));
+        for algo in std::iter::once(&self.algo).chain(&self.algos) {
+            if optimize::backbone(algo, &self.backbone).is_none() {
+                return Err(Error::usage(format!(
+                    "unknown backbone '{algo}': choose one of {}",
+                    optimize::backbone_names().join(", ")
+                )));
+            }
         }
+        self.page_size()?;
+        self.orientation()?;
+        self.smoothing()?;
         Ok(())
+    }
+
+    pub fn page_size(&self) -> Result<PageSize, Error> {
+        self.page.parse()
+    }
+
+    pub fn orientation(&self) -> Result<Orientation, Error> {
+        self.orientation.parse()
+    }
+
+    pub fn smoothing(&self) -> Result<Smoothing, Error> {
+        match self.smooth.to_ascii_lowercase().as_str() {
+            "none" => Ok(Smoothing::None),
+            "catmull-rom" => Ok(Smoothing::CatmullRom),
+            "fit" => Ok(Smoothing::Fit {
+                tolerance_mm: self.tolerance_mm,
+            }),
+            other => Err(Error::usage(format!(
+                "unknown --smooth '{other}': use none, catmull-rom or fit"
+            ))),
+        }
+    }
+
+    /// The backbone of composite run `k`.
+    pub fn algo_of_run(&self, k: usize) -> &str {
+        if self.algos.is_empty() {
+            &self.algo
+        } else {
+            &self.algos[k % self.algos.len()]
+        }
+    }
+
+    /// The pen of layer `k` on `layout`: the given pens in turn, else the
+    /// default colours at `pen_width_px`.
+    pub fn pen_of_layer(&self, k: usize, layout: &Layout) -> document::Pen {
+        match self.pens.len() {
+            0 => document::Pen {
+                number: k as u32 + 1,
+                color: document::DEFAULT_COLORS[k % document::DEFAULT_COLORS.len()].into(),
+                width_mm: self.pen_width_px * layout.mm_per_px(),
+            },
+            n => document::Pen {
+                number: (k % n) as u32 + 1,
+                color: self.pens[k % n].color.clone(),
+                width_mm: self.pens[k % n].width_mm,
+            },
+        }
     }
 }
 
@@ -146,16 +268,51 @@ fn range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {
     }
 }
 
-/// A finished drawing: the target it was made for, the optimiser's run, the
-/// ink it laid and the document to write.
+/// A finished drawing: the target it was made for, the optimiser's runs, the
+/// ink they laid and the document to write.
 #[derive(Clone, Debug)]
 pub struct Drawing {
     pub target: Target,
-    pub run: RunResult,
-    /// The optimiser's own canvas darkness, working raster.
+    pub layout: Layout,
+    /// One run per pen layer (one for continuous generation).
+    pub runs: Vec<RunResult>,
+    /// The optimiser's own canvas darkness (all layers), working raster.
     pub darkness: Vec<f32>,
+    /// Quality of the optimiser's canvas (the polylines it scored).
     pub quality: metrics::Quality,
+    /// Quality of the smoothed document as resvg renders it, when smoothed.
+    pub smoothed_quality: Option<metrics::Quality>,
     pub document: Document,
+}
+
+impl Drawing {
+    /// Points of all runs.
+    pub fn point_count(&self) -> usize {
+        self.runs.iter().map(|r| r.points.len()).sum()
+    }
+
+    /// Per-generation statistics of all runs, generations counted across runs.
+    pub fn stats(&self) -> Vec<GenerationStats> {
+        let mut offset = 0;
+        let mut out = Vec::new();
+        for run in &self.runs {
+            out.extend(run.stats.iter().map(|s| GenerationStats {
+                generation: s.generation + offset,
+                ..s.clone()
+            }));
+            offset += run.stats.len();
+        }
+        out
+    }
+
+    /// Candidate evaluations of all runs.
+    pub fn evaluations(&self) -> u64 {
+        self.runs
+            .iter()
+            .filter_map(|r| r.stats.last())
+            .map(|s| s.evaluations)
+            .sum()
+    }
 }
 
 /// On the `image` page one working pixel is one millimetre.
@@ -174,82 +331,70 @@ pub fn draw(
             "nothing to draw: the image has no edges (it is flat or fully transparent)",
         ));
     }
-    let mut canvas = InkCanvas::new(&target);
-    let space = SearchSpace::weighted(target.width(), target.demand());
-    let mut backbone =
-        optimize::backbone(&config.algo, &config.backbone).expect("validated backbone name");
-    let mut rng = Rng::seed_from_u64(config.seed);
-    let params = ProgressiveParams {
-        points: config.points,
-        pen_radius: config.pen_width_px / 2.0,
+    let layout = Layout::fit(
+        target.width() as u32,
+        target.height() as u32,
+        config.page_size()?,
+        config.orientation()?,
+        config.margin_mm,
+    )?;
+    let specs = run_specs(config, &layout);
+    let common = Common {
+        backbone: config.backbone.clone(),
         grow: config.grow,
-        max_jump: None,
         lookahead: config.lookahead,
         immigrants: (config.immigrants * config.backbone.population as f64).round() as usize,
+        max_jump: config.max_jump_mm.map(|mm| mm / layout.mm_per_px()),
     };
-    let run = optimize::progressive(
-        &mut canvas,
-        &space,
-        backbone.as_mut(),
-        &params,
-        &mut rng,
-        progress,
-    );
-    let darkness = canvas.darkness();
+    let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
+    let darkness = composition.canvas.darkness();
     let quality = metrics::quality(&target, &darkness);
-    let document = image_page_document(&target, &run.points, config, &quality);
+    let mut document = scribble::document(&composition.runs, &layout, config, &specs)?;
+    let smoothed_quality = if config.smoothing()? == Smoothing::None {
+        None
+    } else {
+        let svg = output::svg::to_svg(&document);
+        let rendered = raster::svg_darkness(
+            &svg,
+            target.width() as u32,
+            target.height() as u32,
+            layout.frame(),
+        )?;
+        Some(metrics::quality(&target, &rendered))
+    };
+    document.metadata = scribble::metadata(
+        config,
+        &target,
+        &layout,
+        &quality,
+        smoothed_quality.as_ref(),
+        &document,
+    );
     Ok(Drawing {
         target,
-        run,
+        layout,
+        runs: composition.runs,
         darkness,
         quality,
+        smoothed_quality,
         document,
     })
 }
 
-/// The scribble on a page the size of the image frame, one black pen.
-fn image_page_document(
-    target: &Target,
-    points: &[Point],
-    config: &Config,
-    quality: &metrics::Quality,
-) -> Document {
-    let frame = Affine::scale(IMAGE_PAGE_MM_PER_PX);
-    let mm: Vec<Point> = points.iter().map(|&p| frame * p).collect();
-    let metadata = vec![
-        (
-            "generator".into(),
-            format!("scribgen {}", env!("CARGO_PKG_VERSION")),
-        ),
-        ("seed".into(), config.seed.to_string()),
-        ("algo".into(), config.algo.clone()),
-        ("points".into(), config.points.to_string()),
-        (
-            "working_size".into(),
-            format!("{}x{}", target.width(), target.height()),
-        ),
-        ("resolution".into(), config.target.resolution.to_string()),
-        ("sigma".into(), config.target.sigma.to_string()),
-        ("frame".into(), affine_to_string(frame)),
-        ("psnr".into(), format!("{:.3}", quality.psnr)),
-        ("edge_f1_r1".into(), format!("{:.4}", quality.edge_r1.f1)),
-    ];
-    Document {
-        width_mm: target.width() as f64 * IMAGE_PAGE_MM_PER_PX,
-        height_mm: target.height() as f64 * IMAGE_PAGE_MM_PER_PX,
-        layers: vec![Layer {
-            pen: Pen {
-                number: 1,
-                color: "black".into(),
-                width_mm: config.pen_width_px * IMAGE_PAGE_MM_PER_PX,
+/// The runs of `config`: `points` shared out over `composite` runs (the
+/// first ones take the remainder), each with its backbone, pen and seed.
+pub fn run_specs(config: &Config, layout: &Layout) -> Vec<RunSpec> {
+    let k = config.composite.max(1);
+    (0..k)
+        .map(|i| RunSpec {
+            algo: config.algo_of_run(i).to_string(),
+            points: config.points / k + usize::from(i < config.points % k),
+            pen_radius: layout.pen_width_px(config.pen_of_layer(i, layout).width_mm) / 2.0,
+            seed: if k == 1 {
+                config.seed
+            } else {
+                compose::derive_seed(config.seed, i)
             },
-            paths: vec![document::polyline(&mm)],
-        }],
-        frame,
-        metadata,
-    }
-}
-
-fn affine_to_string(a: Affine) -> String {
-    a.as_coeffs().map(|c| format!("{c}")).join(" ")
+        })
+        .collect()
 }

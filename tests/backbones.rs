@@ -18,7 +18,7 @@ fn every_backbone_beats_a_same_ink_random_walk_threefold() {
             let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
             let walk = scribgen::baseline::random_walk_with_ink(
                 &d.target,
-                d.run.points.len(),
+                d.point_count(),
                 config.pen_width_px / 2.0,
                 d.quality.ink,
                 99,

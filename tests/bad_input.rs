@@ -110,7 +110,7 @@ fn unknown_output_extension() {
         "ext",
         |d| vec!["draw".into(), camera(), "-o".into(), s(&d.join("out.bmp"))],
         2,
-        ".svg or .png",
+        ".svg, .png, .hpgl",
     );
 }
 

@@ -29,7 +29,7 @@ fn default_drawings_beat_a_same_ink_random_walk_threefold() {
         let f1 = d.quality.edge_r1.f1;
         let walk = scribgen::baseline::random_walk_with_ink(
             &d.target,
-            d.run.points.len(),
+            d.point_count(),
             Config::default().pen_width_px / 2.0,
             d.quality.ink,
             99,
@@ -86,7 +86,7 @@ fn insert_growth_lays_exactly_the_ink_it_scored() {
         ..Config::default()
     };
     let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
-    assert_eq!(d.run.points.len(), 500);
+    assert_eq!(d.point_count(), 500);
     // The written path, rendered, is the optimiser's canvas: insertions were
     // placed in the path where they were scored.
     let svg = scribgen::output::svg::to_svg(&d.document);
@@ -98,6 +98,6 @@ fn insert_growth_lays_exactly_the_ink_it_scored() {
         "insert mode: resvg vs canvas PSNR {psnr:.2} dB"
     );
     // The last stats record is the canvas's own error.
-    let last = d.run.stats.last().unwrap();
+    let last = d.runs[0].stats.last().unwrap();
     assert!((last.mse - metrics::mse(&d.target.demand_unit(), &d.darkness)).abs() < 1e-6);
 }

@@ -64,7 +64,23 @@ pub struct GenerationStats {
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunResult {
     pub points: Vec<Point>,
+    /// The generation that added each point (insertions put later points
+    /// between earlier ones), so the path at any generation `g` is the
+    /// points with `born ≤ g`, in this order.
+    pub born: Vec<usize>,
     pub stats: Vec<GenerationStats>,
+}
+
+impl RunResult {
+    /// The path as it was after generation `g`.
+    pub fn points_at(&self, g: usize) -> Vec<Point> {
+        self.points
+            .iter()
+            .zip(&self.born)
+            .filter(|&(_, &b)| b <= g)
+            .map(|(&p, _)| p)
+            .collect()
+    }
 }
 
 /// Grows a path of `params.points` points on `canvas` (which may already
@@ -150,8 +166,10 @@ pub fn progressive(
             .collect();
         backbone.immigrate(&immigrants);
     }
+    let order = path.in_order();
     RunResult {
-        points: path.in_order(),
+        points: order.iter().map(|&id| path.point(id)).collect(),
+        born: order.iter().map(|&id| id as usize).collect(),
         stats,
     }
 }
@@ -363,11 +381,12 @@ impl GrowingPath {
         }
     }
 
-    fn in_order(&self) -> Vec<Point> {
+    /// Point ids in drawing order. Ids count generations: one point each.
+    fn in_order(&self) -> Vec<u32> {
         let mut out = Vec::with_capacity(self.points.len());
         let mut id = self.head;
         while id != NONE {
-            out.push(self.points[id as usize]);
+            out.push(id);
             id = self.next[id as usize];
         }
         out

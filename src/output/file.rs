@@ -11,6 +11,10 @@ use std::path::{Path, PathBuf};
 pub enum Format {
     Svg,
     Png,
+    /// HP-GL for pen plotters (`.hpgl`, `.plt`).
+    Hpgl,
+    /// G-code for GRBL-style pen plotters (`.gcode`, `.nc`).
+    Gcode,
 }
 
 impl Format {
@@ -21,14 +25,45 @@ impl Format {
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
         match ext.as_deref() {
-            Some("svg") => Ok(Self::Svg),
-            Some("png") => Ok(Self::Png),
-            _ => Err(Error::usage(format!(
-                "cannot tell the output format of '{}': use a .svg or .png extension",
-                path.display()
-            ))),
+            Some(ext) => Self::from_name(ext).ok_or_else(|| unknown(path)),
+            None => Err(unknown(path)),
         }
     }
+}
+
+impl Format {
+    /// The format called `name` (an extension without the dot, or `hpgl`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "svg" => Some(Self::Svg),
+            "png" => Some(Self::Png),
+            "hpgl" | "plt" => Some(Self::Hpgl),
+            "gcode" | "nc" => Some(Self::Gcode),
+            _ => None,
+        }
+    }
+
+    /// The usual file extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Svg => "svg",
+            Self::Png => "png",
+            Self::Hpgl => "hpgl",
+            Self::Gcode => "gcode",
+        }
+    }
+
+    /// True for the plotter languages, which need a profile and paper.
+    pub fn is_plotter(self) -> bool {
+        matches!(self, Self::Hpgl | Self::Gcode)
+    }
+}
+
+fn unknown(path: &Path) -> Error {
+    Error::usage(format!(
+        "cannot tell the output format of '{}': use a .svg, .png, .hpgl/.plt or .gcode/.nc extension",
+        path.display()
+    ))
 }
 
 /// Checks, before any work, that `path` can be written: its folder exists and

@@ -8,10 +8,32 @@ use resvg::tiny_skia;
 
 /// The document rendered with its long side `long_side` pixels, as PNG bytes.
 pub fn to_png(doc: &Document, long_side: u32) -> Result<Vec<u8>, Error> {
-    let tree = crate::raster::parse_svg(&super::svg::to_svg(doc))?;
-    let scale = long_side as f64 / doc.width_mm.max(doc.height_mm);
-    let width = ((doc.width_mm * scale).round() as u32).max(1);
-    let height = ((doc.height_mm * scale).round() as u32).max(1);
+    let image = render_rgba(doc, long_side)?;
+    encode_rgba(image.as_raw(), image.width(), image.height())
+}
+
+/// The document rendered by resvg on white, long side `long_side` pixels.
+pub fn render_rgba(doc: &Document, long_side: u32) -> Result<image::RgbaImage, Error> {
+    svg_text_rgba(
+        &super::svg::to_svg(doc),
+        doc.width_mm,
+        doc.height_mm,
+        long_side,
+    )
+}
+
+/// SVG text of a `width_mm × height_mm` page rendered on white, long side
+/// `long_side` pixels.
+pub fn svg_text_rgba(
+    svg: &str,
+    width_mm: f64,
+    height_mm: f64,
+    long_side: u32,
+) -> Result<image::RgbaImage, Error> {
+    let tree = crate::raster::parse_svg(svg)?;
+    let scale = long_side as f64 / width_mm.max(height_mm);
+    let width = ((width_mm * scale).round() as u32).max(1);
+    let height = ((height_mm * scale).round() as u32).max(1);
     let pixmap = crate::raster::render(
         &tree,
         width,
@@ -19,7 +41,7 @@ pub fn to_png(doc: &Document, long_side: u32) -> Result<Vec<u8>, Error> {
         Affine::scale(scale),
         Some(tiny_skia::Color::WHITE),
     )?;
-    encode_rgba(pixmap.data(), width, height)
+    Ok(image::RgbaImage::from_raw(width, height, pixmap.take()).expect("pixmap matches its size"))
 }
 
 /// PNG bytes of opaque RGBA pixels (premultiplied equals straight when every

@@ -1,0 +1,91 @@
+//! `scribgen compare`: one image, several backbones, side by side.
+
+use super::{ScribbleArgs, check_png_size, load_image};
+use crate::output::file::{check_writable, write_atomic};
+use crate::{Config, Error, optimize};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// The input image (PNG, JPEG or GIF).
+    pub input: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(short, long = "output")]
+    pub out_dir: PathBuf,
+    /// Backbones to compare, comma-separated.
+    #[arg(
+        long = "algos",
+        value_delimiter = ',',
+        default_value = "ga,de,pso,gsa,hho"
+    )]
+    pub backbones: Vec<String>,
+    #[command(flatten)]
+    pub scribble: ScribbleArgs,
+    /// Long side of the PNG outputs, pixels.
+    #[arg(long, default_value_t = 1024)]
+    pub png_size: u32,
+    /// No summary on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+pub fn run(args: &CompareArgs) -> Result<(), Error> {
+    let config = args.scribble.config(None, &[])?;
+    check_png_size(args.png_size)?;
+    for algo in &args.backbones {
+        Config {
+            algo: algo.clone(),
+            ..config.clone()
+        }
+        .validate()?;
+    }
+    std::fs::create_dir_all(&args.out_dir).map_err(|e| {
+        Error::runtime(format!(
+            "cannot create folder '{}': {e}",
+            args.out_dir.display()
+        ))
+    })?;
+    check_writable(&args.out_dir.join("summary.md"))?;
+    let image = load_image(&args.input)?;
+    let entries = crate::compare::compare(&image, &config, &args.backbones)?;
+    let dir = &args.out_dir;
+    for e in &entries {
+        let doc = &e.drawing.document;
+        write_atomic(
+            &dir.join(format!("{}.svg", e.algo)),
+            crate::output::svg::to_svg(doc).as_bytes(),
+        )?;
+        write_atomic(
+            &dir.join(format!("{}.png", e.algo)),
+            &crate::output::png::to_png(doc, args.png_size)?,
+        )?;
+    }
+    let sheet = crate::output::contact_sheet::contact_sheet(&image, &entries, 256)?;
+    let bytes = crate::output::png::encode_rgba(sheet.as_raw(), sheet.width(), sheet.height())?;
+    write_atomic(&dir.join("contact-sheet.png"), &bytes)?;
+    let stats: Vec<Vec<optimize::GenerationStats>> =
+        entries.iter().map(|e| e.drawing.stats()).collect();
+    let series: Vec<(&str, &[optimize::GenerationStats])> = entries
+        .iter()
+        .zip(&stats)
+        .map(|(e, s)| (e.algo.as_str(), s.as_slice()))
+        .collect();
+    let title = format!("convergence on {}", args.input.display());
+    write_atomic(
+        &dir.join("convergence.svg"),
+        crate::output::chart::convergence_svg(&title, &series).as_bytes(),
+    )?;
+    let input = args.input.display().to_string();
+    let summary = crate::compare::summary_markdown(&input, &config, &entries);
+    write_atomic(&dir.join("summary.md"), summary.as_bytes())?;
+    write_atomic(
+        &dir.join("summary.json"),
+        crate::compare::summary_json(&config, &entries).as_bytes(),
+    )?;
+    if !args.quiet {
+        eprint!("{summary}");
+        eprintln!("→ {}", dir.display());
+    }
+    Ok(())
+}

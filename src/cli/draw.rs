@@ -1,0 +1,473 @@
+//! `scribgen draw`: one image to every requested output.
+
+use super::progress::Progress;
+use super::{ScribbleArgs, check_png_size, load_image, refuse_input_as_output, side_output_format};
+use crate::output::animation::{self, AnimationFormat};
+use crate::output::file::{Format, check_writable, write_atomic};
+use crate::output::plot::{PlotOptions, PlotterFrame};
+use crate::profile::{Paper, Profile};
+use crate::{Config, Drawing, Error};
+use clap::Args;
+use kurbo::{Rect, Size};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct DrawArgs {
+    /// The input image (PNG, JPEG or GIF).
+    pub input: PathBuf,
+    /// Output file; the format follows the extension (.svg, .png, .hpgl/.plt,
+    /// .gcode/.nc). Repeat for several.
+    #[arg(short, long = "output", required = true)]
+    pub outputs: Vec<PathBuf>,
+    #[command(flatten)]
+    pub scribble: ScribbleArgs,
+    /// Backbones of the composite runs, used in turn (e.g. ga,de,pso,hho).
+    #[arg(long, value_delimiter = ',')]
+    pub algos: Vec<String>,
+    /// Plotter profile for .hpgl/.gcode outputs: a built-in name (see
+    /// `scribgen profiles`) or a TOML file. Default: hp7475a for HPGL,
+    /// grbl-pen for G-code.
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Paper of the plotter profile (default: the profile's first).
+    #[arg(long)]
+    pub paper: Option<String>,
+    /// Scale the drawing into the plottable area if it does not fit
+    /// (otherwise a drawing that leaves it is refused, never clipped).
+    #[arg(long)]
+    pub fit_plottable: bool,
+    /// HPGL with relative coordinates (shorter files for small buffers).
+    #[arg(long)]
+    pub hpgl_relative: bool,
+    /// Curve flattening tolerance for plotter outputs, mm.
+    #[arg(long, default_value_t = 0.1)]
+    pub flatten: f64,
+    /// Long side of PNG outputs, previews and animations, pixels.
+    #[arg(long, default_value_t = 1024)]
+    pub png_size: u32,
+    /// Write FILE.preview.png next to each vector output: what was written,
+    /// rendered, with the page outline and margins.
+    #[arg(long)]
+    pub preview: bool,
+    /// The drawing process as an animation (.gif, or .apng/.png for lossless APNG).
+    #[arg(long)]
+    pub animate: Option<PathBuf>,
+    /// Frames of the animation.
+    #[arg(long, default_value_t = 40)]
+    pub frames: usize,
+    /// Also write the LoG target (black = ink wanted) as a PNG.
+    #[arg(long)]
+    pub target_out: Option<PathBuf>,
+    /// Per-generation statistics (best MSE, PSNR, evaluations, chosen point) as .json or .csv.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// The convergence curve (PSNR per generation) as an SVG chart.
+    #[arg(long)]
+    pub convergence: Option<PathBuf>,
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Print one JSON summary object on stdout (logs stay on stderr).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The plotter a run writes for.
+struct Plotter {
+    profile: Profile,
+    paper: Paper,
+    options: PlotOptions,
+}
+
+impl Plotter {
+    /// The plotter of `args`, when a plotter output or profile is asked for.
+    fn from_args(args: &DrawArgs, formats: &[Format]) -> Result<Option<Self>, Error> {
+        let wants_plot = formats.iter().any(|f| f.is_plotter());
+        if !wants_plot && args.profile.is_none() {
+            if args.paper.is_some() {
+                return Err(Error::usage(
+                    "--paper needs --profile (see `scribgen profiles`)",
+                ));
+            }
+            return Ok(None);
+        }
+        let name = match &args.profile {
+            Some(name) => name.clone(),
+            None if formats.contains(&Format::Gcode) => "grbl-pen".into(),
+            None => "hp7475a".into(),
+        };
+        let profile = super::profiles::load_profile(&name)?;
+        let paper = match &args.paper {
+            Some(p) => profile.paper(p)?.clone(),
+            None => profile.papers.first().cloned().ok_or_else(|| {
+                Error::usage(format!("plotter profile '{}' has no papers", profile.name))
+            })?,
+        };
+        if !(args.flatten.is_finite() && (0.001..=10.0).contains(&args.flatten)) {
+            return Err(Error::usage(format!(
+                "--flatten {} is out of range: use a value from 0.001 to 10 mm",
+                args.flatten
+            )));
+        }
+        let options = PlotOptions {
+            relative: args.hpgl_relative,
+            flatten_mm: args.flatten,
+            fit_plottable: args.fit_plottable,
+        };
+        Ok(Some(Self {
+            profile,
+            paper,
+            options,
+        }))
+    }
+
+    /// The page `--page` defaults to: the paper's size.
+    fn page(&self) -> String {
+        format!("{}x{}mm", self.paper.size_mm[0], self.paper.size_mm[1])
+    }
+
+    fn write(&self, doc: &crate::document::Document, format: Format) -> Result<String, Error> {
+        let (profile, paper, options) = (&self.profile, &self.paper, &self.options);
+        match format {
+            Format::Hpgl => crate::output::hpgl::to_hpgl(doc, profile, paper, options),
+            Format::Gcode => crate::output::gcode::to_gcode(doc, profile, paper, options),
+            _ => unreachable!("only plotter formats"),
+        }
+    }
+
+    /// Refuses, before any optimisation, a layout whose image frame leaves
+    /// the plottable area (unless fitting is allowed).
+    fn preflight(
+        &self,
+        config: &Config,
+        image: &image::DynamicImage,
+        formats: &[Format],
+    ) -> Result<(), Error> {
+        let (w, h) =
+            crate::target::working_size(image.width(), image.height(), config.target.resolution);
+        let layout = crate::layout::Layout::fit(
+            w,
+            h,
+            config.page_size()?,
+            config.orientation()?,
+            config.margin_mm,
+        )?;
+        let frame = layout.frame();
+        let corners = [
+            (0.0, 0.0),
+            (w as f64, 0.0),
+            (w as f64, h as f64),
+            (0.0, h as f64),
+            (0.0, 0.0),
+        ]
+        .map(|(x, y)| frame * kurbo::Point::new(x, y));
+        let doc = crate::document::Document {
+            width_mm: layout.width_mm(),
+            height_mm: layout.height_mm(),
+            layers: vec![crate::document::Layer {
+                pen: config.pen_of_layer(0, &layout),
+                paths: vec![crate::document::polyline(&corners)],
+            }],
+            frame,
+            metadata: Vec::new(),
+        };
+        for &format in formats.iter().filter(|f| f.is_plotter()) {
+            self.write(&doc, format)?;
+        }
+        Ok(())
+    }
+
+    /// The plottable area in page mm, for previews.
+    fn plottable_mm(&self, doc: &crate::document::Document) -> Rect {
+        PlotterFrame::new(
+            &self.profile,
+            &self.paper,
+            Size::new(doc.width_mm, doc.height_mm),
+        )
+        .plottable_mm(&self.paper)
+    }
+}
+
+pub fn run(args: &DrawArgs) -> Result<(), Error> {
+    check_png_size(args.png_size)?;
+    let mut outputs = Vec::new();
+    for path in &args.outputs {
+        outputs.push((path.as_path(), Format::from_path(path)?));
+    }
+    let formats: Vec<Format> = outputs.iter().map(|o| o.1).collect();
+    let plotter = Plotter::from_args(args, &formats)?;
+    let config = args
+        .scribble
+        .config(plotter.as_ref().map(Plotter::page), &args.algos)?;
+    if let Some(p) = &args.target_out {
+        side_output_format(p, "--target-out", &["png"])?;
+    }
+    if let Some(p) = &args.stats {
+        side_output_format(p, "--stats", &["json", "csv"])?;
+    }
+    if let Some(p) = &args.convergence {
+        side_output_format(p, "--convergence", &["svg"])?;
+    }
+    let animation = match &args.animate {
+        Some(p) => {
+            if !(1..=animation::MAX_FRAMES).contains(&args.frames) {
+                return Err(Error::usage(format!(
+                    "--frames {} is out of range: use a value from 1 to {}",
+                    args.frames,
+                    animation::MAX_FRAMES
+                )));
+            }
+            Some((p.as_path(), AnimationFormat::from_path(p)?))
+        }
+        None => None,
+    };
+    let previews: Vec<PathBuf> = if args.preview {
+        outputs
+            .iter()
+            .filter(|o| o.1 != Format::Png)
+            .map(|o| preview_path(o.0))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let side = [
+        &args.target_out,
+        &args.stats,
+        &args.convergence,
+        &args.animate,
+    ];
+    let all_outputs = args
+        .outputs
+        .iter()
+        .chain(side.iter().copied().flatten())
+        .chain(&previews)
+        .map(PathBuf::as_path);
+    for path in all_outputs {
+        refuse_input_as_output(&args.input, path)?;
+        check_writable(path)?;
+    }
+    let image = load_image(&args.input)?;
+    if let Some(p) = &plotter {
+        p.preflight(&config, &image, &formats)?;
+    }
+
+    let started = Instant::now();
+    let mut bar = Progress::new(
+        config.points,
+        !args.quiet && std::io::stderr().is_terminal(),
+    );
+    let mut drawing = crate::draw(&image, &config, &mut |s| bar.update(s))?;
+    bar.finish();
+    let seconds = started.elapsed().as_secs_f64();
+    let plot_time = plotter
+        .as_ref()
+        .map(|p| crate::profile::plot_time_s(&drawing.document, &p.profile));
+    if let (Some(p), Some(t)) = (&plotter, plot_time) {
+        let meta = &mut drawing.document.metadata;
+        meta.push((
+            "profile".into(),
+            format!("{} {}", p.profile.name, p.paper.name),
+        ));
+        meta.push(("plot_time_s".into(), format!("{t:.0}")));
+    }
+
+    // Everything is rendered before anything is written: a failure leaves
+    // every previous file as it was.
+    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    for &(path, format) in &outputs {
+        let bytes = match format {
+            Format::Svg => crate::output::svg::to_svg(&drawing.document).into_bytes(),
+            Format::Png => crate::output::png::to_png(&drawing.document, args.png_size)?,
+            Format::Hpgl | Format::Gcode => plotter
+                .as_ref()
+                .expect("plotter formats have a plotter")
+                .write(&drawing.document, format)?
+                .into_bytes(),
+        };
+        if args.preview && format != Format::Png {
+            let preview = preview_of(
+                &drawing,
+                format,
+                &bytes,
+                plotter.as_ref(),
+                &config,
+                args.png_size,
+            )?;
+            files.push((preview_path(path), preview));
+        }
+        files.push((path.to_path_buf(), bytes));
+    }
+    if let Some(path) = &args.target_out {
+        files.push((
+            path.clone(),
+            crate::output::png::encode_gray(&drawing.target.to_image())?,
+        ));
+    }
+    let stats = drawing.stats();
+    if let Some(path) = &args.stats {
+        let csv = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+        let text = if csv {
+            crate::output::stats::to_csv(&stats)
+        } else {
+            crate::output::stats::to_json(&stats)
+        };
+        files.push((path.clone(), text.into_bytes()));
+    }
+    if let Some(path) = &args.convergence {
+        let name = if config.composite > 1 {
+            format!("{} × {}", config.composite, config.algo)
+        } else {
+            config.algo.clone()
+        };
+        let title = format!("{name} on {}", args.input.display());
+        files.push((
+            path.clone(),
+            crate::output::chart::convergence_svg(&title, &[(&name, &stats)]).into_bytes(),
+        ));
+    }
+    if let Some((path, format)) = animation {
+        files.push((
+            path.to_path_buf(),
+            animate(&drawing, &config, format, args.frames, args.png_size)?,
+        ));
+    }
+    for (path, bytes) in &files {
+        write_atomic(path, bytes)?;
+    }
+
+    let q = &drawing.quality;
+    if args.json {
+        let summary = serde_json::json!({
+            "input": args.input.display().to_string(),
+            "outputs": args.outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            "points": drawing.point_count(),
+            "evaluations": drawing.evaluations(),
+            "seconds": seconds,
+            "quality": q,
+            "smoothed_quality": &drawing.smoothed_quality,
+            "pen_down_mm": drawing.document.pen_down_mm(),
+            "pen_up_mm": drawing.document.pen_up_mm(),
+            "paths": drawing.document.path_count(),
+            "plot_time_s": plot_time,
+            "config": &config,
+        });
+        println!("{summary}");
+    }
+    if !args.quiet {
+        let smoothed = drawing
+            .smoothed_quality
+            .as_ref()
+            .map(|s| format!(" ({:.3} smoothed)", s.edge_r1.f1))
+            .unwrap_or_default();
+        let plot = plot_time
+            .map(|t| format!(" · plot ≈ {}", minutes(t)))
+            .unwrap_or_default();
+        eprintln!(
+            "{} points · PSNR {:.2} dB · edge F1 {:.3}{smoothed} (r=1) · SSIM {:.3} · pen down {:.0} mm, up {:.0} mm{plot} · {:.2} s → {}",
+            drawing.point_count(),
+            q.psnr,
+            q.edge_r1.f1,
+            q.ssim,
+            drawing.document.pen_down_mm(),
+            drawing.document.pen_up_mm(),
+            seconds,
+            files
+                .iter()
+                .map(|f| f.0.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(())
+}
+
+fn minutes(seconds: f64) -> String {
+    if seconds < 90.0 {
+        format!("{seconds:.0} s")
+    } else {
+        format!("{:.0} min", seconds / 60.0)
+    }
+}
+
+/// `out.svg` → `out.svg.preview.png`.
+fn preview_path(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_os_string();
+    name.push(".preview.png");
+    PathBuf::from(name)
+}
+
+/// The preview of one written vector file: read back where a reader exists
+/// (SVG by usvg, HPGL by the interpreter), else the document it was written
+/// from (G-code), with the page outline and the margins or plottable area.
+fn preview_of(
+    drawing: &Drawing,
+    format: Format,
+    bytes: &[u8],
+    plotter: Option<&Plotter>,
+    config: &Config,
+    size: u32,
+) -> Result<Vec<u8>, Error> {
+    let doc = &drawing.document;
+    let margins = if config.page == "image" {
+        None
+    } else {
+        let m = config.margin_mm;
+        Some(Rect::new(m, m, doc.width_mm - m, doc.height_mm - m))
+    };
+    match format {
+        Format::Svg => {
+            let text = std::str::from_utf8(bytes).expect("the SVG writer writes UTF-8");
+            let mut written = crate::svg_reader::document(text)?;
+            written.metadata.clear();
+            crate::output::preview::preview_png(&written, margins, size)
+        }
+        Format::Hpgl => {
+            let p = plotter.expect("HPGL has a plotter");
+            let text = std::str::from_utf8(bytes).expect("the HPGL writer writes ASCII");
+            let plot = crate::hpgl_reader::read_hpgl(text)?;
+            let frame =
+                PlotterFrame::new(&p.profile, &p.paper, Size::new(doc.width_mm, doc.height_mm));
+            let width = doc.layers.first().map_or(0.3, |l| l.pen.width_mm);
+            let mut written = crate::hpgl_reader::to_document(&plot.strokes, &frame, width);
+            // HPGL has pen numbers, not colours: show each in its pen's.
+            for layer in &mut written.layers {
+                if let Some(pen) = doc.layers.iter().map(|l| &l.pen).find(|pen| {
+                    crate::output::plot::pen_slot(pen.number, &p.profile) == layer.pen.number
+                }) {
+                    layer.pen.color = pen.color.clone();
+                    layer.pen.width_mm = pen.width_mm;
+                }
+            }
+            crate::output::preview::preview_png(&written, Some(p.plottable_mm(doc)), size)
+        }
+        _ => {
+            let area = plotter.map(|p| p.plottable_mm(doc)).or(margins);
+            crate::output::preview::preview_png(doc, area, size)
+        }
+    }
+}
+
+/// Frames of the drawing growing, the last one the final drawing.
+fn animate(
+    drawing: &Drawing,
+    config: &Config,
+    format: AnimationFormat,
+    frames: usize,
+    size: u32,
+) -> Result<Vec<u8>, Error> {
+    let specs = crate::run_specs(config, &drawing.layout);
+    let total = drawing.point_count();
+    let images = animation::frame_generations(total, frames)
+        .into_iter()
+        .map(|g| {
+            let doc =
+                crate::scribble::document_at(&drawing.runs, g, &drawing.layout, config, &specs)?;
+            crate::output::png::render_rgba(&doc, size)
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    animation::encode(&images, format, 80)
+}

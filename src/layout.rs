@@ -1,0 +1,424 @@
+//! Paper layout: where the working raster lands on the page.
+//!
+//! The optimiser works in pixels of its working raster; the plotter draws in
+//! millimetres on a sheet. A [`Layout`] fits the raster inside the page's
+//! margins, as large as it goes with its aspect kept, and centres it. Its
+//! [`frame`](Layout::frame) maps working pixels to page millimetres, and
+//! [`pen_width_px`](Layout::pen_width_px) gives the pen's width in working
+//! pixels, so the optimiser scores the line that will really be drawn.
+//!
+//! The `image` page is the image frame itself: no margin, one working pixel
+//! is [`IMAGE_PAGE_MM_PER_PX`] millimetres.
+
+use crate::{Error, IMAGE_PAGE_MM_PER_PX};
+use kurbo::{Affine, Vec2};
+use std::fmt;
+use std::str::FromStr;
+
+/// The margin used unless one is asked for, in millimetres.
+pub const DEFAULT_MARGIN_MM: f64 = 10.0;
+
+/// A sheet of paper, or the image frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PageSize {
+    /// ISO A3, 297 × 420 mm.
+    A3,
+    /// ISO A4, 210 × 297 mm.
+    A4,
+    /// ISO A5, 148 × 210 mm.
+    A5,
+    /// US Letter, 8.5 × 11 in (215.9 × 279.4 mm).
+    Letter,
+    /// US Tabloid, 11 × 17 in (279.4 × 431.8 mm).
+    Tabloid,
+    /// A sheet of any size, as written (`300x200mm`).
+    Custom { width_mm: f64, height_mm: f64 },
+    /// The image frame: one working pixel is [`IMAGE_PAGE_MM_PER_PX`] mm.
+    Image,
+}
+
+impl PageSize {
+    /// The sheet's width and height in millimetres, as named (ISO and US
+    /// sizes portrait, custom ones as written); `None` for [`PageSize::Image`].
+    pub fn sheet_mm(self) -> Option<(f64, f64)> {
+        match self {
+            PageSize::A3 => Some((297.0, 420.0)),
+            PageSize::A4 => Some((210.0, 297.0)),
+            PageSize::A5 => Some((148.0, 210.0)),
+            PageSize::Letter => Some((215.9, 279.4)),
+            PageSize::Tabloid => Some((279.4, 431.8)),
+            PageSize::Custom {
+                width_mm,
+                height_mm,
+            } => Some((width_mm, height_mm)),
+            PageSize::Image => None,
+        }
+    }
+}
+
+const PAGE_SIZE_FORMS: &str = "a4, a3, a5, letter, tabloid, WxHmm (such as 300x200mm) or image";
+
+impl FromStr for PageSize {
+    type Err = Error;
+
+    /// Parses `a4`, `a3`, `a5`, `letter`, `tabloid`, `WxHmm` or `image`, in
+    /// any case.
+    fn from_str(s: &str) -> Result<Self, Error> {
+        let lower = s.trim().to_ascii_lowercase();
+        let named = match lower.as_str() {
+            "a3" => Some(PageSize::A3),
+            "a4" => Some(PageSize::A4),
+            "a5" => Some(PageSize::A5),
+            "letter" => Some(PageSize::Letter),
+            "tabloid" => Some(PageSize::Tabloid),
+            "image" => Some(PageSize::Image),
+            _ => None,
+        };
+        named
+            .or_else(|| custom_size(&lower))
+            .ok_or_else(|| Error::usage(format!("unknown page size '{s}': use {PAGE_SIZE_FORMS}")))
+    }
+}
+
+/// `WxHmm` with both sides positive and finite.
+fn custom_size(s: &str) -> Option<PageSize> {
+    let (w, h) = s.strip_suffix("mm")?.split_once('x')?;
+    let side = |v: &str| {
+        v.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && *v > 0.0)
+    };
+    Some(PageSize::Custom {
+        width_mm: side(w)?,
+        height_mm: side(h)?,
+    })
+}
+
+impl fmt::Display for PageSize {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PageSize::A3 => f.write_str("a3"),
+            PageSize::A4 => f.write_str("a4"),
+            PageSize::A5 => f.write_str("a5"),
+            PageSize::Letter => f.write_str("letter"),
+            PageSize::Tabloid => f.write_str("tabloid"),
+            PageSize::Custom {
+                width_mm,
+                height_mm,
+            } => write!(f, "{width_mm}x{height_mm}mm"),
+            PageSize::Image => f.write_str("image"),
+        }
+    }
+}
+
+/// Which way round the sheet lies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Orientation {
+    /// Taller than wide.
+    Portrait,
+    /// Wider than tall.
+    Landscape,
+    /// The orientation of the image (portrait for a square image).
+    Auto,
+}
+
+impl FromStr for Orientation {
+    type Err = Error;
+
+    /// Parses `portrait`, `landscape` or `auto`, in any case.
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "portrait" => Ok(Orientation::Portrait),
+            "landscape" => Ok(Orientation::Landscape),
+            "auto" => Ok(Orientation::Auto),
+            _ => Err(Error::usage(format!(
+                "unknown orientation '{s}': use portrait, landscape or auto"
+            ))),
+        }
+    }
+}
+
+impl fmt::Display for Orientation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Orientation::Portrait => "portrait",
+            Orientation::Landscape => "landscape",
+            Orientation::Auto => "auto",
+        })
+    }
+}
+
+/// A page and where the working raster sits on it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layout {
+    width_mm: f64,
+    height_mm: f64,
+    /// Page millimetres per working pixel.
+    scale: f64,
+    /// Where the raster's top-left corner lands on the page, in mm.
+    offset: Vec2,
+}
+
+impl Layout {
+    /// Fits a working raster of `image_w_px` × `image_h_px` pixels on `page`
+    /// turned to `orientation`, inside margins of `margin_mm` on every side:
+    /// the largest scale that fits, centred on the page.
+    ///
+    /// Orientation turns every sheet, custom ones included: a `300x200mm`
+    /// sheet in portrait is 200 mm wide. The `image` page ignores both the
+    /// orientation and the margin.
+    ///
+    /// Fails if the margin is negative or not finite, or leaves no room.
+    pub fn fit(
+        image_w_px: u32,
+        image_h_px: u32,
+        page: PageSize,
+        orientation: Orientation,
+        margin_mm: f64,
+    ) -> Result<Layout, Error> {
+        if image_w_px == 0 || image_h_px == 0 {
+            return Err(Error::runtime(format!(
+                "cannot lay out an empty {image_w_px}×{image_h_px} px raster: the image has no pixels"
+            )));
+        }
+        let (w_px, h_px) = (f64::from(image_w_px), f64::from(image_h_px));
+        let Some((sheet_w, sheet_h)) = page.sheet_mm() else {
+            return Ok(Layout {
+                width_mm: w_px * IMAGE_PAGE_MM_PER_PX,
+                height_mm: h_px * IMAGE_PAGE_MM_PER_PX,
+                scale: IMAGE_PAGE_MM_PER_PX,
+                offset: Vec2::ZERO,
+            });
+        };
+        if !(margin_mm.is_finite() && margin_mm >= 0.0) {
+            return Err(Error::usage(format!(
+                "margin {margin_mm} mm is invalid: use a margin of 0 mm or more"
+            )));
+        }
+        let landscape = match orientation {
+            Orientation::Portrait => false,
+            Orientation::Landscape => true,
+            Orientation::Auto => w_px > h_px,
+        };
+        let (short, long) = (sheet_w.min(sheet_h), sheet_w.max(sheet_h));
+        let (width_mm, height_mm) = if landscape {
+            (long, short)
+        } else {
+            (short, long)
+        };
+        let (room_w, room_h) = (width_mm - 2.0 * margin_mm, height_mm - 2.0 * margin_mm);
+        if room_w <= 0.0 || room_h <= 0.0 {
+            return Err(Error::usage(format!(
+                "a margin of {margin_mm} mm leaves no room on a {width_mm} × {height_mm} mm page: \
+                 use a margin below {} mm",
+                short / 2.0
+            )));
+        }
+        let scale = (room_w / w_px).min(room_h / h_px);
+        let offset = Vec2::new(
+            (width_mm - scale * w_px) / 2.0,
+            (height_mm - scale * h_px) / 2.0,
+        );
+        Ok(Layout {
+            width_mm,
+            height_mm,
+            scale,
+            offset,
+        })
+    }
+
+    /// The page's width in millimetres.
+    pub fn width_mm(&self) -> f64 {
+        self.width_mm
+    }
+
+    /// The page's height in millimetres.
+    pub fn height_mm(&self) -> f64 {
+        self.height_mm
+    }
+
+    /// Maps working pixels (y down) to page millimetres (y down).
+    pub fn frame(&self) -> Affine {
+        Affine::translate(self.offset) * Affine::scale(self.scale)
+    }
+
+    /// Page millimetres per working pixel.
+    pub fn mm_per_px(&self) -> f64 {
+        self.scale
+    }
+
+    /// A pen of `width_mm` as a width in working pixels.
+    pub fn pen_width_px(&self, width_mm: f64) -> f64 {
+        width_mm / self.scale
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kurbo::{Point, Rect};
+
+    fn drawing_area(layout: &Layout, w_px: u32, h_px: u32) -> Rect {
+        layout
+            .frame()
+            .transform_rect_bbox(Rect::new(0.0, 0.0, w_px.into(), h_px.into()))
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() < 1e-9
+    }
+
+    /// Inside the margins, touching them on the tight side, aspect kept,
+    /// centred.
+    fn check_fit(layout: &Layout, w_px: u32, h_px: u32, margin: f64) {
+        let area = drawing_area(layout, w_px, h_px);
+        assert!(
+            area.x0 >= margin - 1e-9 && area.y0 >= margin - 1e-9,
+            "{area:?}"
+        );
+        assert!(area.x1 <= layout.width_mm() - margin + 1e-9, "{area:?}");
+        assert!(area.y1 <= layout.height_mm() - margin + 1e-9, "{area:?}");
+        let touches_sides = close(area.x0, margin);
+        let touches_top = close(area.y0, margin);
+        assert!(
+            touches_sides || touches_top,
+            "not as large as it goes: {area:?}"
+        );
+        assert!(close(
+            area.width() / area.height(),
+            f64::from(w_px) / f64::from(h_px)
+        ));
+        assert!(close(area.x0, layout.width_mm() - area.x1), "{area:?}");
+        assert!(close(area.y0, layout.height_mm() - area.y1), "{area:?}");
+        assert!(close(area.width(), layout.mm_per_px() * f64::from(w_px)));
+    }
+
+    #[test]
+    fn a4_portrait_fits_inside_the_margins() {
+        let layout = Layout::fit(200, 250, PageSize::A4, Orientation::Portrait, 10.0).unwrap();
+        assert_eq!((layout.width_mm(), layout.height_mm()), (210.0, 297.0));
+        check_fit(&layout, 200, 250, 10.0);
+        // Width-bound: 190 mm over 200 px, 237.5 mm tall, centred.
+        assert!(close(layout.mm_per_px(), 0.95));
+        let corner = layout.frame() * Point::ZERO;
+        assert!(
+            close(corner.x, 10.0) && close(corner.y, 29.75),
+            "{corner:?}"
+        );
+    }
+
+    #[test]
+    fn a4_landscape_fits_inside_the_margins() {
+        let layout = Layout::fit(256, 256, PageSize::A4, Orientation::Landscape, 10.0).unwrap();
+        assert_eq!((layout.width_mm(), layout.height_mm()), (297.0, 210.0));
+        check_fit(&layout, 256, 256, 10.0);
+        // Height-bound: 190 mm over 256 px.
+        assert!(close(layout.mm_per_px(), 190.0 / 256.0));
+    }
+
+    #[test]
+    fn custom_sizes_fit_and_turn() {
+        let page: PageSize = "300x200mm".parse().unwrap();
+        let layout = Layout::fit(640, 480, page, Orientation::Landscape, 15.0).unwrap();
+        assert_eq!((layout.width_mm(), layout.height_mm()), (300.0, 200.0));
+        check_fit(&layout, 640, 480, 15.0);
+        let layout = Layout::fit(640, 480, page, Orientation::Portrait, 15.0).unwrap();
+        assert_eq!((layout.width_mm(), layout.height_mm()), (200.0, 300.0));
+        check_fit(&layout, 640, 480, 15.0);
+    }
+
+    #[test]
+    fn auto_follows_the_image() {
+        let wide = Layout::fit(400, 300, PageSize::A3, Orientation::Auto, 10.0).unwrap();
+        assert_eq!((wide.width_mm(), wide.height_mm()), (420.0, 297.0));
+        let tall = Layout::fit(300, 400, PageSize::A3, Orientation::Auto, 10.0).unwrap();
+        assert_eq!((tall.width_mm(), tall.height_mm()), (297.0, 420.0));
+        let square = Layout::fit(300, 300, PageSize::Letter, Orientation::Auto, 0.0).unwrap();
+        assert_eq!((square.width_mm(), square.height_mm()), (215.9, 279.4));
+        check_fit(&square, 300, 300, 0.0);
+    }
+
+    #[test]
+    fn the_image_page_is_the_image_frame() {
+        let layout = Layout::fit(256, 192, PageSize::Image, Orientation::Portrait, 10.0).unwrap();
+        assert_eq!(layout.mm_per_px(), IMAGE_PAGE_MM_PER_PX);
+        assert_eq!(layout.width_mm(), 256.0 * IMAGE_PAGE_MM_PER_PX);
+        assert_eq!(layout.height_mm(), 192.0 * IMAGE_PAGE_MM_PER_PX);
+        assert_eq!(layout.frame(), Affine::scale(IMAGE_PAGE_MM_PER_PX));
+    }
+
+    #[test]
+    fn pen_width_in_pixels_matches_the_frame() {
+        let layout = Layout::fit(256, 256, PageSize::A4, Orientation::Portrait, 10.0).unwrap();
+        let px = layout.pen_width_px(0.3);
+        let drawn = layout.frame() * Point::new(px, 0.0) - layout.frame() * Point::ZERO;
+        assert!(close(drawn.x, 0.3));
+    }
+
+    #[test]
+    fn margins_that_leave_no_room_are_refused() {
+        let err = Layout::fit(100, 100, PageSize::A5, Orientation::Portrait, 74.0).unwrap_err();
+        assert_eq!(err.kind, crate::ErrorKind::Usage);
+        assert!(err.message.contains("leaves no room"), "{}", err.message);
+        assert!(err.message.contains("below 74 mm"), "{}", err.message);
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let err = Layout::fit(100, 100, PageSize::A4, Orientation::Auto, bad).unwrap_err();
+            assert_eq!(err.kind, crate::ErrorKind::Usage);
+        }
+        assert!(Layout::fit(0, 100, PageSize::A4, Orientation::Auto, 10.0).is_err());
+    }
+
+    #[test]
+    fn page_sizes_parse_in_any_case_and_print_back() {
+        for (text, page) in [
+            ("a4", PageSize::A4),
+            ("A3", PageSize::A3),
+            (" a5 ", PageSize::A5),
+            ("Letter", PageSize::Letter),
+            ("TABLOID", PageSize::Tabloid),
+            ("image", PageSize::Image),
+            (
+                "300x200mm",
+                PageSize::Custom {
+                    width_mm: 300.0,
+                    height_mm: 200.0,
+                },
+            ),
+            (
+                "210.5X99MM",
+                PageSize::Custom {
+                    width_mm: 210.5,
+                    height_mm: 99.0,
+                },
+            ),
+        ] {
+            assert_eq!(text.parse::<PageSize>().unwrap(), page, "{text}");
+            assert_eq!(page.to_string().parse::<PageSize>().unwrap(), page);
+        }
+        for bad in [
+            "a6", "300x200", "300x0mm", "-3x4mm", "x200mm", "infx3mm", "",
+        ] {
+            let err = bad.parse::<PageSize>().unwrap_err();
+            assert_eq!(err.kind, crate::ErrorKind::Usage);
+            assert!(err.message.contains(PAGE_SIZE_FORMS), "{}", err.message);
+        }
+    }
+
+    #[test]
+    fn orientations_parse_in_any_case_and_print_back() {
+        for o in [
+            Orientation::Portrait,
+            Orientation::Landscape,
+            Orientation::Auto,
+        ] {
+            assert_eq!(o.to_string().parse::<Orientation>().unwrap(), o);
+            assert_eq!(
+                o.to_string().to_uppercase().parse::<Orientation>().unwrap(),
+                o
+            );
+        }
+        let err = "sideways".parse::<Orientation>().unwrap_err();
+        assert!(err.message.contains("portrait, landscape or auto"));
+    }
+}

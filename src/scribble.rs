@@ -1,0 +1,131 @@
+//! From the optimiser's point sequences to the plotter's document: each run
+//! becomes a pen layer on the laid-out page; its points are cut at pen-up
+//! jumps, mapped to millimetres, smoothed, and split for ink refills.
+
+use crate::compose::RunSpec;
+use crate::document::{Document, Layer};
+use crate::layout::Layout;
+use crate::metrics::Quality;
+use crate::optimize::RunResult;
+use crate::target::Target;
+use crate::vector::smooth::smooth;
+use crate::{Config, Error};
+use kurbo::Point;
+
+/// The document of `runs` (one layer each) on `layout`.
+pub fn document(
+    runs: &[RunResult],
+    layout: &Layout,
+    config: &Config,
+    specs: &[RunSpec],
+) -> Result<Document, Error> {
+    document_of(
+        runs.iter().map(|r| r.points.clone()).collect(),
+        layout,
+        config,
+        specs,
+    )
+}
+
+/// The document as it was after global generation `g` (generations counted
+/// across runs): for animation frames.
+pub fn document_at(
+    runs: &[RunResult],
+    g: usize,
+    layout: &Layout,
+    config: &Config,
+    specs: &[RunSpec],
+) -> Result<Document, Error> {
+    let mut offset = 0;
+    let mut paths = Vec::with_capacity(runs.len());
+    for run in runs {
+        paths.push(match g.checked_sub(offset) {
+            Some(local) => run.points_at(local),
+            None => Vec::new(),
+        });
+        offset += run.stats.len();
+    }
+    document_of(paths, layout, config, specs)
+}
+
+fn document_of(
+    runs: Vec<Vec<Point>>,
+    layout: &Layout,
+    config: &Config,
+    specs: &[RunSpec],
+) -> Result<Document, Error> {
+    let smoothing = config.smoothing()?;
+    let frame = layout.frame();
+    let max_jump_px = config.max_jump_mm.map(|mm| mm / layout.mm_per_px());
+    let layers = runs
+        .iter()
+        .zip(specs)
+        .enumerate()
+        .map(|(k, (points, _))| {
+            let paths =
+                crate::vector::split::split_jumps(points, max_jump_px.unwrap_or(f64::INFINITY))
+                    .into_iter()
+                    .map(|stroke| {
+                        let mm: Vec<Point> = stroke.iter().map(|&p| frame * p).collect();
+                        smooth(&mm, smoothing)
+                    })
+                    .flat_map(|path| match config.split_dist_mm {
+                        Some(d) => crate::vector::split::split_by_length(&path, d),
+                        None => vec![path],
+                    })
+                    .filter(|p| p.elements().len() > 1)
+                    .collect();
+            Layer {
+                pen: config.pen_of_layer(k, layout),
+                paths,
+            }
+        })
+        .collect();
+    Ok(Document {
+        width_mm: layout.width_mm(),
+        height_mm: layout.height_mm(),
+        layers,
+        frame,
+        metadata: Vec::new(),
+    })
+}
+
+/// The facts kept in the SVG's metadata: enough to reproduce the drawing and
+/// to place it back on the image (`eval`), plus its statistics.
+pub fn metadata(
+    config: &Config,
+    target: &Target,
+    layout: &Layout,
+    quality: &Quality,
+    smoothed: Option<&Quality>,
+    doc: &Document,
+) -> Vec<(String, String)> {
+    let frame = layout.frame().as_coeffs().map(|c| c.to_string()).join(" ");
+    let mut facts = vec![
+        (
+            "generator".into(),
+            format!("scribgen {}", env!("CARGO_PKG_VERSION")),
+        ),
+        ("seed".into(), config.seed.to_string()),
+        (
+            "config".into(),
+            serde_json::to_string(config).expect("config serialises"),
+        ),
+        (
+            "working_size".into(),
+            format!("{}x{}", target.width(), target.height()),
+        ),
+        ("frame".into(), frame),
+        ("resolution".into(), config.target.resolution.to_string()),
+        ("sigma".into(), config.target.sigma.to_string()),
+        ("psnr".into(), format!("{:.3}", quality.psnr)),
+        ("edge_f1_r1".into(), format!("{:.4}", quality.edge_r1.f1)),
+        ("pen_down_mm".into(), format!("{:.1}", doc.pen_down_mm())),
+        ("pen_up_mm".into(), format!("{:.1}", doc.pen_up_mm())),
+        ("paths".into(), doc.path_count().to_string()),
+    ];
+    if let Some(s) = smoothed {
+        facts.push(("edge_f1_r1_smoothed".into(), format!("{:.4}", s.edge_r1.f1)));
+    }
+    facts
+}

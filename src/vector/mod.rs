@@ -1,0 +1,6 @@
+//! Vector processing between the optimiser and the writers.
+
+mod fit;
+pub mod order;
+pub mod smooth;
+pub mod split;

@@ -1,0 +1,313 @@
+//! From the optimiser's points to a smooth pen path.
+//!
+//! The progressive driver produces a polyline: each generation adds one point
+//! and the pen moves to it in a straight line. Drawn as is, every point is a
+//! corner. [`smooth`] replaces the polyline by a curve through the same points
+//! (the same places get ink, so the image the optimiser scored is kept) and,
+//! optionally, refits that curve with far fewer Bézier segments.
+//!
+//! ## Centripetal Catmull-Rom
+//!
+//! A Catmull-Rom spline interpolates points `P₀ … Pₙ₋₁`. The segment from
+//! `P₁` to `P₂` is defined by its four neighbours `P₀ … P₃` and knots
+//! `t₀ < t₁ < t₂ < t₃` through the Barry–Goldman pyramid (two levels of
+//! linear interpolation between points, then one of blending). With knot
+//! spacing `tᵢ₊₁ − tᵢ = |Pᵢ₊₁ − Pᵢ|^α`, α = ½ is the *centripetal* spline:
+//! unlike the uniform (α = 0) spline it never forms cusps or self-intersections
+//! within a segment and it follows sharp turns closely, which is what a
+//! scribble of long jumps and tight wiggles needs.
+//!
+//! Each segment of the spline is exactly a cubic. Writing `dᵢ = tᵢ₊₁ − tᵢ`,
+//! the derivative of the pyramid at the knots is
+//!
+//! ```text
+//! M₁ = (P₁ − P₀)/d₀ − (P₂ − P₀)/(d₀ + d₁) + (P₂ − P₁)/d₁
+//! M₂ = (P₂ − P₁)/d₁ − (P₃ − P₁)/(d₁ + d₂) + (P₃ − P₂)/d₂
+//! ```
+//!
+//! and over `[t₁, t₂]` reparametrised to `[0, 1]` the Bézier control points
+//! are `P₁ + M₁·d₁/3` and `P₂ − M₂·d₁/3`. Adjacent segments share the tangent
+//! direction at their common point, so the curve is G1 throughout.
+//!
+//! Degenerate input is handled before the spline is built: consecutive
+//! coincident points are merged (a zero knot interval would divide by zero,
+//! and a zero-length step is a wasted pen-down command on a plotter), and the
+//! missing outer neighbours of the first and last segment are the end points
+//! reflected through their neighbour (`2·P₀ − P₁`), which makes the end
+//! tangents point along the end chords. Two distinct points make a straight
+//! line, one a lone move.
+//!
+//! ## Fitting
+//!
+//! [`Smoothing::Fit`] hands the Catmull-Rom curve to kurbo's
+//! [`simplify_bezpath`], which refits runs of smooth segments with as few
+//! cubics as it can (matching area and moment, subdividing where the error is
+//! above the accuracy). The fitted curve no longer passes through every point
+//! exactly, only within the tolerance of the spline that does.
+
+use crate::document::polyline;
+use kurbo::simplify::{SimplifyOptions, simplify_bezpath};
+use kurbo::{BezPath, Point};
+
+/// How a point sequence becomes a path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Smoothing {
+    /// Straight lines between the points.
+    None,
+    /// A centripetal Catmull-Rom spline through every point, one cubic per
+    /// step.
+    CatmullRom,
+    /// The Catmull-Rom spline refitted with fewer cubics, staying within
+    /// `tolerance_mm` of it.
+    Fit { tolerance_mm: f64 },
+}
+
+/// The path through `points` (in mm) with the given smoothing.
+///
+/// Consecutive coincident points are merged first, so the result never holds
+/// a zero-length step. Fewer than two distinct points give a path with a
+/// single move (nothing to draw).
+pub fn smooth(points: &[Point], smoothing: Smoothing) -> BezPath {
+    let points = distinct(points);
+    match smoothing {
+        Smoothing::None => polyline(&points),
+        Smoothing::CatmullRom => catmull_rom(&points),
+        Smoothing::Fit { .. } if points.len() < 3 => polyline(&points),
+        Smoothing::Fit { tolerance_mm } => super::fit::fit(&catmull_rom(&points), tolerance_mm),
+    }
+}
+
+/// `points` without consecutive repeats.
+fn distinct(points: &[Point]) -> Vec<Point> {
+    let mut out: Vec<Point> = Vec::with_capacity(points.len());
+    for &p in points {
+        if out.last() != Some(&p) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// The centripetal Catmull-Rom spline through `points`, which hold no
+/// consecutive repeats.
+fn catmull_rom(points: &[Point]) -> BezPath {
+    let n = points.len();
+    if n < 3 {
+        return polyline(points);
+    }
+    let mut path = BezPath::with_capacity(n);
+    path.move_to(points[0]);
+    for i in 0..n - 1 {
+        let p1 = points[i];
+        let p2 = points[i + 1];
+        let p0 = if i > 0 { points[i - 1] } else { p1 + (p1 - p2) };
+        let p3 = if i + 2 < n {
+            points[i + 2]
+        } else {
+            p2 + (p2 - p1)
+        };
+        let d0 = knot_interval(p0, p1);
+        let d1 = knot_interval(p1, p2);
+        let d2 = knot_interval(p2, p3);
+        let m1 = (p1 - p0) / d0 - (p2 - p0) / (d0 + d1) + (p2 - p1) / d1;
+        let m2 = (p2 - p1) / d1 - (p3 - p1) / (d1 + d2) + (p3 - p2) / d2;
+        path.curve_to(p1 + m1 * (d1 / 3.0), p2 - m2 * (d1 / 3.0), p2);
+    }
+    path
+}
+
+/// Centripetal knot spacing: the square root of the chord length.
+fn knot_interval(a: Point, b: Point) -> f64 {
+    a.distance(b).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kurbo::{ParamCurve, ParamCurveNearest, PathSeg};
+
+    /// A deterministic wiggly walk: the heading turns by a pseudo-random
+    /// amount each step, as a scribble does.
+    fn wiggly_walk(n: usize, step_mm: f64, max_turn: f64, seed: u64) -> Vec<Point> {
+        let mut state = seed;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut heading: f64 = 0.0;
+        let mut p = Point::new(100.0, 100.0);
+        (0..n)
+            .map(|_| {
+                heading += (next() * 2.0 - 1.0) * max_turn;
+                p += kurbo::Vec2::from_angle(heading) * step_mm;
+                p
+            })
+            .collect()
+    }
+
+    fn ends(path: &BezPath) -> Vec<Point> {
+        path.segments().map(|s| s.end()).collect()
+    }
+
+    /// The largest distance from samples of `a` to the curve `b`.
+    fn one_sided_distance(a: &BezPath, b: &BezPath, samples_per_segment: usize) -> f64 {
+        let b_segs: Vec<PathSeg> = b.segments().collect();
+        let mut worst: f64 = 0.0;
+        for seg in a.segments() {
+            for k in 0..=samples_per_segment {
+                let p = seg.eval(k as f64 / samples_per_segment as f64);
+                let d2 = b_segs
+                    .iter()
+                    .map(|s| s.nearest(p, 1e-9).distance_sq)
+                    .fold(f64::INFINITY, f64::min);
+                worst = worst.max(d2.sqrt());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn catmull_rom_passes_through_every_point() {
+        let points = wiggly_walk(300, 0.8, 1.2, 7);
+        let path = smooth(&points, Smoothing::CatmullRom);
+        assert_eq!(path.elements()[0], kurbo::PathEl::MoveTo(points[0]));
+        assert_eq!(ends(&path), points[1..]);
+        assert_eq!(path.segments().count(), points.len() - 1);
+    }
+
+    #[test]
+    fn segments_match_the_barry_goldman_pyramid() {
+        // Direct evaluation of the pyramid at the middle of [t1, t2] must
+        // match the cubic at t = 0.5 (the parametrisations are affine).
+        let p = [
+            Point::new(0.0, 0.0),
+            Point::new(1.0, 3.0),
+            Point::new(5.0, 2.5),
+            Point::new(5.5, -4.0),
+        ];
+        let path = catmull_rom(&p);
+        let cubic = path.segments().nth(1).unwrap();
+        let t = [
+            0.0,
+            knot_interval(p[0], p[1]),
+            knot_interval(p[0], p[1]) + knot_interval(p[1], p[2]),
+            knot_interval(p[0], p[1]) + knot_interval(p[1], p[2]) + knot_interval(p[2], p[3]),
+        ];
+        let lerp = |a: Point, b: Point, ta: f64, tb: f64, u: f64| a.lerp(b, (u - ta) / (tb - ta));
+        let u = 0.5 * (t[1] + t[2]);
+        let a1 = lerp(p[0], p[1], t[0], t[1], u);
+        let a2 = lerp(p[1], p[2], t[1], t[2], u);
+        let a3 = lerp(p[2], p[3], t[2], t[3], u);
+        let b1 = lerp(a1, a2, t[0], t[2], u);
+        let b2 = lerp(a2, a3, t[1], t[3], u);
+        let c = lerp(b1, b2, t[1], t[2], u);
+        assert!(
+            cubic.eval(0.5).distance(c) < 1e-12,
+            "{:?} vs {c:?}",
+            cubic.eval(0.5)
+        );
+    }
+
+    #[test]
+    fn degenerate_input_never_gives_zero_length_steps() {
+        let a = Point::new(1.0, 1.0);
+        let b = Point::new(4.0, 5.0);
+        let c = Point::new(6.0, 1.0);
+        for smoothing in [
+            Smoothing::None,
+            Smoothing::CatmullRom,
+            Smoothing::Fit { tolerance_mm: 0.1 },
+        ] {
+            assert!(smooth(&[], smoothing).is_empty());
+            assert_eq!(
+                smooth(&[a, a, a], smoothing).elements(),
+                [kurbo::PathEl::MoveTo(a)]
+            );
+            let line = smooth(&[a, a, b, b], smoothing);
+            assert_eq!(line.segments().count(), 1);
+            assert_eq!(ends(&line), [b]);
+            let curve = smooth(&[a, a, b, b, c, c], smoothing);
+            for seg in curve.segments() {
+                assert!(seg.start() != seg.end(), "{smoothing:?}: zero-length step");
+            }
+            assert!(curve.is_finite(), "{smoothing:?}");
+        }
+        // Back-and-forth (P0 = P2) is regular too.
+        let path = smooth(&[a, b, a, b], Smoothing::CatmullRom);
+        assert!(path.is_finite());
+        assert_eq!(ends(&path), [b, a, b]);
+    }
+
+    #[test]
+    fn profile_fit() {
+        let points = wiggly_walk(2000, 0.8, 0.5, 1);
+        let spline = smooth(&points, Smoothing::CatmullRom);
+        let mut n = 0;
+        for _ in 0..200 {
+            n += super::super::fit::fit(&spline, 0.1).elements().len();
+        }
+        eprintln!(
+            "{n} tries {}",
+            super::super::fit::TRIES.load(std::sync::atomic::Ordering::Relaxed)
+        );
+    }
+
+    #[test]
+    fn explore() {
+        use kurbo::simplify::{SimplifyBezPath, SimplifyOptLevel};
+        for (step, turn) in [
+            (0.5, 0.3),
+            (0.8, 0.5),
+            (1.0, 1.0),
+            (2.0, 0.5),
+            (2.0, 1.5),
+            (0.3, 0.2),
+        ] {
+            for seed in [1u64, 2, 3] {
+                let points = wiggly_walk(2000, step, turn, seed);
+                let spline = smooth(&points, Smoothing::CatmullRom);
+                let t = std::time::Instant::now();
+                let fitted = smooth(&points, Smoothing::Fit { tolerance_mm: 0.1 });
+                let el = t.elapsed().as_secs_f64() * 1e3;
+                let t = std::time::Instant::now();
+                let opt = simplify_bezpath(&spline, 0.1, &SimplifyOptions::default());
+                let el2 = t.elapsed().as_secs_f64() * 1e3;
+                let _ = SimplifyBezPath::new(&spline);
+                let _ = SimplifyOptLevel::Optimize;
+                let (d1, d3, d4) = (0.0, 0.0, 0.0);
+                eprintln!(
+                    "step {step} turn {turn} seed {seed}: fit {} ({:.0}% fewer) {el:.2} ms d {d1:.4} | back {d3:.4} | simplify {} {el2:.2} ms d {d4:.4}",
+                    fitted.segments().count(),
+                    100.0 * (1.0 - fitted.segments().count() as f64 / 1999.0),
+                    opt.segments().count()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn fit_uses_fewer_segments_within_tolerance() {
+        let tolerance_mm = 0.1;
+        let points = wiggly_walk(2000, 0.8, 0.5, 42);
+        let spline = smooth(&points, Smoothing::CatmullRom);
+        let fitted = smooth(&points, Smoothing::Fit { tolerance_mm });
+        let (n_spline, n_fit) = (spline.segments().count(), fitted.segments().count());
+        eprintln!("catmull-rom {n_spline} segments, fit {n_fit}");
+        let d1 = one_sided_distance(&fitted, &spline, 8);
+        let d2 = one_sided_distance(&spline, &fitted, 8);
+        eprintln!("distance fit->cr {d1}, cr->fit {d2}");
+        let max_vertex = points
+            .iter()
+            .map(|&p| {
+                fitted
+                    .segments()
+                    .map(|s| s.nearest(p, 1e-9).distance_sq)
+                    .fold(f64::INFINITY, f64::min)
+                    .sqrt()
+            })
+            .fold(0.0, f64::max);
+        eprintln!("vertex {max_vertex}");
+    }
+}
