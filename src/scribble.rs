@@ -1,6 +1,7 @@
 //! From the optimiser's point sequences to the plotter's document: each run
 //! becomes a pen layer on the laid-out page; its points are cut at pen-up
-//! jumps, mapped to millimetres, smoothed, and split for ink refills.
+//! jumps, mapped to millimetres, smoothed, joined where strokes meet,
+//! ordered to cut pen-up travel, and split for ink refills.
 
 use crate::compose::RunSpec;
 use crate::document::{Document, Layer};
@@ -8,9 +9,14 @@ use crate::layout::Layout;
 use crate::metrics::Quality;
 use crate::optimize::RunResult;
 use crate::target::Target;
+use crate::vector::order::{join, order};
 use crate::vector::smooth::smooth;
+use crate::vector::split::{split_by_length, split_jumps};
 use crate::{Config, Error};
-use kurbo::Point;
+use kurbo::{BezPath, Point};
+
+/// Strokes whose ends lie this close are joined into one, mm.
+pub const JOIN_TOLERANCE_MM: f64 = 0.1;
 
 /// The document of `runs` (one layer each) on `layout`.
 pub fn document(
@@ -62,19 +68,21 @@ fn document_of(
         .zip(specs)
         .enumerate()
         .map(|(k, (points, _))| {
-            let paths =
-                crate::vector::split::split_jumps(points, max_jump_px.unwrap_or(f64::INFINITY))
-                    .into_iter()
-                    .map(|stroke| {
-                        let mm: Vec<Point> = stroke.iter().map(|&p| frame * p).collect();
-                        smooth(&mm, smoothing)
-                    })
-                    .flat_map(|path| match config.split_dist_mm {
-                        Some(d) => crate::vector::split::split_by_length(&path, d),
-                        None => vec![path],
-                    })
-                    .filter(|p| p.elements().len() > 1)
-                    .collect();
+            let strokes: Vec<BezPath> = split_jumps(points, max_jump_px.unwrap_or(f64::INFINITY))
+                .into_iter()
+                .map(|stroke| {
+                    let mm: Vec<Point> = stroke.iter().map(|&p| frame * p).collect();
+                    smooth(&mm, smoothing)
+                })
+                .filter(|p| p.elements().len() > 1)
+                .collect();
+            // Join strokes that meet, order them to cut pen-up travel, and
+            // only then cut them for refills (joining would undo the cuts).
+            let ordered = order(join(strokes, JOIN_TOLERANCE_MM));
+            let paths = match config.split_dist_mm {
+                Some(d) => ordered.iter().flat_map(|p| split_by_length(p, d)).collect(),
+                None => ordered,
+            };
             Layer {
                 pen: config.pen_of_layer(k, layout),
                 paths,

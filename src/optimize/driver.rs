@@ -115,20 +115,32 @@ pub fn progressive(
             .collect();
         evaluations += candidates.len() as u64;
         let unmet_here = generation.anchor.map_or(0, |a| canvas.unmet_near(a));
+        let is_jump = |p: Point, placement: Placement| {
+            placement == Placement::Append
+                && generation
+                    .anchor
+                    .zip(params.max_jump)
+                    .is_some_and(|(a, j)| a.distance(p) > j)
+        };
+        // The pen lifts only when the line cannot improve where it is.
+        let stuck = !candidates
+            .iter()
+            .zip(&scored)
+            .any(|(&p, &(delta, placement))| delta.error < 0 && !is_jump(p, placement));
         let fitness: Vec<Option<f64>> = candidates
             .iter()
             .zip(&scored)
             .map(|(&p, &(delta, placement))| {
                 // A stroke over existing ink only changes nothing: taking it
                 // would let the drawing loiter on finished edges. A pen-up
-                // jump lays no ink either, but moves the pen; the lookahead
-                // below must pay for it.
-                let jump = placement == Placement::Append
-                    && generation
-                        .anchor
-                        .zip(params.max_jump)
-                        .is_some_and(|(a, j)| a.distance(p) > j);
-                if delta.fresh == 0 && placement != Placement::Start && !jump {
+                // jump lays no ink either, but moves the pen: it is allowed
+                // when the line is stuck, and the lookahead must pay for it.
+                let useful = if is_jump(p, placement) {
+                    stuck
+                } else {
+                    delta.fresh > 0 || placement == Placement::Start
+                };
+                if !useful {
                     return None;
                 }
                 // The lookahead values moving the path's end towards unmet
