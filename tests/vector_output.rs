@@ -1,0 +1,240 @@
+//! Plotter-ready vector output: layers, layout, smoothing, ordering and
+//! compact SVG (issue: plotter-ready vector output).
+
+mod common;
+
+use common::load;
+use scribgen::{Config, document::PenSpec, metrics, raster};
+
+fn pens4() -> Vec<PenSpec> {
+    PenSpec::parse_list("black:0.8,#c02020:1.0,#2060c0:0.6,#20a040:1.2").unwrap()
+}
+
+fn composite4(mode: scribgen::compose::CompositeMode) -> scribgen::Drawing {
+    let config = Config {
+        composite: 4,
+        composite_mode: mode,
+        pens: pens4(),
+        points: 1200,
+        ..Config::default()
+    };
+    scribgen::draw(&load("horse.png"), &config, &mut |_| {}).unwrap()
+}
+
+#[test]
+fn layered_svg_rendered_by_resvg_matches_the_combined_canvas() {
+    for mode in [
+        scribgen::compose::CompositeMode::Independent,
+        scribgen::compose::CompositeMode::Shared,
+    ] {
+        let d = composite4(mode);
+        let svg = scribgen::output::svg::to_svg(&d.document);
+        let (w, h) = (d.target.width() as u32, d.target.height() as u32);
+        let rendered = raster::svg_darkness(&svg, w, h, d.document.frame).unwrap();
+        let psnr = metrics::psnr_from_mse(metrics::mse(&rendered, &d.darkness));
+        assert!(
+            psnr >= 30.0,
+            "{mode:?}: resvg vs combined canvas {psnr:.2} dB"
+        );
+    }
+}
+
+#[test]
+fn shared_composite_layers_complement_each_other() {
+    let independent = composite4(scribgen::compose::CompositeMode::Independent);
+    let shared = composite4(scribgen::compose::CompositeMode::Shared);
+    // Later layers that see the earlier ink go elsewhere instead of
+    // retracing it: a closer match with less ink.
+    assert!(
+        shared.quality.psnr > independent.quality.psnr + 1.0,
+        "shared PSNR {} vs independent {}",
+        shared.quality.psnr,
+        independent.quality.psnr
+    );
+    assert!(shared.quality.edge_r1.f1 >= independent.quality.edge_r1.f1);
+    assert!(shared.quality.ink < independent.quality.ink);
+}
+
+#[test]
+fn four_layers_read_back_with_labels_colours_and_widths() {
+    let d = composite4(scribgen::compose::CompositeMode::Independent);
+    let svg = scribgen::output::svg::to_svg(&d.document);
+    let xml = roxmltree::Document::parse(&svg).unwrap();
+    let inkscape = "http://www.inkscape.org/namespaces/inkscape";
+    let layers: Vec<_> = xml
+        .descendants()
+        .filter(|n| n.attribute((inkscape, "groupmode")) == Some("layer"))
+        .collect();
+    assert_eq!(layers.len(), 4);
+    for (k, (layer, pen)) in layers.iter().zip(pens4()).enumerate() {
+        assert_eq!(
+            layer.attribute((inkscape, "label")),
+            Some(format!("{} {}", k + 1, pen.color).as_str())
+        );
+        assert_eq!(layer.attribute("stroke"), Some(pen.color.as_str()));
+        assert_eq!(
+            layer
+                .attribute("stroke-width")
+                .unwrap()
+                .parse::<f64>()
+                .unwrap(),
+            pen.width_mm
+        );
+        assert_eq!(layer.attribute("fill"), Some("none"));
+        assert_eq!(layer.attribute("stroke-linecap"), Some("round"));
+        assert!(layer.children().any(|c| c.has_tag_name("path")));
+    }
+    // usvg resolves the inherited stroke onto every path.
+    let back = scribgen::svg_reader::document(&svg).unwrap();
+    assert_eq!(back.layers.len(), 4);
+    for (layer, pen) in back.layers.iter().zip(pens4()) {
+        assert!((layer.pen.width_mm - pen.width_mm).abs() < 1e-4);
+    }
+    assert_eq!(back.layers[1].pen.color, "#c02020");
+    // Page in real units.
+    let root = xml.root_element();
+    assert!(root.attribute("width").unwrap().ends_with("mm"));
+    assert!(root.attribute("viewBox").is_some());
+}
+
+#[test]
+fn layout_keeps_the_drawing_inside_the_margins_with_its_aspect() {
+    let image = load("chelsea.png"); // 451 × 300, landscape
+    for (page, orientation, size) in [
+        ("a4", "portrait", (210.0, 297.0)),
+        ("a4", "landscape", (297.0, 210.0)),
+        ("a4", "auto", (297.0, 210.0)),
+        ("300x200mm", "auto", (300.0, 200.0)),
+    ] {
+        let config = Config {
+            page: page.into(),
+            orientation: orientation.into(),
+            margin_mm: 15.0,
+            points: 300,
+            ..Config::default()
+        };
+        let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+        let doc = &d.document;
+        assert_eq!((doc.width_mm, doc.height_mm), size, "{page} {orientation}");
+        // The image frame maps inside the margins, centred, aspect kept.
+        let (w, h) = (d.target.width() as f64, d.target.height() as f64);
+        let r = doc
+            .frame
+            .transform_rect_bbox(kurbo::Rect::new(0.0, 0.0, w, h));
+        assert!(
+            r.x0 >= 15.0 - 1e-9 && r.y0 >= 15.0 - 1e-9,
+            "{page} {orientation}: {r:?}"
+        );
+        assert!(
+            r.x1 <= size.0 - 15.0 + 1e-9 && r.y1 <= size.1 - 15.0 + 1e-9,
+            "{page} {orientation}: {r:?}"
+        );
+        assert!(((r.width() / r.height()) - w / h).abs() < 1e-9);
+        assert!(
+            (r.x0 - (size.0 - r.x1)).abs() < 1e-9 && (r.y0 - (size.1 - r.y1)).abs() < 1e-9,
+            "centred"
+        );
+        let touches = (r.x0 - 15.0).abs() < 1e-9 || (r.y0 - 15.0).abs() < 1e-9;
+        assert!(
+            touches,
+            "{page} {orientation}: as large as the margins allow"
+        );
+        // Every drawn point lies inside the frame.
+        for layer in &doc.layers {
+            for path in &layer.paths {
+                let b = kurbo::Shape::bounding_box(path);
+                assert!(
+                    b.x0 >= r.x0 - 1e-6
+                        && b.x1 <= r.x1 + 1e-6
+                        && b.y0 >= r.y0 - 1e-6
+                        && b.y1 <= r.y1 + 1e-6
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn pen_width_in_mm_is_what_the_optimiser_draws() {
+    // The same pen in mm on a larger page is thinner in working pixels:
+    // the canvas (what was scored) and the rendering (what is drawn) agree.
+    let image = load("horse.png");
+    for page in ["a4", "a3"] {
+        let config = Config {
+            page: page.into(),
+            pens: PenSpec::parse_list("black:0.5").unwrap(),
+            points: 500,
+            ..Config::default()
+        };
+        let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+        let svg = scribgen::output::svg::to_svg(&d.document);
+        let rendered = raster::svg_darkness(
+            &svg,
+            d.target.width() as u32,
+            d.target.height() as u32,
+            d.document.frame,
+        )
+        .unwrap();
+        let psnr = metrics::psnr_from_mse(metrics::mse(&rendered, &d.darkness));
+        assert!(psnr >= 30.0, "{page}: {psnr:.2} dB");
+    }
+}
+
+#[test]
+fn default_svg_takes_at_most_16_bytes_per_point() {
+    let d = scribgen::draw(&load("camera.png"), &Config::default(), &mut |_| {}).unwrap();
+    let svg = scribgen::output::svg::to_svg(&d.document);
+    let xml = roxmltree::Document::parse(&svg).unwrap();
+    let path_bytes: usize = xml
+        .descendants()
+        .filter(|n| n.has_tag_name("path"))
+        .map(|n| n.attribute("d").unwrap().len())
+        .sum();
+    let per_point = path_bytes as f64 / d.point_count() as f64;
+    eprintln!(
+        "{path_bytes} bytes of path data for {} points: {per_point:.2} B/point",
+        d.point_count()
+    );
+    assert!(per_point <= 16.0, "{per_point:.2} bytes per point");
+}
+
+#[test]
+fn max_jump_lifts_the_pen_and_ordering_cuts_travel() {
+    let config = Config {
+        page: "a4".into(),
+        max_jump_mm: Some(8.0),
+        ..Config::default()
+    };
+    let d = scribgen::draw(&load("camera.png"), &config, &mut |_| {}).unwrap();
+    let doc = &d.document;
+    assert!(
+        doc.path_count() > 10,
+        "pen lifts: {} paths",
+        doc.path_count()
+    );
+    // Every drawn segment is at most the jump length.
+    for path in doc.layers.iter().flat_map(|l| &l.paths) {
+        for seg in path.segments() {
+            use kurbo::ParamCurve;
+            let (a, b) = (seg.start(), seg.end());
+            assert!(
+                a.distance(b) <= 8.0 + 0.02,
+                "a drawn stroke longer than --max-jump"
+            );
+        }
+    }
+    // Ordered travel beats the drawing order.
+    let unordered: f64 = {
+        let mut strokes: Vec<(kurbo::Point, kurbo::Point)> = Vec::new();
+        let pts: Vec<kurbo::Point> = d.runs[0].points.iter().map(|&p| doc.frame * p).collect();
+        for piece in scribgen::vector::split::split_jumps(&pts, 8.0) {
+            strokes.push((piece[0], *piece.last().unwrap()));
+        }
+        strokes.windows(2).map(|w| w[0].1.distance(w[1].0)).sum()
+    };
+    assert!(
+        doc.pen_up_mm() <= unordered,
+        "ordered {} vs drawing order {unordered}",
+        doc.pen_up_mm()
+    );
+}
