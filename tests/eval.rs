@@ -104,3 +104,56 @@ fn eval_refuses_what_it_cannot_place() {
     ]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn svg_hpgl_and_png_of_one_plot_agree() {
+    let dir = scratch_dir("eval-plot");
+    let input = data("camera.png");
+    let files = [dir.join("p.svg"), dir.join("p.hpgl"), dir.join("p.png")];
+    let mut args = vec!["draw".to_string(), input.display().to_string()];
+    for f in &files {
+        args.extend(["-o".into(), f.display().to_string()]);
+    }
+    args.extend(
+        [
+            "--profile",
+            "hp7475a",
+            "--paper",
+            "a4",
+            "--margin",
+            "20",
+            "--json",
+            "--quiet",
+        ]
+        .map(String::from),
+    );
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (code, out, err) = scribgen(&argv);
+    assert_eq!(code, 0, "{err}");
+    let own: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let own_f1 = own["quality"]["edge_r1"]["f1"].as_f64().unwrap();
+    assert!(own["plot_time_s"].as_f64().unwrap() > 10.0);
+    let mut f1s = Vec::new();
+    for f in &files {
+        let (code, out, err) = scribgen(&[
+            "eval",
+            &f.display().to_string(),
+            "--target",
+            &input.display().to_string(),
+            "--profile",
+            "hp7475a",
+            "--paper",
+            "a4",
+            "--margin",
+            "20",
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{}: {err}", f.display());
+        let e: serde_json::Value = serde_json::from_str(&out).unwrap();
+        f1s.push(e["quality"]["edge_r1"]["f1"].as_f64().unwrap());
+    }
+    eprintln!("optimiser {own_f1:.4}, svg/hpgl/png {f1s:?}");
+    for f1 in &f1s {
+        assert!((f1 - own_f1).abs() <= 0.02, "{f1s:?} vs optimiser {own_f1}");
+    }
+}

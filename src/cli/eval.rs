@@ -64,29 +64,40 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             .map_err(|e| Error::runtime(format!("cannot read '{}': {e}", args.file.display())))
     };
     let image = load_image(&args.target)?;
+    // With a plotter profile, draw's page defaults to the paper's size.
+    let profile = match (&args.profile, kind.as_deref()) {
+        (Some(name), _) => Some(super::profiles::load_profile(name)?),
+        (None, Some("hpgl" | "plt")) => Some(super::profiles::load_profile("hp7475a")?),
+        _ => None,
+    };
+    let paper = match &profile {
+        Some(p) => Some(match &args.paper {
+            Some(name) => p.paper(name)?.clone(),
+            None => p.papers[0].clone(),
+        }),
+        None => None,
+    };
+    let paper_page = paper
+        .as_ref()
+        .map(|p| format!("{}x{}mm", p.size_mm[0], p.size_mm[1]));
     let mut plot_time = None;
     let evaluation = match kind.as_deref() {
         Some("svg") => {
             let text = read_text()?;
             let params = crate::eval::target_params_from_svg(&text, &fallback)?;
             let target = Target::from_image(&image, &params);
-            let placement = match &args.page {
-                Some(_) => Some(placement(args, &target, None)?),
-                None => None,
+            let placement = match (&args.page, &paper_page) {
+                (None, None) => None,
+                _ => Some(placement(args, &target, paper_page.clone())?),
             };
             crate::eval::evaluate_svg(&text, &target, placement)?
         }
         Some("hpgl" | "plt") => {
             let text = read_text()?;
-            let profile =
-                super::profiles::load_profile(args.profile.as_deref().unwrap_or("hp7475a"))?;
-            let paper = match &args.paper {
-                Some(p) => profile.paper(p)?.clone(),
-                None => profile.papers[0].clone(),
-            };
+            let profile = profile.expect("HPGL always has a profile");
+            let paper = paper.expect("a profile always has a paper");
             let target = Target::from_image(&image, &fallback);
-            let page = format!("{}x{}mm", paper.size_mm[0], paper.size_mm[1]);
-            let place = placement(args, &target, Some(page))?;
+            let place = placement(args, &target, paper_page.clone())?;
             let plot = crate::hpgl_reader::read_hpgl(&text)?;
             let frame = crate::output::plot::PlotterFrame::new(
                 &profile,
@@ -115,7 +126,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
         Some("png") => {
             let drawing = load_image(&args.file)?;
             let target = Target::from_image(&image, &fallback);
-            let place = placement(args, &target, None)?;
+            let place = placement(args, &target, paper_page.clone())?;
             crate::eval::evaluate_png(&drawing, &target, place)?
         }
         _ => {

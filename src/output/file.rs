@@ -5,6 +5,19 @@
 use crate::Error;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Temporary files being written right now, for [`remove_temporaries`].
+static IN_FLIGHT: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Deletes every temporary file still being written: for an interrupt
+/// handler, so that Ctrl-C leaves nothing behind.
+pub fn remove_temporaries() {
+    let files = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+    for path in files.iter() {
+        let _ = std::fs::remove_file(path);
+    }
+}
 
 /// The output formats, chosen by file extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,19 +106,27 @@ pub fn check_writable(path: &Path) -> Result<(), Error> {
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let dir = parent_dir(path);
     let mut temp = tempfile_in(&dir, path)?;
+    track(&temp.path, true);
     let result = temp
         .file
         .write_all(bytes)
         .and_then(|_| temp.file.sync_all())
         .and_then(|_| std::fs::rename(&temp.path, path));
-    if let Err(e) = result {
+    if result.is_err() {
         let _ = std::fs::remove_file(&temp.path);
-        return Err(Error::runtime(format!(
-            "cannot write '{}': {e}",
-            path.display()
-        )));
     }
-    Ok(())
+    track(&temp.path, false);
+    result.map_err(|e| Error::runtime(format!("cannot write '{}': {e}", path.display())))
+}
+
+/// Registers (or forgets) a temporary file being written.
+fn track(path: &Path, writing: bool) {
+    let mut files = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+    if writing {
+        files.push(path.to_path_buf());
+    } else {
+        files.retain(|p| p != path);
+    }
 }
 
 fn parent_dir(path: &Path) -> PathBuf {
