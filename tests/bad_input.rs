@@ -13,9 +13,9 @@ fn refuses(test: &str, setup: impl FnOnce(&Path) -> Vec<String>, code: i32, need
     let dir = scratch_dir(test);
     let args = setup(&dir);
     let before = files_in(&dir);
-    let contents: Vec<Vec<u8>> = before
+    let contents: Vec<Option<Vec<u8>>> = before
         .iter()
-        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .map(|f| std::fs::read(dir.join(f)).ok())
         .collect();
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
     let (status, _, stderr) = scribgen(&argv);
@@ -35,7 +35,7 @@ fn refuses(test: &str, setup: impl FnOnce(&Path) -> Vec<String>, code: i32, need
     assert_eq!(files_in(&dir), before, "{test}: files changed");
     for (f, c) in before.iter().zip(contents) {
         assert_eq!(
-            std::fs::read(dir.join(f)).unwrap(),
+            std::fs::read(dir.join(f)).ok(),
             c,
             "{test}: {f} was overwritten"
         );
@@ -302,5 +302,337 @@ fn a_good_run_writes_every_output_and_no_temporary_file() {
         std::fs::read_to_string(dir.join("a.svg"))
             .unwrap()
             .starts_with("<svg")
+    );
+}
+
+/// `draw CAMERA -o DIR/out.svg EXTRA…` must fail with `code` and `needle`.
+fn refuses_flags(test: &str, extra: &[&str], code: i32, needle: &str) {
+    let extra: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+    refuses(
+        test,
+        move |d| {
+            let mut v = vec!["draw".into(), camera(), "-o".into(), s(&d.join("out.svg"))];
+            v.extend(extra);
+            v
+        },
+        code,
+        needle,
+    );
+}
+
+#[test]
+fn zero_byte_file() {
+    refuses(
+        "empty",
+        |d| {
+            std::fs::write(d.join("empty.png"), b"").unwrap();
+            vec![
+                "draw".into(),
+                s(&d.join("empty.png")),
+                "-o".into(),
+                s(&d.join("out.svg")),
+            ]
+        },
+        1,
+        "cannot decode",
+    );
+}
+
+#[test]
+fn folder_as_input() {
+    refuses(
+        "dir-input",
+        |d| {
+            std::fs::create_dir(d.join("photos")).unwrap();
+            vec![
+                "draw".into(),
+                s(&d.join("photos")),
+                "-o".into(),
+                s(&d.join("out.svg")),
+            ]
+        },
+        1,
+        "is a folder",
+    );
+}
+
+#[test]
+fn huge_declared_size() {
+    refuses(
+        "bomb",
+        |d| {
+            // A real PNG header declaring 100 000 × 100 000 pixels.
+            let mut bytes = Vec::new();
+            image::DynamicImage::ImageLuma8(image::GrayImage::new(1, 1))
+                .write_to(
+                    &mut std::io::Cursor::new(&mut bytes),
+                    image::ImageFormat::Png,
+                )
+                .unwrap();
+            bytes[16..24].copy_from_slice(&[0, 1, 0x86, 0xA0, 0, 1, 0x86, 0xA0]);
+            let crc = crc32(&bytes[12..29]);
+            bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+            std::fs::write(d.join("bomb.png"), bytes).unwrap();
+            vec![
+                "draw".into(),
+                s(&d.join("bomb.png")),
+                "-o".into(),
+                s(&d.join("out.svg")),
+            ]
+        },
+        1,
+        "too large",
+    );
+}
+
+fn crc32(data: &[u8]) -> u32 {
+    let mut crc = 0xFFFF_FFFFu32;
+    for &b in data {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+#[test]
+fn one_pixel_and_fully_transparent_images_have_nothing_to_draw() {
+    refuses(
+        "1x1",
+        |d| {
+            image::GrayImage::from_pixel(1, 1, image::Luma([0]))
+                .save(d.join("dot.png"))
+                .unwrap();
+            vec![
+                "draw".into(),
+                s(&d.join("dot.png")),
+                "-o".into(),
+                s(&d.join("out.svg")),
+            ]
+        },
+        1,
+        "nothing to draw",
+    );
+    refuses(
+        "transparent",
+        |d| {
+            image::RgbaImage::from_pixel(40, 30, image::Rgba([10, 200, 30, 0]))
+                .save(d.join("clear.png"))
+                .unwrap();
+            vec![
+                "draw".into(),
+                s(&d.join("clear.png")),
+                "-o".into(),
+                s(&d.join("out.svg")),
+            ]
+        },
+        1,
+        "nothing to draw",
+    );
+}
+
+#[test]
+fn a_very_thin_image_draws_or_says_why() {
+    let dir = scratch_dir("thin");
+    let img = image::GrayImage::from_fn(2000, 3, |x, _| {
+        image::Luma([if x < 1000 { 0 } else { 255 }])
+    });
+    img.save(dir.join("thin.png")).unwrap();
+    let (code, _, err) = scribgen(&[
+        "draw",
+        &s(&dir.join("thin.png")),
+        "-o",
+        &s(&dir.join("out.svg")),
+        "--points",
+        "50",
+        "--quiet",
+    ]);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        code == 0 || (code == 1 && err.contains("nothing to draw")),
+        "{code}: {err}"
+    );
+}
+
+#[test]
+fn negative_and_out_of_range_numbers() {
+    refuses_flags("neg-points", &["--points", "-5"], 2, "--points");
+    refuses_flags("resolution", &["--resolution", "100000"], 2, "--resolution");
+    refuses_flags("population", &["--population", "20000"], 2, "--population");
+    refuses_flags(
+        "budget",
+        &["--points", "50000", "--population", "5000"],
+        2,
+        "candidate evaluations",
+    );
+    refuses_flags("png-size", &["--png-size", "5"], 2, "--png-size");
+    refuses_flags("max-jump", &["--max-jump", "-1"], 2, "--max-jump");
+    refuses_flags("threads", &["--threads", "0"], 2, "--threads");
+    refuses_flags(
+        "margin",
+        &["--page", "a5", "--margin", "80"],
+        2,
+        "leaves no room",
+    );
+}
+
+#[test]
+fn composite_counts() {
+    refuses_flags("composite0", &["--composite", "0"], 2, "--composite");
+    refuses_flags(
+        "composite-big",
+        &["--composite", "40", "--points", "20"],
+        2,
+        "at least one point per run",
+    );
+    refuses_flags(
+        "algos",
+        &["--composite", "2", "--algos", "ga,sa"],
+        2,
+        "unknown backbone 'sa'",
+    );
+}
+
+#[test]
+fn bad_layout_and_style_words() {
+    refuses_flags("pens", &["--pens", "black:0.3,red"], 2, "--pens");
+    refuses_flags("page", &["--page", "a9"], 2, "a4, a3, a5, letter");
+    refuses_flags(
+        "orientation",
+        &["--orientation", "sideways"],
+        2,
+        "portrait, landscape or auto",
+    );
+    refuses_flags(
+        "smooth",
+        &["--smooth", "wavy"],
+        2,
+        "none, catmull-rom or fit",
+    );
+}
+
+#[test]
+fn bad_side_outputs() {
+    refuses_flags("stats-ext", &["--stats", "/tmp/x.txt"], 2, ".json or .csv");
+    refuses_flags(
+        "animate-ext",
+        &["--animate", "/tmp/x.mp4"],
+        2,
+        ".gif, .apng or .png",
+    );
+    refuses_flags(
+        "frames",
+        &["--animate", "/tmp/scribgen-never.gif", "--frames", "0"],
+        2,
+        "--frames",
+    );
+}
+
+#[test]
+fn output_folder_is_a_file() {
+    refuses(
+        "parent-file",
+        |d| {
+            std::fs::write(d.join("notes.txt"), "x").unwrap();
+            vec![
+                "draw".into(),
+                camera(),
+                "-o".into(),
+                s(&d.join("notes.txt/out.svg")),
+            ]
+        },
+        1,
+        "does not exist",
+    );
+}
+
+#[test]
+fn unknown_profile_and_paper_list_the_valid_names() {
+    refuses(
+        "profile",
+        |d| {
+            vec![
+                "draw".into(),
+                camera(),
+                "-o".into(),
+                s(&d.join("p.hpgl")),
+                "--profile".into(),
+                "hp9999".into(),
+            ]
+        },
+        2,
+        "hp7475a, hp7440a, hp7550a",
+    );
+    refuses(
+        "paper",
+        |d| {
+            vec![
+                "draw".into(),
+                camera(),
+                "-o".into(),
+                s(&d.join("p.hpgl")),
+                "--profile".into(),
+                "hp7440a".into(),
+                "--paper".into(),
+                "a3".into(),
+            ]
+        },
+        2,
+        "choose one of a4",
+    );
+}
+
+#[test]
+fn malformed_profile_names_file_line_and_field() {
+    refuses(
+        "bad-toml",
+        |d| {
+            let text = std::fs::read_to_string(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/plotter-profiles/hp7475a.toml"
+            ))
+            .unwrap();
+            let broken = text.replacen("unit_mm = 0.02488", "unit_mm = \"small\"", 1);
+            assert_ne!(broken, text, "the fixture edit applies");
+            std::fs::write(d.join("mine.toml"), broken).unwrap();
+            vec![
+                "draw".into(),
+                camera(),
+                "-o".into(),
+                s(&d.join("p.hpgl")),
+                "--profile".into(),
+                s(&d.join("mine.toml")),
+            ]
+        },
+        2,
+        "unit_mm",
+    );
+}
+
+#[test]
+fn a_drawing_outside_the_plottable_area_is_refused_not_clipped() {
+    refuses(
+        "plottable",
+        |d| {
+            vec![
+                "draw".into(),
+                camera(),
+                "-o".into(),
+                s(&d.join("p.hpgl")),
+                "-o".into(),
+                s(&d.join("p.svg")),
+                "--profile".into(),
+                "hp7475a".into(),
+                "--margin".into(),
+                "0".into(),
+            ]
+        },
+        2,
+        "--fit-plottable",
     );
 }

@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct DrawArgs {
     /// The input image (PNG, JPEG or GIF).
     pub input: PathBuf,

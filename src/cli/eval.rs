@@ -9,6 +9,7 @@ use kurbo::Size;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct EvalArgs {
     /// The drawing: .svg (rendered by resvg), .hpgl/.plt (the HPGL
     /// interpreter) or .png.
