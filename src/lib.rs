@@ -210,6 +210,25 @@ impl Config {
         Ok(())
     }
 
+    /// Reads a preset: TOML with any of this struct's fields (the rest keep
+    /// their defaults). Unknown keys are refused, so a typo is not ignored.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Error::runtime(format!("cannot read --config '{}': {e}", path.display()))
+        })?;
+        toml::from_str(&text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            Error::usage(format!(
+                "--config '{}'{}: {} (see examples/presets for the keys)",
+                path.display(),
+                line.map(|l| format!(", line {l}")).unwrap_or_default(),
+                e.message().trim()
+            ))
+        })
+    }
+
     pub fn page_size(&self) -> Result<PageSize, Error> {
         self.page.parse()
     }

@@ -1,15 +1,18 @@
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 
 fn main() {
     // Ctrl-C: outputs are only ever renamed into place complete, so all
     // there is to clean up is a temporary file being written.
     let _ = ctrlc::set_handler(|| {
         scribgen::output::file::remove_temporaries();
-        eprintln!("scribgen: interrupted (files not yet renamed into place were left as they were)");
+        eprintln!(
+            "scribgen: interrupted (files not yet renamed into place were left as they were)"
+        );
         std::process::exit(130);
     });
-    let cli = scribgen::cli::Cli::parse();
-    if let Err(e) = scribgen::cli::run(cli) {
+    let matches = scribgen::cli::Cli::command().get_matches();
+    let cli = scribgen::cli::Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    if let Err(e) = scribgen::cli::run(cli, Some(&matches)) {
         eprintln!("scribgen: error: {e}");
         std::process::exit(e.exit_code());
     }

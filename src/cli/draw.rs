@@ -16,12 +16,19 @@ use std::time::Instant;
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct DrawArgs {
-    /// The input image (PNG, JPEG or GIF).
+    /// The input image (PNG, JPEG or GIF); `-` reads it from stdin.
     pub input: PathBuf,
     /// Output file; the format follows the extension (.svg, .png, .hpgl/.plt,
-    /// .gcode/.nc). Repeat for several.
+    /// .gcode/.nc); `-` writes `--format` to stdout. Repeat for several.
     #[arg(short, long = "output", required = true)]
     pub outputs: Vec<PathBuf>,
+    /// Format of the `-o -` output: svg, png, hpgl or gcode.
+    #[arg(long, default_value = "svg")]
+    pub format: String,
+    /// A preset: a TOML file with any draw settings (see examples/presets);
+    /// flags given on the command line win.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     #[command(flatten)]
     pub scribble: ScribbleArgs,
     /// Backbones of the composite runs, used in turn (e.g. ga,de,pso,hho).
@@ -191,17 +198,49 @@ impl Plotter {
     }
 }
 
-pub fn run(args: &DrawArgs) -> Result<(), Error> {
+/// `-` as a file name: standard input or output.
+fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
     check_png_size(args.png_size)?;
     let mut outputs = Vec::new();
     for path in &args.outputs {
-        outputs.push((path.as_path(), Format::from_path(path)?));
+        let format = if is_stdio(path) {
+            Format::from_name(&args.format).ok_or_else(|| {
+                Error::usage(format!(
+                    "--format '{}': use svg, png, hpgl or gcode",
+                    args.format
+                ))
+            })?
+        } else {
+            Format::from_path(path)?
+        };
+        outputs.push((path.as_path(), format));
+    }
+    if args.outputs.iter().filter(|p| is_stdio(p)).count() > 1 {
+        return Err(Error::usage("only one output can be '-' (stdout)"));
     }
     let formats: Vec<Format> = outputs.iter().map(|o| o.1).collect();
     let plotter = Plotter::from_args(args, &formats)?;
-    let config = args
+    let flags = args
         .scribble
         .config(plotter.as_ref().map(Plotter::page), &args.algos)?;
+    let config = match &args.config {
+        Some(path) => {
+            let preset = crate::Config::from_file(path)?;
+            let given = |id: &str| {
+                matches.is_some_and(|m| {
+                    m.value_source(id) == Some(clap::parser::ValueSource::CommandLine)
+                })
+            };
+            let merged = super::scribble_args::overlay(preset, flags, &given);
+            merged.validate()?;
+            merged
+        }
+        None => flags,
+    };
     if let Some(p) = &args.target_out {
         side_output_format(p, "--target-out", &["png"])?;
     }
@@ -227,7 +266,7 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
     let previews: Vec<PathBuf> = if args.preview {
         outputs
             .iter()
-            .filter(|o| o.1 != Format::Png)
+            .filter(|o| o.1 != Format::Png && !is_stdio(o.0))
             .map(|o| preview_path(o.0))
             .collect()
     } else {
@@ -244,12 +283,20 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
         .iter()
         .chain(side.iter().copied().flatten())
         .chain(&previews)
-        .map(PathBuf::as_path);
+        .map(PathBuf::as_path)
+        .filter(|p| !is_stdio(p));
     for path in all_outputs {
         refuse_input_as_output(&args.input, path)?;
         check_writable(path)?;
     }
-    let image = load_image(&args.input)?;
+    let image = if is_stdio(&args.input) {
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin(), &mut bytes)
+            .map_err(|e| Error::runtime(format!("cannot read the image from stdin: {e}")))?;
+        crate::input::decode(&bytes, "stdin")?
+    } else {
+        load_image(&args.input)?
+    };
     if let Some(p) = &plotter {
         p.preflight(&config, &image, &formats)?;
     }
@@ -287,7 +334,7 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
                 .write(&drawing.document, format)?
                 .into_bytes(),
         };
-        if args.preview && format != Format::Png {
+        if args.preview && format != Format::Png && !is_stdio(path) {
             let preview = preview_of(
                 &drawing,
                 format,
@@ -337,7 +384,15 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
         ));
     }
     for (path, bytes) in &files {
-        write_atomic(path, bytes)?;
+        if is_stdio(path) {
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            out.write_all(bytes)
+                .and_then(|_| out.flush())
+                .map_err(|e| Error::runtime(format!("cannot write to stdout: {e}")))?;
+        } else {
+            write_atomic(path, bytes)?;
+        }
     }
 
     let q = &drawing.quality;

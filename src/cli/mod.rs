@@ -45,8 +45,9 @@ pub enum Command {
     Profiles(ProfilesArgs),
 }
 
-/// Runs the parsed command line.
-pub fn run(cli: Cli) -> Result<(), Error> {
+/// Runs the parsed command line. `matches` (when given) tells which flags
+/// were typed, so that they win over a `--config` preset.
+pub fn run(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
     if let Some(threads) = cli.threads {
         if !(1..=1024).contains(&threads) {
             return Err(Error::usage(format!(
@@ -59,7 +60,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             .map_err(|e| Error::runtime(format!("cannot start {threads} threads: {e}")))?;
     }
     match cli.command {
-        Command::Draw(args) => draw::run(&args),
+        Command::Draw(args) => draw::run(&args, matches.and_then(|m| m.subcommand_matches("draw"))),
         Command::Compare(args) => compare::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Profiles(args) => profiles::run(&args),

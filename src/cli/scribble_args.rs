@@ -130,3 +130,42 @@ impl ScribbleArgs {
         Ok(config)
     }
 }
+
+/// `preset` with every setting whose flag was typed (`given(id)`, the flag's
+/// field name) taken from `flags`: a `--config` file under command-line
+/// flags.
+pub fn overlay(mut preset: Config, flags: Config, given: &dyn Fn(&str) -> bool) -> Config {
+    macro_rules! take {
+        ($($id:literal => $($field:ident).+;)*) => {
+            $(if given($id) { preset.$($field).+ = flags.$($field).+.clone(); })*
+        };
+    }
+    take! {
+        "algo" => algo;
+        "points" => points;
+        "population" => backbone.population;
+        "seed" => seed;
+        "resolution" => target.resolution;
+        "sigma" => target.sigma;
+        "pen_width" => pen_width_px;
+        "pens" => pens;
+        "grow" => grow;
+        "lookahead" => lookahead;
+        "immigrants" => immigrants;
+        "composite" => composite;
+        "composite_mode" => composite_mode;
+        "page" => page;
+        "orientation" => orientation;
+        "margin" => margin_mm;
+        "smooth" => smooth;
+        "tolerance" => tolerance_mm;
+        "max_jump" => max_jump_mm;
+        "split_dist" => split_dist_mm;
+        "crossover_rate" => backbone.ga.crossover_rate;
+        "mutation_rate" => backbone.ga.mutation_rate;
+        "mutation_scale" => backbone.ga.mutation_scale;
+        "elite" => backbone.ga.elite;
+        "algos" => algos;
+    }
+    preset
+}

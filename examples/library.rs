@@ -1,0 +1,42 @@
+//! Using scribgen as a library: image in, plotter files out, no CLI.
+//!
+//! `cargo run --release --example library [IMAGE] [OUT_DIR]`
+
+use scribgen::{Config, output};
+
+fn main() -> Result<(), scribgen::Error> {
+    let input = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "examples/camera.png".into());
+    let out_dir = std::path::PathBuf::from(std::env::args().nth(2).unwrap_or_else(|| ".".into()));
+    let image = scribgen::input::open(input.as_ref())?;
+
+    // Two pens on A4, composite of two runs, smoothed.
+    let config = Config {
+        points: 1500,
+        composite: 2,
+        pens: scribgen::document::PenSpec::parse_list("black:0.5,#c02020:0.5")?,
+        page: "a4".into(),
+        margin_mm: 20.0,
+        smooth: "catmull-rom".into(),
+        ..Config::default()
+    };
+    let drawing = scribgen::draw(&image, &config, &mut |_| {})?;
+
+    let profile = scribgen::profile::Profile::builtin("hp7550a")?;
+    let paper = profile.paper("a4")?.clone();
+    let hpgl = output::hpgl::to_hpgl(&drawing.document, &profile, &paper, &Default::default())?;
+    output::file::write_atomic(
+        &out_dir.join("library.svg"),
+        output::svg::to_svg(&drawing.document).as_bytes(),
+    )?;
+    output::file::write_atomic(&out_dir.join("library.hpgl"), hpgl.as_bytes())?;
+    println!(
+        "{} points in {} layers · edge F1 {:.3} · plot ≈ {:.0} s",
+        drawing.point_count(),
+        drawing.document.layers.len(),
+        drawing.quality.edge_r1.f1,
+        scribgen::profile::plot_time_s(&drawing.document, &profile)
+    );
+    Ok(())
+}
