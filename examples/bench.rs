@@ -2,8 +2,9 @@
 //!
 //! `cargo run --release --example bench [-- IMAGE]`
 //!
-//! 1. The default job (2000 points, population 100, 256 px, ScribGA), the
-//!    optimisation alone, on 1 thread and on all cores: median of 7 runs.
+//! 1. The default job (2000 points, population 100, 256 px), the
+//!    optimisation alone, for every backbone and both growth modes of
+//!    ScribGA, on 1 thread and on all cores: median of 5 runs.
 //! 2. The scoring kernel side by side with the full-frame reference
 //!    evaluator (the oracle the tests use): the same 100 candidate strokes
 //!    on a canvas holding the first 1000 strokes of a default drawing.
@@ -60,22 +61,35 @@ fn main() {
         target.height()
     );
 
-    println!("| job | threads | median of 7 (ms) |");
-    println!("|---|---|---|");
-    for (label, algo, grow) in [
-        ("ga, append (default)", "ga", Grow::Append),
-        ("ga, insert", "ga", Grow::Insert),
-    ] {
+    println!("| job | 1 thread (ms) | {cores} threads (ms) | speed-up |");
+    println!("|---|---|---|---|");
+    let jobs: Vec<(String, &str, Grow)> = ["ga", "de", "pso", "gsa", "hho", "random"]
+        .iter()
+        .map(|&a| (format!("{a}, append"), a, Grow::Append))
+        .chain(std::iter::once((
+            "ga, insert".to_string(),
+            "ga",
+            Grow::Insert,
+        )))
+        .collect();
+    for (label, algo, grow) in &jobs {
+        let mut medians = Vec::new();
         for threads in [1, cores] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            let times: Vec<f64> = (0..7)
-                .map(|_| pool.install(|| run_once(&target, algo, grow).0))
+            let times: Vec<f64> = (0..5)
+                .map(|_| pool.install(|| run_once(&target, algo, *grow).0))
                 .collect();
-            println!("| {label} | {threads} | {:.1} |", median(times) * 1e3);
+            medians.push(median(times) * 1e3);
         }
+        println!(
+            "| {label} | {:.0} | {:.0} | {:.2}× |",
+            medians[0],
+            medians[1],
+            medians[0] / medians[1]
+        );
     }
 
     // Kernel side by side: incremental ΔE vs a full-frame recompute.
