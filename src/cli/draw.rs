@@ -34,24 +34,8 @@ pub struct DrawArgs {
     /// Backbones of the composite runs, used in turn (e.g. ga,de,pso,hho).
     #[arg(long, value_delimiter = ',')]
     pub algos: Vec<String>,
-    /// Plotter profile for .hpgl/.gcode outputs: a built-in name (see
-    /// `scribgen profiles`) or a TOML file. Default: hp7475a for HPGL,
-    /// grbl-pen for G-code.
-    #[arg(long)]
-    pub profile: Option<String>,
-    /// Paper of the plotter profile (default: the profile's first).
-    #[arg(long)]
-    pub paper: Option<String>,
-    /// Scale the drawing into the plottable area if it does not fit
-    /// (otherwise a drawing that leaves it is refused, never clipped).
-    #[arg(long)]
-    pub fit_plottable: bool,
-    /// HPGL with relative coordinates (shorter files for small buffers).
-    #[arg(long)]
-    pub hpgl_relative: bool,
-    /// Curve flattening tolerance for plotter outputs, mm.
-    #[arg(long, default_value_t = 0.1)]
-    pub flatten: f64,
+    #[command(flatten)]
+    pub plotter: PlotterArgs,
     /// Long side of PNG outputs, previews and animations, pixels.
     #[arg(long, default_value_t = 1024)]
     pub png_size: u32,
@@ -82,8 +66,31 @@ pub struct DrawArgs {
     pub json: bool,
 }
 
+/// The flags of plotter outputs, shared by `draw` and `batch`.
+#[derive(Args, Debug)]
+pub struct PlotterArgs {
+    /// Plotter profile for .hpgl/.gcode outputs: a built-in name (see
+    /// `scribgen profiles`) or a TOML file. Default: hp7475a for HPGL,
+    /// grbl-pen for G-code.
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Paper of the plotter profile (default: the profile's first).
+    #[arg(long)]
+    pub paper: Option<String>,
+    /// Scale the drawing into the plottable area if it does not fit
+    /// (otherwise a drawing that leaves it is refused, never clipped).
+    #[arg(long)]
+    pub fit_plottable: bool,
+    /// HPGL with relative coordinates (shorter files for small buffers).
+    #[arg(long)]
+    pub hpgl_relative: bool,
+    /// Curve flattening tolerance for plotter outputs, mm.
+    #[arg(long, default_value_t = 0.1)]
+    pub flatten: f64,
+}
+
 /// The plotter a run writes for.
-struct Plotter {
+pub(super) struct Plotter {
     profile: Profile,
     paper: Paper,
     options: PlotOptions,
@@ -91,7 +98,7 @@ struct Plotter {
 
 impl Plotter {
     /// The plotter of `args`, when a plotter output or profile is asked for.
-    fn from_args(args: &DrawArgs, formats: &[Format]) -> Result<Option<Self>, Error> {
+    pub(super) fn from_args(args: &PlotterArgs, formats: &[Format]) -> Result<Option<Self>, Error> {
         let wants_plot = formats.iter().any(|f| f.is_plotter());
         if !wants_plot && args.profile.is_none() {
             if args.paper.is_some() {
@@ -132,7 +139,7 @@ impl Plotter {
     }
 
     /// The page `--page` defaults to: the paper's size.
-    fn page(&self) -> String {
+    pub(super) fn page(&self) -> String {
         format!("{}x{}mm", self.paper.size_mm[0], self.paper.size_mm[1])
     }
 
@@ -147,7 +154,7 @@ impl Plotter {
 
     /// Refuses, before any optimisation, a layout whose image frame leaves
     /// the plottable area (unless fitting is allowed).
-    fn preflight(
+    pub(super) fn preflight(
         &self,
         config: &Config,
         image: &image::DynamicImage,
@@ -187,6 +194,18 @@ impl Plotter {
         Ok(())
     }
 
+    /// Records the profile and the estimated plot time (returned, seconds)
+    /// in `doc`'s metadata.
+    pub(super) fn annotate(&self, doc: &mut crate::document::Document) -> f64 {
+        let t = crate::profile::plot_time_s(doc, &self.profile);
+        doc.metadata.push((
+            "profile".into(),
+            format!("{} {}", self.profile.name, self.paper.name),
+        ));
+        doc.metadata.push(("plot_time_s".into(), format!("{t:.0}")));
+        t
+    }
+
     /// The plottable area in page mm, for previews.
     fn plottable_mm(&self, doc: &crate::document::Document) -> Rect {
         PlotterFrame::new(
@@ -223,7 +242,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         return Err(Error::usage("only one output can be '-' (stdout)"));
     }
     let formats: Vec<Format> = outputs.iter().map(|o| o.1).collect();
-    let plotter = Plotter::from_args(args, &formats)?;
+    let plotter = Plotter::from_args(&args.plotter, &formats)?;
     let flags = args
         .scribble
         .config(plotter.as_ref().map(Plotter::page), &args.algos)?;
@@ -309,31 +328,13 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
     let mut drawing = crate::draw(&image, &config, &mut |s| bar.update(s))?;
     bar.finish();
     let seconds = started.elapsed().as_secs_f64();
-    let plot_time = plotter
-        .as_ref()
-        .map(|p| crate::profile::plot_time_s(&drawing.document, &p.profile));
-    if let (Some(p), Some(t)) = (&plotter, plot_time) {
-        let meta = &mut drawing.document.metadata;
-        meta.push((
-            "profile".into(),
-            format!("{} {}", p.profile.name, p.paper.name),
-        ));
-        meta.push(("plot_time_s".into(), format!("{t:.0}")));
-    }
+    let plot_time = plotter.as_ref().map(|p| p.annotate(&mut drawing.document));
 
     // Everything is rendered before anything is written: a failure leaves
     // every previous file as it was.
     let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     for &(path, format) in &outputs {
-        let bytes = match format {
-            Format::Svg => crate::output::svg::to_svg(&drawing.document).into_bytes(),
-            Format::Png => crate::output::png::to_png(&drawing.document, args.png_size)?,
-            Format::Hpgl | Format::Gcode => plotter
-                .as_ref()
-                .expect("plotter formats have a plotter")
-                .write(&drawing.document, format)?
-                .into_bytes(),
-        };
+        let bytes = render(&drawing.document, format, args.png_size, plotter.as_ref())?;
         if args.preview && format != Format::Png && !is_stdio(path) {
             let preview = preview_of(
                 &drawing,
@@ -396,6 +397,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
     }
 
     let q = &drawing.quality;
+    let curves = curve_counts(&drawing, &config)?;
     if args.json {
         let summary = serde_json::json!({
             "input": args.input.display().to_string(),
@@ -409,6 +411,8 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
             "pen_up_mm": drawing.document.pen_up_mm(),
             "paths": drawing.document.path_count(),
             "plot_time_s": plot_time,
+            "curves": curves.map(|c| c.0),
+            "catmull_rom_curves": curves.map(|c| c.1),
             "config": &config,
         });
         println!("{summary}");
@@ -422,8 +426,16 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         let plot = plot_time
             .map(|t| format!(" · plot ≈ {}", minutes(t)))
             .unwrap_or_default();
+        let fitted = curves
+            .map(|(fit, cr)| {
+                format!(
+                    " · {fit} curves (catmull-rom: {cr}, {:+.0} %)",
+                    100.0 * (fit as f64 / cr.max(1) as f64 - 1.0)
+                )
+            })
+            .unwrap_or_default();
         eprintln!(
-            "{} points · PSNR {:.2} dB · edge F1 {:.3}{smoothed} (r=1) · SSIM {:.3} · pen down {:.0} mm, up {:.0} mm{plot} · {:.2} s → {}",
+            "{} points · PSNR {:.2} dB · edge F1 {:.3}{smoothed} (r=1) · SSIM {:.3} · pen down {:.0} mm, up {:.0} mm{fitted}{plot} · {:.2} s → {}",
             drawing.point_count(),
             q.psnr,
             q.edge_r1.f1,
@@ -439,6 +451,47 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         );
     }
     Ok(())
+}
+
+/// The bytes of `doc` in `format`; PNGs `png_size` px on the long side,
+/// plotter formats for `plotter` (which they need).
+pub(super) fn render(
+    doc: &crate::document::Document,
+    format: Format,
+    png_size: u32,
+    plotter: Option<&Plotter>,
+) -> Result<Vec<u8>, Error> {
+    Ok(match format {
+        Format::Svg => crate::output::svg::to_svg(doc).into_bytes(),
+        Format::Png => crate::output::png::to_png(doc, png_size)?,
+        Format::Hpgl | Format::Gcode => plotter
+            .expect("plotter formats have a plotter")
+            .write(doc, format)?
+            .into_bytes(),
+    })
+}
+
+/// With `--smooth fit`: the cubic count of the fitted document and of the
+/// Catmull-Rom one it was fitted to.
+fn curve_counts(drawing: &Drawing, config: &Config) -> Result<Option<(usize, usize)>, Error> {
+    if !config.smooth.eq_ignore_ascii_case("fit") {
+        return Ok(None);
+    }
+    let cubics = |doc: &crate::document::Document| {
+        doc.layers
+            .iter()
+            .flat_map(|l| &l.paths)
+            .flat_map(|p| p.elements())
+            .filter(|e| matches!(e, kurbo::PathEl::CurveTo(..)))
+            .count()
+    };
+    let spline = Config {
+        smooth: "catmull-rom".into(),
+        ..config.clone()
+    };
+    let specs = crate::run_specs(config, &drawing.layout);
+    let reference = crate::scribble::document(&drawing.runs, &drawing.layout, &spline, &specs)?;
+    Ok(Some((cubics(&drawing.document), cubics(&reference))))
 }
 
 fn minutes(seconds: f64) -> String {
