@@ -1,6 +1,6 @@
 //! Quality metrics of a drawing against its target, with the project's fixed
 //! definitions (DESIGN.md, "Quality metrics"). All work on the working raster:
-//! the drawing's darkness `D` in [0,1] against the target's demand `T` and LoG
+//! the drawing's darkness `D` in \[0, 1\] against the target's demand `T` and LoG
 //! magnitude `M`.
 //!
 //! SSIM against an edge map rewards an empty page, so the headline figure is

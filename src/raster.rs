@@ -38,7 +38,7 @@ pub fn render(
     Ok(pixmap)
 }
 
-/// Ink coverage per pixel in [0,1] (the alpha of a rendering over a
+/// Ink coverage per pixel in \[0, 1\] (the alpha of a rendering over a
 /// transparent page), so every pen colour counts as ink.
 pub fn coverage(pixmap: &tiny_skia::Pixmap) -> Vec<f32> {
     pixmap

@@ -102,7 +102,7 @@ impl Target {
         &self.demand
     }
 
-    /// Demand in [0,1] per pixel.
+    /// Demand in \[0, 1\] per pixel.
     pub fn demand_unit(&self) -> Vec<f32> {
         self.demand.iter().map(|&d| d as f32 / 255.0).collect()
     }
@@ -135,7 +135,7 @@ pub fn working_size(width: u32, height: u32, resolution: u32) -> (u32, u32) {
     (w, h)
 }
 
-/// Luminance in [0,1] with transparency composited over white paper.
+/// Luminance in \[0, 1\] with transparency composited over white paper.
 fn grayscale_over_white(image: &DynamicImage) -> ImageBuffer<Luma<f32>, Vec<f32>> {
     let rgba = image.to_rgba32f();
     ImageBuffer::from_fn(rgba.width(), rgba.height(), |x, y| {

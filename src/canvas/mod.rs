@@ -30,7 +30,7 @@ use kurbo::Point;
 pub const SUB: usize = 4;
 /// Sub-pixels per pixel.
 pub const SUB_PER_PIXEL: u32 = (SUB * SUB) as u32;
-/// Divisor that turns the integer error into the squared error in [0,1] units.
+/// Divisor that turns the integer error into the squared error in \[0, 1\] units.
 pub const ERROR_SCALE: f64 = (16.0 * 255.0) * (16.0 * 255.0);
 
 /// The pixels a stroke covers: `(pixel index, sub-pixel mask)` pairs, sorted by
@@ -197,7 +197,7 @@ impl InkCanvas {
         self.error
     }
 
-    /// Mean squared error between darkness and demand, both in [0,1].
+    /// Mean squared error between darkness and demand, both in \[0, 1\].
     pub fn mse(&self) -> f64 {
         mse_from_error(self.error, self.demand.len())
     }
@@ -207,7 +207,7 @@ impl InkCanvas {
         crate::metrics::psnr_from_mse(self.mse())
     }
 
-    /// Darkness per pixel in [0,1], row-major.
+    /// Darkness per pixel in \[0, 1\], row-major.
     pub fn darkness(&self) -> Vec<f32> {
         self.coverage
             .iter()
@@ -370,7 +370,7 @@ impl InkCanvas {
     }
 }
 
-/// MSE in [0,1] units from the canvas's integer error over `pixels` pixels.
+/// MSE in \[0, 1\] units from the canvas's integer error over `pixels` pixels.
 pub fn mse_from_error(error: i64, pixels: usize) -> f64 {
     error as f64 / ERROR_SCALE / pixels.max(1) as f64
 }
