@@ -18,24 +18,33 @@
 //!
 //! with Bernstein polynomials `bᵢ`, and the arm lengths `α₀`, `α₃` minimise
 //! `Σ |B(uⱼ) − dⱼ|²` over samples `dⱼ` of the source: a 2 × 2 linear system.
-//! The samples start with chord-length parameters `uⱼ`; one Newton step on
-//! `(B(u) − d)·B′(u) = 0` moves each to its nearest point on the first fit,
-//! and the system is solved again. A degenerate system or an arm that is not
-//! positive falls back to arms of a third of the chord.
+//! The samples are [`SAMPLES_PER_CUBIC`] points of each source cubic, first
+//! with chord-length parameters `uⱼ`; then, up to [`NEWTON_ROUNDS`] times, a
+//! Newton step on `(B(u) − d)·B′(u) = 0` moves each parameter towards the
+//! point of the last fit nearest its sample, and the system is solved again
+//! (not when the residuals are already within the tolerance, nor when they
+//! are [`HOPELESS`]). A degenerate system or an arm that is not positive
+//! falls back to arms of a third of the chord.
 //!
 //! ## The check
 //!
-//! A candidate is accepted only if its Hausdorff distance to the stretch it
-//! replaces is within the tolerance, measured both ways between flattenings
-//! of the two curves (each within [`FLATNESS`] of the tolerance of its curve,
-//! so the polylines must agree to `(1 − 2·FLATNESS)·tolerance`).
+//! A candidate is accepted only if it and the stretch it replaces are within
+//! the tolerance of each other both ways: every vertex of either flattening
+//! lies within `(1 − 2·FLATNESS)·tolerance` of the other polyline, and each
+//! polyline is within `FLATNESS·tolerance` of its curve (see
+//! [`flatten_cubic`]).
 //!
-//! kurbo has curve fitting of its own, and it was measured first: on 2000
-//! point wiggly walks at 0.1 mm, `kurbo::simplify::simplify_bezpath` strayed
-//! up to 65 % beyond the accuracy asked for (its estimate looks along the
-//! source's normals at 20 samples and misses bulges between them), and a
-//! single `kurbo::fit_to_cubic` costs about 3.5 µs, several times this fit
-//! and its check together; `fit_to_bezpath_opt` took 1–8 s per path.
+//! kurbo has curve fitting of its own, and it was measured first, on
+//! 2000-point wiggly walks at 0.1 mm: `kurbo::simplify::simplify_bezpath`
+//! strayed up to 65 % beyond the accuracy asked for (its error estimate looks
+//! along the source's normals at 20 samples and misses bulges between them),
+//! one `kurbo::fit_to_cubic` costs about 3.5 µs, several times this fit and
+//! its check together, and `kurbo::fit_to_bezpath_opt` took 1–8 s a path.
+//!
+//! Parameter correction converges slowly, so a run that is long for its
+//! tolerance stays unmerged: a 30 mm cubic cut in 8 pieces is found again as
+//! one at 0.1 mm, a 100 mm one becomes 3. Scribble strokes bend every few
+//! millimetres, where this costs little.
 //!
 //! ## Runs
 //!
@@ -48,15 +57,33 @@ use kurbo::{BezPath, CubicBez, ParamCurve, ParamCurveDeriv, Point, Vec2};
 /// Each flattening is within this fraction of the tolerance of its curve.
 const FLATNESS: f64 = 0.05;
 
-/// `source`, a path of cubics, refitted to within `tolerance` of itself.
+/// Rounds of reparametrisation (a Newton step per sample, then a new fit).
+/// Measured on five 2000-point wiggly walks at 0.1 mm (cubics a walk, and
+/// fastest time a walk): none 857 in 1.15 ms, one 796 in 1.51 ms, two 759
+/// in 1.85 ms, three 730 in 2.11 ms.
+const NEWTON_ROUNDS: usize = 2;
+
+/// Points of each source cubic the least squares fits to.
+const SAMPLES_PER_CUBIC: usize = 4;
+
+/// A fit whose samples still lie further than this many tolerances from it
+/// after one round is not worth more rounds (Schneider's ψ): the run is too
+/// long. On ten 2000-point zigzag scribbles (5 mm steps, sharp turns) this
+/// leaves 0.3 % more cubics (19,424 against 19,370) and fits about twice
+/// as fast.
+const HOPELESS: f64 = 4.0;
+
+/// `source`, one subpath of cubics, refitted to within `tolerance` of
+/// itself. With fewer than two segments, or a tolerance that is not
+/// positive, there is nothing to merge and `source` comes back as it is.
 pub(super) fn fit(source: &BezPath, tolerance: f64) -> BezPath {
     let cubics: Vec<CubicBez> = source.segments().map(|s| s.to_cubic()).collect();
-    let Some(first) = cubics.first() else {
+    if cubics.len() < 2 || tolerance.is_nan() || tolerance <= 0.0 {
         return source.clone();
-    };
+    }
     let fitter = Fitter::new(&cubics, tolerance);
     let mut path = BezPath::with_capacity(cubics.len() + 1);
-    path.move_to(first.p0);
+    path.move_to(cubics[0].p0);
     let (mut start, mut guess) = (0, 1);
     while start < cubics.len() {
         let (run, c) = fitter.longest_run(start, guess);
@@ -70,10 +97,13 @@ pub(super) fn fit(source: &BezPath, tolerance: f64) -> BezPath {
 struct Fitter<'a> {
     cubics: &'a [CubicBez],
     /// The flattened source, and where each cubic's polyline starts in it
-    /// (cubic `i` is `flat[starts[i]..=starts[i + 1]]`).
+    /// (cubic `i` is `flat[starts[i]..=starts[i + 1]]`), for the check.
     flat: Vec<Point>,
     starts: Vec<usize>,
-    /// Chord length along `flat` up to each of its points.
+    /// [`SAMPLES_PER_CUBIC`] points of each cubic, and its end, for the
+    /// least squares (cubic `i` starts at `samples[i * SAMPLES_PER_CUBIC]`).
+    samples: Vec<Point>,
+    /// Chord length along `samples` up to each of them.
     along: Vec<f64>,
     tolerance: f64,
 }
@@ -82,15 +112,20 @@ impl<'a> Fitter<'a> {
     fn new(cubics: &'a [CubicBez], tolerance: f64) -> Self {
         let mut flat = vec![cubics[0].p0];
         let mut starts = Vec::with_capacity(cubics.len() + 1);
+        let mut samples = Vec::with_capacity(cubics.len() * SAMPLES_PER_CUBIC + 1);
         for c in cubics {
             starts.push(flat.len() - 1);
             flatten_cubic(*c, tolerance * FLATNESS, &mut flat);
+            samples.extend(
+                (0..SAMPLES_PER_CUBIC).map(|j| c.eval(j as f64 / SAMPLES_PER_CUBIC as f64)),
+            );
         }
         starts.push(flat.len() - 1);
-        let mut along = Vec::with_capacity(flat.len());
+        samples.push(cubics[cubics.len() - 1].p3);
+        let mut along = Vec::with_capacity(samples.len());
         let mut s = 0.0;
         along.push(s);
-        for w in flat.windows(2) {
+        for w in samples.windows(2) {
             s += w[0].distance(w[1]);
             along.push(s);
         }
@@ -98,6 +133,7 @@ impl<'a> Fitter<'a> {
             cubics,
             flat,
             starts,
+            samples,
             along,
             tolerance,
         }
@@ -109,7 +145,7 @@ impl<'a> Fitter<'a> {
     fn longest_run(&self, start: usize, guess: usize) -> (usize, CubicBez) {
         let left = self.cubics.len() - start;
         let guess = guess.clamp(1, left);
-        // `good` fits, `bad` does not (`left + 1` stands for "past the end").
+        // A run of `good.0` fits (as `good.1`), a run of `bad` does not.
         let (mut good, mut bad) = match self.try_run(start, guess) {
             Some(c) => {
                 let mut good = (guess, c);
@@ -155,38 +191,40 @@ impl<'a> Fitter<'a> {
         if run == 1 {
             return Some(self.cubics[start]);
         }
-        TRIES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let end = start + run;
         let (first, last) = (self.cubics[start], self.cubics[end - 1]);
-        let range = self.starts[start]..=self.starts[end];
-        let samples = &self.flat[range.clone()];
+        let range = start * SAMPLES_PER_CUBIC..=end * SAMPLES_PER_CUBIC;
+        let samples = &self.samples[range.clone()];
         let along = &self.along[range];
         let (s0, length) = (along[0], along[along.len() - 1] - along[0]);
         let mut u: Vec<f64> = along.iter().map(|s| (s - s0) / length).collect();
         let (t0, t3) = (start_tangent(first), end_tangent(last));
         let limit = self.tolerance * (1.0 - 2.0 * FLATNESS);
-        let mut candidate = Vec::new();
-        let mode = std::env::var("MODE").map_or(0, |v| v.parse().unwrap());
-        let rounds = iters();
-        for round in 0..=rounds {
-            if round > 0 {
-                let c = least_squares(first.p0, t0, last.p3, t3, samples, &u);
-                for (uj, &d) in u.iter_mut().zip(samples) {
-                    *uj = newton_step(c, d, *uj);
-                }
+        let mut c = least_squares(first.p0, t0, last.p3, t3, samples, &u);
+        for round in 0..NEWTON_ROUNDS {
+            // The residuals bound the samples' distances to the fit from above.
+            let worst = samples
+                .iter()
+                .zip(&u)
+                .map(|(&d, &uj)| c.eval(uj).distance_squared(d))
+                .fold(0.0, f64::max)
+                .sqrt();
+            if worst <= limit {
+                break;
             }
-            if mode == 0 && round < rounds { continue; }
-            let c = least_squares(first.p0, t0, last.p3, t3, samples, &u);
-            candidate.clear();
-            candidate.push(c.p0);
-            flatten_cubic(c, self.tolerance * FLATNESS, &mut candidate);
-            if within(&candidate, samples, limit) && within(samples, &candidate, limit) {
-                return Some(c);
+            if round > 0 && worst > HOPELESS * self.tolerance {
+                return None;
             }
+            for (uj, &d) in u.iter_mut().zip(samples) {
+                *uj = newton_step(c, d, *uj);
+            }
+            c = least_squares(first.p0, t0, last.p3, t3, samples, &u);
         }
-        None
+        let mut candidate = vec![c.p0];
+        flatten_cubic(c, self.tolerance * FLATNESS, &mut candidate);
+        let stretch = &self.flat[self.starts[start]..=self.starts[end]];
+        (within(&candidate, stretch, limit) && within(stretch, &candidate, limit)).then_some(c)
     }
-
 }
 
 /// The cubic from `p0` leaving along `t0` to `p3` arriving against `t3`
@@ -292,8 +330,68 @@ fn segment_distance_sq(p: Point, a: Point, b: Point) -> f64 {
     p.distance_squared(a + ab * t)
 }
 
-pub static TRIES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kurbo::ParamCurveNearest;
 
-fn iters() -> usize {
-    std::env::var("ITERS").map_or(1, |v| v.parse().unwrap())
+    #[test]
+    fn a_cubic_cut_in_pieces_is_found_again() {
+        // 30 mm long, cut in 8, refitted at 0.1 mm: one cubic, on the curve.
+        let c = CubicBez::new((0.0, 0.0), (9.0, 12.0), (21.0, -6.0), (30.0, 3.0));
+        let mut source = BezPath::new();
+        source.move_to(c.p0);
+        for i in 0..8 {
+            let piece = c.subsegment(i as f64 / 8.0..(i + 1) as f64 / 8.0);
+            source.curve_to(piece.p1, piece.p2, piece.p3);
+        }
+        let fitted = fit(&source, 0.1);
+        let segments: Vec<_> = fitted.segments().collect();
+        assert_eq!(segments.len(), 1, "{fitted:?}");
+        let found = segments[0].to_cubic();
+        assert_eq!((found.p0, found.p3), (c.p0, c.p3));
+        for i in 0..=100 {
+            let p = c.eval(i as f64 / 100.0);
+            let d = found.nearest(p, 1e-9).distance_sq.sqrt();
+            assert!(d <= 0.1, "{d} mm off at t = {}", i as f64 / 100.0);
+        }
+    }
+
+    #[test]
+    fn flattening_stays_within_its_tolerance() {
+        let c = CubicBez::new((0.0, 0.0), (10.0, 30.0), (25.0, -30.0), (30.0, 5.0));
+        for tolerance in [1.0, 0.1, 0.005] {
+            let mut line = vec![c.p0];
+            flatten_cubic(c, tolerance, &mut line);
+            let worst = (0..=1000)
+                .map(|i| c.eval(i as f64 / 1000.0))
+                .map(|p| {
+                    line.windows(2)
+                        .map(|w| segment_distance_sq(p, w[0], w[1]))
+                        .fold(f64::INFINITY, f64::min)
+                        .sqrt()
+                })
+                .fold(0.0, f64::max);
+            assert!(worst <= tolerance, "{worst} > {tolerance}");
+            assert!(
+                worst > tolerance / 20.0,
+                "needlessly fine: {} points",
+                line.len()
+            );
+        }
+    }
+
+    #[test]
+    fn within_measures_both_ways() {
+        let p = Point::new;
+        let line = [p(0.0, 0.0), p(10.0, 0.0), p(10.0, 10.0)];
+        assert!(within(
+            &[p(5.0, 0.5), p(10.4, 5.0), p(9.8, 9.9)],
+            &line,
+            0.5
+        ));
+        assert!(!within(&[p(5.0, 0.5), p(11.0, 5.0)], &line, 0.5));
+        // A point far from the current edge but close to an earlier one.
+        assert!(within(&[p(10.0, 9.0), p(1.0, 0.2)], &line, 0.5));
+    }
 }

@@ -27,18 +27,30 @@
 //! ```
 //!
 //! (with no next path the second and fourth terms are zero, and a block of
-//! one path is just that path flipped). A pass tries every block, O(n²),
-//! and applies improving moves at once; passes repeat until none improves
-//! or [`MAX_PASSES`] is reached. Everything is deterministic: ties go to the
-//! earliest candidate.
+//! one path is just that path flipped). A move can only gain if one of the
+//! new gaps is shorter than the old gap beside it, so, as usual for 2-opt,
+//! only blocks whose new gap joins a point to one of its [`NEIGHBOURS`]
+//! nearest path ends are tried: O(n·k) a pass instead of O(n²), plus the
+//! reversals, each as long as its block. The best move for each block start
+//! is applied at once; passes repeat until none improves or [`MAX_PASSES`]
+//! is reached. Everything is deterministic: ties go to the earliest
+//! candidate.
 //!
-//! The searches are plain O(n²) scans over path ends, which is fast at the
-//! scale of a plotter layer (50–5000 paths).
+//! Nearest ends come from a uniform grid over the path ends (the `grid`
+//! module), so joining, the greedy tour and the neighbour lists take about
+//! linear time. Measured on random short strokes over A4, ordering takes
+//! 0.1 ms for 50 paths, 5 ms for 1000 and 45 ms for 5000 (the scale of a
+//! plotter layer); at 20,000 the block reversals dominate and it takes
+//! 0.4 s.
 
+use super::grid::Grid;
 use kurbo::{BezPath, PathEl, Point};
 
 /// The most 2-opt passes [`order`] makes.
 pub const MAX_PASSES: usize = 16;
+
+/// How many nearest path ends 2-opt tries to join each point to.
+pub const NEIGHBOURS: usize = 10;
 
 /// A 2-opt move must gain more than this (mm) to count, so that rounding
 /// cannot make passes cycle.
@@ -67,25 +79,31 @@ pub fn pen_up_mm(paths: &[BezPath]) -> f64 {
 /// are not both written: the joined path continues from the stroke's end, so
 /// a gap within the tolerance is closed by moving the start of the next
 /// segment onto it. Closed paths are left as they are; paths that draw
-/// nothing are dropped.
+/// nothing are dropped. A negative tolerance counts as zero: only ends that
+/// coincide are joined.
 pub fn join(paths: Vec<BezPath>, tolerance_mm: f64) -> Vec<BezPath> {
     let (open, closed): (Vec<BezPath>, Vec<BezPath>) =
         paths.into_iter().filter(draws).partition(is_open);
-    let tolerance2 = tolerance_mm * tolerance_mm;
-    let path_ends: Vec<Ends> = open.iter().map(Ends::of).collect();
+    let mut grid = Grid::new(end_points(&open));
     let mut free = vec![true; open.len()];
+    let take = |i: usize, free: &mut [bool], grid: &mut Grid| {
+        free[i] = false;
+        grid.remove(2 * i);
+        grid.remove(2 * i + 1);
+    };
     let mut out = Vec::with_capacity(open.len() + closed.len());
     for seed in 0..open.len() {
         if !free[seed] {
             continue;
         }
-        free[seed] = false;
+        take(seed, &mut free, &mut grid);
         let mut stroke = open[seed].clone();
         // Grow at the end, then turn the stroke round and grow at its start.
         for _ in 0..2 {
             let mut at = stroke.current_position().expect("a stroke draws");
-            while let Some((next, flip)) = nearest_end(at, &path_ends, &free, tolerance2) {
-                free[next] = false;
+            while let Some(q) = grid.nearest(at, tolerance_mm.max(0.0)) {
+                let (next, flip) = (q / 2, q % 2 == 1);
+                take(next, &mut free, &mut grid);
                 let next = if flip {
                     reversed(&open[next])
                 } else {
@@ -110,13 +128,11 @@ pub fn order(paths: Vec<BezPath>) -> Vec<BezPath> {
     let paths: Vec<BezPath> = paths.into_iter().filter(draws).collect();
     let mut tour = nearest_neighbour(&paths);
     two_opt(&mut tour);
+    let mut paths: Vec<Option<BezPath>> = paths.into_iter().map(Some).collect();
     tour.into_iter()
         .map(|stop| {
-            if stop.flipped {
-                reversed(&paths[stop.path])
-            } else {
-                paths[stop.path].clone()
-            }
+            let path = paths[stop.path].take().expect("each path is visited once");
+            if stop.flipped { reversed(&path) } else { path }
         })
         .collect()
 }
@@ -142,25 +158,14 @@ impl Ends {
     }
 }
 
-/// The free path with an end nearest `at` within `limit2` (squared), and
-/// whether that end is its end point (so it is to be drawn backwards). Ties
-/// go to the earliest path, and to its start.
-fn nearest_end(at: Point, path_ends: &[Ends], free: &[bool], limit2: f64) -> Option<(usize, bool)> {
-    let mut best = None;
-    let mut best_d2 = limit2;
-    for (i, e) in path_ends.iter().enumerate().filter(|&(i, _)| free[i]) {
-        for (point, flip) in [(e.start, false), (e.end, true)] {
-            if flip && !e.reversible {
-                continue;
-            }
-            let d2 = at.distance_squared(point);
-            if d2 < best_d2 || (best.is_none() && d2 <= best_d2) {
-                best = Some((i, flip));
-                best_d2 = d2;
-            }
-        }
-    }
-    best
+/// The start and end point of each path, in turn: point `2·i` starts path
+/// `i`, point `2·i + 1` ends it.
+fn end_points(paths: &[BezPath]) -> Vec<Point> {
+    paths
+        .iter()
+        .map(Ends::of)
+        .flat_map(|e| [e.start, e.end])
+        .collect()
 }
 
 /// One path in the tour: which one, whether drawn backwards, and its ends
@@ -177,22 +182,39 @@ impl Stop {
         self.flipped = !self.flipped;
         std::mem::swap(&mut self.ends.start, &mut self.ends.end);
     }
+
+    /// The id (as in [`end_points`]) of the point the path is entered at.
+    fn start_id(&self) -> usize {
+        2 * self.path + usize::from(self.flipped)
+    }
+
+    /// The id of the point the path is left at.
+    fn end_id(&self) -> usize {
+        2 * self.path + usize::from(!self.flipped)
+    }
 }
 
-/// From the origin, always on to the nearest free path end.
+/// From the origin, always on to the nearest free path end (a closed path
+/// only at its start).
 fn nearest_neighbour(paths: &[BezPath]) -> Vec<Stop> {
-    let path_ends: Vec<Ends> = paths.iter().map(Ends::of).collect();
-    let mut free = vec![true; paths.len()];
+    let mut grid = Grid::new(end_points(paths));
+    for (i, path) in paths.iter().enumerate() {
+        if !is_open(path) {
+            grid.remove(2 * i + 1);
+        }
+    }
     let mut tour = Vec::with_capacity(paths.len());
     let mut at = Point::ZERO;
-    while let Some((path, flip)) = nearest_end(at, &path_ends, &free, f64::INFINITY) {
-        free[path] = false;
+    while let Some(q) = grid.nearest(at, f64::INFINITY) {
+        let path = q / 2;
+        grid.remove(2 * path);
+        grid.remove(2 * path + 1);
         let mut stop = Stop {
             path,
             flipped: false,
-            ends: path_ends[path],
+            ends: Ends::of(&paths[path]),
         };
-        if flip {
+        if q % 2 == 1 {
             stop.flip();
         }
         at = stop.ends.end;
@@ -201,32 +223,77 @@ fn nearest_neighbour(paths: &[BezPath]) -> Vec<Stop> {
     tour
 }
 
-/// 2-opt with block reversal (see the module documentation). Blocks holding
-/// a path that may not be reversed are skipped.
+/// 2-opt with block reversal on neighbour lists (see the module
+/// documentation). `tour` visits paths `0..tour.len()`. Blocks holding a
+/// path that may not be reversed are never reversed, so such paths keep
+/// their places.
 fn two_opt(tour: &mut [Stop]) {
     let n = tour.len();
+    let mut points = vec![Point::ZERO; 2 * n];
+    for stop in tour.iter() {
+        points[stop.start_id()] = stop.ends.start;
+        points[stop.end_id()] = stop.ends.end;
+    }
+    let grid = Grid::new(points.clone());
+    let near: Vec<Vec<usize>> = points
+        .iter()
+        .enumerate()
+        .map(|(q, &p)| grid.k_nearest(p, NEIGHBOURS, |o| o / 2 != q / 2))
+        .collect();
+    let near_origin = grid.k_nearest(Point::ZERO, NEIGHBOURS, |_| true);
+    // Fixed paths never move, so neither does this count.
+    let fixed_before: Vec<usize> = std::iter::once(0)
+        .chain(tour.iter().scan(0, |count, stop| {
+            *count += usize::from(!stop.ends.reversible);
+            Some(*count)
+        }))
+        .collect();
+    let mut position = vec![0; n];
+    for (k, stop) in tour.iter().enumerate() {
+        position[stop.path] = k;
+    }
     for _ in 0..MAX_PASSES {
         let mut improved = false;
         for first in 0..n {
-            let before = if first == 0 {
-                Point::ZERO
-            } else {
-                tour[first - 1].ends.end
+            let (before, near_before) = match first {
+                0 => (Point::ZERO, &near_origin),
+                _ => (tour[first - 1].ends.end, &near[tour[first - 1].end_id()]),
             };
-            for last in first..n {
-                if !tour[last].ends.reversible {
-                    break;
-                }
-                let (start, end) = (tour[first].ends.start, tour[last].ends.end);
-                let gain = before.distance(start) - before.distance(end)
+            let start = tour[first].ends.start;
+            // Blocks whose new first gap runs from `before` to a near end,
+            // or whose new last gap runs from `start` to a near start.
+            let ends_near_before = near_before.iter().filter_map(|&q| {
+                let k = position[q / 2];
+                (k >= first && tour[k].end_id() == q).then_some(k)
+            });
+            let starts_near_start = near[tour[first].start_id()].iter().filter_map(|&q| {
+                let k = position[q / 2];
+                (k > first && tour[k].start_id() == q).then_some(k - 1)
+            });
+            let gain = |last: usize| {
+                let end = tour[last].ends.end;
+                before.distance(start) - before.distance(end)
                     + tour.get(last + 1).map_or(0.0, |next| {
                         end.distance(next.ends.start) - start.distance(next.ends.start)
-                    });
-                if gain > MIN_GAIN_MM {
-                    tour[first..=last].reverse();
-                    tour[first..=last].iter_mut().for_each(Stop::flip);
-                    improved = true;
+                    })
+            };
+            let best = ends_near_before
+                .chain(starts_near_start)
+                .filter(|&last| fixed_before[last + 1] == fixed_before[first])
+                .map(|last| (gain(last), last))
+                .fold(None, |best: Option<(f64, usize)>, (g, last)| match best {
+                    Some((bg, bl)) if bg > g || (bg == g && bl <= last) => Some((bg, bl)),
+                    _ => Some((g, last)),
+                });
+            if let Some((g, last)) = best
+                && g > MIN_GAIN_MM
+            {
+                tour[first..=last].reverse();
+                for (k, stop) in tour[first..=last].iter_mut().enumerate() {
+                    stop.flip();
+                    position[stop.path] = first + k;
                 }
+                improved = true;
             }
         }
         if !improved {

@@ -25,7 +25,7 @@
 //! M₂ = (P₂ − P₁)/d₁ − (P₃ − P₁)/(d₁ + d₂) + (P₃ − P₂)/d₂
 //! ```
 //!
-//! and over `[t₁, t₂]` reparametrised to `[0, 1]` the Bézier control points
+//! and over `[t₁, t₂]` reparametrised to `\[0, 1\]` the Bézier control points
 //! are `P₁ + M₁·d₁/3` and `P₂ − M₂·d₁/3`. Adjacent segments share the tangent
 //! direction at their common point, so the curve is G1 throughout.
 //!
@@ -39,14 +39,14 @@
 //!
 //! ## Fitting
 //!
-//! [`Smoothing::Fit`] hands the Catmull-Rom curve to kurbo's
-//! [`simplify_bezpath`], which refits runs of smooth segments with as few
-//! cubics as it can (matching area and moment, subdividing where the error is
-//! above the accuracy). The fitted curve no longer passes through every point
-//! exactly, only within the tolerance of the spline that does.
+//! [`Smoothing::Fit`] replaces runs of Catmull-Rom segments by single
+//! cubics, each checked to stay within the tolerance of the run it replaces
+//! (the `fit` module explains the method, and why it is not kurbo's own
+//! fitting). The joins between fitted cubics are input points and keep the
+//! spline's tangents; between them the curve passes within the tolerance of
+//! the points.
 
 use crate::document::polyline;
-use kurbo::simplify::{SimplifyOptions, simplify_bezpath};
 use kurbo::{BezPath, Point};
 
 /// How a point sequence becomes a path.
@@ -58,7 +58,8 @@ pub enum Smoothing {
     /// step.
     CatmullRom,
     /// The Catmull-Rom spline refitted with fewer cubics, staying within
-    /// `tolerance_mm` of it.
+    /// `tolerance_mm` of it (in the points' units, mm on the page). A
+    /// tolerance of zero keeps the spline as it is.
     Fit { tolerance_mm: f64 },
 }
 
@@ -72,7 +73,6 @@ pub fn smooth(points: &[Point], smoothing: Smoothing) -> BezPath {
     match smoothing {
         Smoothing::None => polyline(&points),
         Smoothing::CatmullRom => catmull_rom(&points),
-        Smoothing::Fit { .. } if points.len() < 3 => polyline(&points),
         Smoothing::Fit { tolerance_mm } => super::fit::fit(&catmull_rom(&points), tolerance_mm),
     }
 }
@@ -151,18 +151,27 @@ mod tests {
         path.segments().map(|s| s.end()).collect()
     }
 
-    /// The largest distance from samples of `a` to the curve `b`.
-    fn one_sided_distance(a: &BezPath, b: &BezPath, samples_per_segment: usize) -> f64 {
-        let b_segs: Vec<PathSeg> = b.segments().collect();
+    /// The largest distance from `samples_per_segment + 1` samples of each
+    /// segment of `a` to the curve `b` (kurbo's nearest point on every
+    /// segment of `b` whose control box could be nearer than the best so far).
+    fn max_distance(a: &BezPath, b: &BezPath, samples_per_segment: usize) -> f64 {
+        let b_segs: Vec<(PathSeg, kurbo::Rect)> = b
+            .segments()
+            .map(|s| (s, kurbo::Shape::bounding_box(&s.to_cubic())))
+            .collect();
         let mut worst: f64 = 0.0;
         for seg in a.segments() {
             for k in 0..=samples_per_segment {
                 let p = seg.eval(k as f64 / samples_per_segment as f64);
-                let d2 = b_segs
-                    .iter()
-                    .map(|s| s.nearest(p, 1e-9).distance_sq)
-                    .fold(f64::INFINITY, f64::min);
-                worst = worst.max(d2.sqrt());
+                let mut best = f64::INFINITY;
+                for (s, bbox) in &b_segs {
+                    let dx = (bbox.x0 - p.x).max(p.x - bbox.x1).max(0.0);
+                    let dy = (bbox.y0 - p.y).max(p.y - bbox.y1).max(0.0);
+                    if dx * dx + dy * dy < best {
+                        best = best.min(s.nearest(p, 1e-9).distance_sq);
+                    }
+                }
+                worst = worst.max(best.sqrt());
             }
         }
         worst
@@ -234,6 +243,14 @@ mod tests {
             }
             assert!(curve.is_finite(), "{smoothing:?}");
         }
+        // No room to merge: the spline as it is.
+        let points = wiggly_walk(50, 0.8, 0.5, 1);
+        for tolerance_mm in [0.0, -1.0, f64::NAN] {
+            assert_eq!(
+                smooth(&points, Smoothing::Fit { tolerance_mm }),
+                smooth(&points, Smoothing::CatmullRom)
+            );
+        }
         // Back-and-forth (P0 = P2) is regular too.
         let path = smooth(&[a, b, a, b], Smoothing::CatmullRom);
         assert!(path.is_finite());
@@ -241,73 +258,32 @@ mod tests {
     }
 
     #[test]
-    fn profile_fit() {
-        let points = wiggly_walk(2000, 0.8, 0.5, 1);
-        let spline = smooth(&points, Smoothing::CatmullRom);
-        let mut n = 0;
-        for _ in 0..200 {
-            n += super::super::fit::fit(&spline, 0.1).elements().len();
-        }
-        eprintln!(
-            "{n} tries {}",
-            super::super::fit::TRIES.load(std::sync::atomic::Ordering::Relaxed)
-        );
-    }
-
-    #[test]
-    fn explore() {
-        use kurbo::simplify::{SimplifyBezPath, SimplifyOptLevel};
-        for (step, turn) in [
-            (0.5, 0.3),
-            (0.8, 0.5),
-            (1.0, 1.0),
-            (2.0, 0.5),
-            (2.0, 1.5),
-            (0.3, 0.2),
-        ] {
-            for seed in [1u64, 2, 3] {
-                let points = wiggly_walk(2000, step, turn, seed);
-                let spline = smooth(&points, Smoothing::CatmullRom);
-                let t = std::time::Instant::now();
-                let fitted = smooth(&points, Smoothing::Fit { tolerance_mm: 0.1 });
-                let el = t.elapsed().as_secs_f64() * 1e3;
-                let t = std::time::Instant::now();
-                let opt = simplify_bezpath(&spline, 0.1, &SimplifyOptions::default());
-                let el2 = t.elapsed().as_secs_f64() * 1e3;
-                let _ = SimplifyBezPath::new(&spline);
-                let _ = SimplifyOptLevel::Optimize;
-                let (d1, d3, d4) = (0.0, 0.0, 0.0);
-                eprintln!(
-                    "step {step} turn {turn} seed {seed}: fit {} ({:.0}% fewer) {el:.2} ms d {d1:.4} | back {d3:.4} | simplify {} {el2:.2} ms d {d4:.4}",
-                    fitted.segments().count(),
-                    100.0 * (1.0 - fitted.segments().count() as f64 / 1999.0),
-                    opt.segments().count()
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn fit_uses_fewer_segments_within_tolerance() {
+    fn fit_has_at_least_40_percent_fewer_segments_within_tolerance() {
         let tolerance_mm = 0.1;
         let points = wiggly_walk(2000, 0.8, 0.5, 42);
         let spline = smooth(&points, Smoothing::CatmullRom);
         let fitted = smooth(&points, Smoothing::Fit { tolerance_mm });
         let (n_spline, n_fit) = (spline.segments().count(), fitted.segments().count());
-        eprintln!("catmull-rom {n_spline} segments, fit {n_fit}");
-        let d1 = one_sided_distance(&fitted, &spline, 8);
-        let d2 = one_sided_distance(&spline, &fitted, 8);
-        eprintln!("distance fit->cr {d1}, cr->fit {d2}");
-        let max_vertex = points
-            .iter()
-            .map(|&p| {
-                fitted
-                    .segments()
-                    .map(|s| s.nearest(p, 1e-9).distance_sq)
-                    .fold(f64::INFINITY, f64::min)
-                    .sqrt()
-            })
-            .fold(0.0, f64::max);
-        eprintln!("vertex {max_vertex}");
+        let fewer = 100.0 * (1.0 - n_fit as f64 / n_spline as f64);
+        // Measured: 1999 → 788 cubics, 61 % fewer.
+        assert!(
+            fewer >= 40.0,
+            "fit {n_fit} vs catmull-rom {n_spline} segments: only {fewer:.0} % fewer"
+        );
+        let there = max_distance(&fitted, &spline, 16);
+        let back = max_distance(&spline, &fitted, 16);
+        assert!(
+            there <= tolerance_mm && back <= tolerance_mm,
+            "fit strays {there:.4} mm from the spline, the spline {back:.4} mm from the fit"
+        );
+        // Joins fall exactly on input points, in order.
+        let mut rest = points.iter();
+        for end in ends(&fitted) {
+            assert!(
+                rest.any(|&p| p == end),
+                "join {end:?} is not an input point"
+            );
+        }
+        assert_eq!(ends(&fitted).last(), points.last());
     }
 }

@@ -47,7 +47,7 @@ pub fn split_jumps(points: &[Point], max_jump: f64) -> Vec<Vec<Point>> {
 ///
 /// # Panics
 ///
-/// If `max_len_mm` is not positive.
+/// If `max_len_mm` is not positive (or is NaN).
 pub fn split_by_length(path: &BezPath, max_len_mm: f64) -> Vec<BezPath> {
     assert!(
         max_len_mm > 0.0,
