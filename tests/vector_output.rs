@@ -238,3 +238,36 @@ fn max_jump_lifts_the_pen_and_ordering_cuts_travel() {
         doc.pen_up_mm()
     );
 }
+
+#[test]
+fn smoothing_keeps_edge_f1_within_two_hundredths() {
+    for name in ["camera.png", "chelsea.png"] {
+        for smooth in ["catmull-rom", "fit"] {
+            let config = Config {
+                smooth: smooth.into(),
+                ..Config::default()
+            };
+            let d = scribgen::draw(&load(name), &config, &mut |_| {}).unwrap();
+            let smoothed = d
+                .smoothed_quality
+                .as_ref()
+                .expect("smoothing is re-scored")
+                .edge_r1
+                .f1;
+            let polyline = d.quality.edge_r1.f1;
+            eprintln!("{name} {smooth}: polyline F1 {polyline:.4}, smoothed {smoothed:.4}");
+            assert!(
+                (smoothed - polyline).abs() <= 0.02,
+                "{name} {smooth}: {smoothed:.4} vs {polyline:.4}"
+            );
+            // The curves really are curves, through the same points.
+            let cubics = d.document.layers[0].paths[0]
+                .elements()
+                .iter()
+                .filter(|e| matches!(e, kurbo::PathEl::CurveTo(..)))
+                .count();
+            assert!(cubics > 0);
+            assert!(cubics <= d.point_count() - 1);
+        }
+    }
+}

@@ -47,7 +47,7 @@
 //! the points.
 
 use crate::document::polyline;
-use kurbo::{BezPath, Point};
+use kurbo::{BezPath, Point, Vec2};
 
 /// How a point sequence becomes a path.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -109,11 +109,32 @@ fn catmull_rom(points: &[Point]) -> BezPath {
         let d0 = knot_interval(p0, p1);
         let d1 = knot_interval(p1, p2);
         let d2 = knot_interval(p2, p3);
-        let m1 = (p1 - p0) / d0 - (p2 - p0) / (d0 + d1) + (p2 - p1) / d1;
-        let m2 = (p2 - p1) / d1 - (p3 - p1) / (d1 + d2) + (p3 - p2) / d2;
+        // A sharp turn stays a corner (zero tangent): rounding it would
+        // swing the pen past the point, off the edge it was drawn to.
+        let m1 = if is_cusp(p0, p1, p2) {
+            Vec2::ZERO
+        } else {
+            (p1 - p0) / d0 - (p2 - p0) / (d0 + d1) + (p2 - p1) / d1
+        };
+        let m2 = if is_cusp(p1, p2, p3) {
+            Vec2::ZERO
+        } else {
+            (p2 - p1) / d1 - (p3 - p1) / (d1 + d2) + (p3 - p2) / d2
+        };
         path.curve_to(p1 + m1 * (d1 / 3.0), p2 - m2 * (d1 / 3.0), p2);
     }
     path
+}
+
+/// Turns sharper than this (the angle between the incoming and outgoing
+/// steps) are kept as corners.
+pub const CUSP_TURN_DEGREES: f64 = 60.0;
+
+/// Whether the path turns at `b` by more than [`CUSP_TURN_DEGREES`].
+fn is_cusp(a: Point, b: Point, c: Point) -> bool {
+    let (u, v) = (b - a, c - b);
+    let norms = u.hypot() * v.hypot();
+    norms > 0.0 && u.dot(v) < norms * CUSP_TURN_DEGREES.to_radians().cos()
 }
 
 /// Centripetal knot spacing: the square root of the chord length.
@@ -187,14 +208,40 @@ mod tests {
     }
 
     #[test]
+    fn sharp_turns_stay_corners() {
+        // A hairpin at (10, 0): rounding it would overshoot past the point.
+        let points = [
+            Point::new(0.0, 0.0),
+            Point::new(10.0, 0.0),
+            Point::new(0.0, 1.0),
+            Point::new(-10.0, 1.5),
+        ];
+        let path = smooth(&points, Smoothing::CatmullRom);
+        let kurbo::PathEl::CurveTo(_, into, _) = path.elements()[1] else {
+            panic!("a cubic")
+        };
+        let kurbo::PathEl::CurveTo(out, _, _) = path.elements()[2] else {
+            panic!("a cubic")
+        };
+        assert_eq!(into, points[1], "no handle into the corner");
+        assert_eq!(out, points[1], "no handle out of the corner");
+        let bbox = kurbo::Shape::bounding_box(&path);
+        assert!(
+            bbox.x1 <= 10.0 + 1e-9,
+            "no overshoot past the turn: {bbox:?}"
+        );
+    }
+
+    #[test]
     fn segments_match_the_barry_goldman_pyramid() {
         // Direct evaluation of the pyramid at the middle of [t1, t2] must
         // match the cubic at t = 0.5 (the parametrisations are affine).
+        // Gentle turns (under CUSP_TURN_DEGREES), so no corner is kept.
         let p = [
             Point::new(0.0, 0.0),
-            Point::new(1.0, 3.0),
-            Point::new(5.0, 2.5),
-            Point::new(5.5, -4.0),
+            Point::new(1.0, 1.0),
+            Point::new(3.0, 1.5),
+            Point::new(5.0, 1.0),
         ];
         let path = catmull_rom(&p);
         let cubic = path.segments().nth(1).unwrap();
