@@ -27,6 +27,7 @@
 //! ```
 
 pub mod baseline;
+pub mod batch;
 pub mod canvas;
 pub mod cli;
 pub mod compare;

@@ -1,6 +1,7 @@
 //! The command line: parse flags, call the library, report. All printing
 //! happens here (the library never prints). One module per command.
 
+mod batch;
 mod compare;
 mod draw;
 mod eval;
@@ -12,8 +13,9 @@ use crate::Error;
 use clap::{Parser, Subcommand};
 use std::path::Path;
 
+pub use batch::BatchArgs;
 pub use compare::CompareArgs;
-pub use draw::DrawArgs;
+pub use draw::{DrawArgs, PlotterArgs};
 pub use eval::EvalArgs;
 pub use profiles::ProfilesArgs;
 pub use scribble_args::ScribbleArgs;
@@ -43,6 +45,8 @@ pub enum Command {
     Eval(EvalArgs),
     /// List the built-in plotter profiles, or show one.
     Profiles(ProfilesArgs),
+    /// Draw every image of a folder into a mirrored folder, with a manifest.
+    Batch(BatchArgs),
 }
 
 /// Runs the parsed command line. `matches` (when given) tells which flags
@@ -64,6 +68,7 @@ pub fn run(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
         Command::Compare(args) => compare::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Profiles(args) => profiles::run(&args),
+        Command::Batch(args) => batch::run(&args),
     }
 }
 

@@ -1,0 +1,163 @@
+//! `scribgen batch`: every image of a folder to a mirrored folder of
+//! outputs and a manifest ([`crate::batch`]), with a line per image and a
+//! summary on stderr.
+
+use super::draw::{Plotter, PlotterArgs, render};
+use super::{ScribbleArgs, check_png_size};
+use crate::batch::{Batch, Outcome, Render, Shard, Status};
+use crate::output::file::Format;
+use crate::{Config, Drawing, Error};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct BatchArgs {
+    /// Folder of images (.png, .jpg, .jpeg, .gif), searched recursively;
+    /// hidden files and folders are skipped.
+    pub indir: PathBuf,
+    /// Output folder (created if missing): INDIR's structure with one file
+    /// per image and format, and manifest.jsonl (manifest-I-of-N.jsonl for
+    /// a shard), one JSON line per image.
+    #[arg(short, long = "output", value_name = "OUTDIR")]
+    pub outdir: PathBuf,
+    /// Output formats, comma-separated: svg, png, hpgl, gcode.
+    #[arg(long = "format", value_delimiter = ',', default_value = "svg")]
+    pub formats: Vec<String>,
+    /// Images drawn at a time: the batch's worker threads (--threads does
+    /// not apply). Results do not depend on it.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Draw only shard I of N: the images at positions I-1, I-1+N, … of the
+    /// sorted list. Shards of one run, on any machines, make the same files
+    /// as the whole run.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
+    /// Skip every image whose outputs all exist, keeping its previous
+    /// manifest line.
+    #[arg(long)]
+    pub resume: bool,
+    #[command(flatten)]
+    pub scribble: ScribbleArgs,
+    /// Backbones of the composite runs, used in turn (e.g. ga,de,pso,hho).
+    #[arg(long, value_delimiter = ',')]
+    pub algos: Vec<String>,
+    #[command(flatten)]
+    pub plotter: PlotterArgs,
+    /// Long side of PNG outputs, pixels.
+    #[arg(long, default_value_t = 1024)]
+    pub png_size: u32,
+    /// No line per image: only the summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The files of `draw`, made the same way.
+struct Files {
+    plotter: Option<Plotter>,
+    png_size: u32,
+}
+
+impl Render for Files {
+    fn check(
+        &self,
+        image: &image::DynamicImage,
+        config: &Config,
+        formats: &[Format],
+    ) -> Result<(), Error> {
+        match &self.plotter {
+            Some(p) => p.preflight(config, image, formats),
+            None => Ok(()),
+        }
+    }
+
+    fn render(&self, drawing: &mut Drawing, formats: &[Format]) -> Result<Vec<Vec<u8>>, Error> {
+        if let Some(p) = &self.plotter {
+            p.annotate(&mut drawing.document);
+        }
+        formats
+            .iter()
+            .map(|&f| render(&drawing.document, f, self.png_size, self.plotter.as_ref()))
+            .collect()
+    }
+}
+
+pub fn run(args: &BatchArgs) -> Result<(), Error> {
+    check_png_size(args.png_size)?;
+    let mut formats = Vec::new();
+    for name in &args.formats {
+        let format = Format::from_name(name.trim()).ok_or_else(|| {
+            Error::usage(format!(
+                "unknown --format '{name}': use svg, png, hpgl or gcode"
+            ))
+        })?;
+        if !formats.contains(&format) {
+            formats.push(format);
+        }
+    }
+    let plotter = Plotter::from_args(&args.plotter, &formats)?;
+    let config = args
+        .scribble
+        .config(plotter.as_ref().map(Plotter::page), &args.algos)?;
+    let batch = Batch {
+        indir: args.indir.clone(),
+        outdir: args.outdir.clone(),
+        formats,
+        config,
+        shard: args.shard,
+        resume: args.resume,
+        jobs: args.jobs,
+    };
+    let files = Files {
+        plotter,
+        png_size: args.png_size,
+    };
+    let on_item = |o: &Outcome, done: usize, total: usize| {
+        if !args.quiet {
+            eprintln!("[{done}/{total}] {}", describe(o));
+        }
+    };
+    let report = crate::batch::run(&batch, &files, &on_item)?;
+    let n = report.outcomes.len();
+    let failed = report.count(Status::Failed);
+    eprintln!(
+        "{n} image{}: {} drawn, {failed} failed, {} skipped → {}",
+        if n == 1 { "" } else { "s" },
+        report.count(Status::Drawn),
+        report.count(Status::Skipped),
+        args.outdir.display()
+    );
+    if failed > 0 {
+        return Err(Error::runtime(format!(
+            "{failed} image{} failed: see '{}'",
+            if failed == 1 { "" } else { "s" },
+            report.manifest.display()
+        )));
+    }
+    Ok(())
+}
+
+/// One image's line: what became of it.
+fn describe(o: &Outcome) -> String {
+    let r = &o.record;
+    match o.status {
+        Status::Drawn => {
+            let m = r.metrics.expect("a drawn image has metrics");
+            format!(
+                "{}: {} points · PSNR {:.2} dB · edge F1 {:.3} · {:.2} s → {}",
+                r.input,
+                r.points.expect("a drawn image has points"),
+                m.psnr,
+                m.edge_f1,
+                r.seconds,
+                r.outputs.join(", ")
+            )
+        }
+        Status::Failed => format!(
+            "{}: failed: {}",
+            r.input,
+            r.error.as_deref().expect("a failed image has an error")
+        ),
+        Status::Skipped => format!("{}: skipped (outputs exist)", r.input),
+    }
+}
