@@ -267,7 +267,7 @@ fn smoothing_keeps_edge_f1_within_two_hundredths() {
                 .filter(|e| matches!(e, kurbo::PathEl::CurveTo(..)))
                 .count();
             assert!(cubics > 0);
-            assert!(cubics <= d.point_count() - 1);
+            assert!(cubics < d.point_count());
         }
     }
 }
