@@ -24,6 +24,9 @@ pub struct Plot {
 }
 
 /// Interprets `text`; a malformed program is a runtime error naming the byte
+/// The largest number an HP-GL/2 command may carry (2^30).
+pub const MAX_COORDINATE: f64 = 1_073_741_824.0;
+
 /// offset.
 pub fn read_hpgl(text: &str) -> Result<Plot, Error> {
     let mut parser = Parser {
@@ -258,7 +261,7 @@ impl Parser<'_> {
         }
     }
 
-    /// `[+-]digits[.digits]`, `.digits` allowed.
+    /// `[+-]digits[.digits]`, `.digits` allowed, within ±[`MAX_COORDINATE`].
     fn number(&mut self, command: usize) -> Result<f64, Error> {
         let begin = self.pos;
         if matches!(self.peek(), Some(b'+' | b'-')) {
@@ -278,7 +281,8 @@ impl Parser<'_> {
         }
         let text = std::str::from_utf8(&self.bytes[begin..self.pos]).unwrap_or("");
         match text.parse::<f64>() {
-            Ok(v) if count > 0 && v.is_finite() => Ok(v),
+            // HP-GL/2 coordinates lie within ±2^30 plotter units.
+            Ok(v) if count > 0 && v.abs() <= MAX_COORDINATE => Ok(v),
             _ => Err(malformed(
                 begin,
                 &format!(

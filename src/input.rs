@@ -44,6 +44,9 @@ fn decode_from<R: BufRead + Seek>(reader: R, name: &str) -> Result<DynamicImage,
     limits.max_image_width = Some(MAX_SIDE);
     limits.max_image_height = Some(MAX_SIDE);
     limits.max_alloc = Some(MAX_ALLOC);
+    // image 0.25 checks `max_alloc` only in `ImageReader::decode`; with a
+    // decoder of our own (for EXIF orientation) the budget is reserved here.
+    let mut budget = limits.clone();
     reader.limits(limits);
     let failed = |e: image::ImageError| match e {
         image::ImageError::Limits(_) => Error::runtime(format!(
@@ -51,10 +54,12 @@ fn decode_from<R: BufRead + Seek>(reader: R, name: &str) -> Result<DynamicImage,
             MAX_ALLOC >> 20
         )),
         e => Error::runtime(format!(
-            "cannot decode '{name}': {e} (is the file complete and a PNG, JPEG or GIF?)"
+            "cannot decode '{name}': {} (is the file complete and a PNG, JPEG or GIF?)",
+            one_line(&e.to_string())
         )),
     };
     let mut decoder = reader.into_decoder().map_err(failed)?;
+    budget.reserve(decoder.total_bytes()).map_err(failed)?;
     let orientation = decoder.orientation().map_err(failed)?;
     let mut image = DynamicImage::from_decoder(decoder).map_err(failed)?;
     image.apply_orientation(orientation);
@@ -62,6 +67,11 @@ fn decode_from<R: BufRead + Seek>(reader: R, name: &str) -> Result<DynamicImage,
         return Err(Error::runtime(format!("'{name}' has no pixels")));
     }
     Ok(image)
+}
+
+/// A decoder's message on one line (some end in a newline).
+pub(crate) fn one_line(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 #[cfg(test)]

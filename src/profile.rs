@@ -383,7 +383,7 @@ pub fn plot_time_s(doc: &Document, profile: &Profile) -> f64 {
 fn matches(wanted: &str, name: &str, aliases: &[String]) -> bool {
     std::iter::once(name)
         .chain(aliases.iter().map(String::as_str))
-        .any(|n| n.eq_ignore_ascii_case(wanted.trim()))
+        .any(|n| n.trim().eq_ignore_ascii_case(wanted.trim()))
 }
 
 /// `letter (a, ansi-a)`: a paper's name with its aliases.
@@ -404,7 +404,8 @@ fn malformed(source: &str, line: Option<usize>, path: Option<KeyPath>, problem: 
         place.push_str(&format!(", field {path}"));
     }
     Error::usage(format!(
-        "{place}: {problem} (plotter-profiles/README.md describes every field)"
+        "{place}: {} (plotter-profiles/README.md describes every field)",
+        crate::input::one_line(problem)
     ))
 }
 

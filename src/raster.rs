@@ -11,6 +11,10 @@ pub fn parse_svg(text: &str) -> Result<usvg::Tree, Error> {
         .map_err(|e| Error::runtime(format!("cannot parse SVG: {e}")))
 }
 
+/// Geometry may reach this many raster sizes beyond the raster before a
+/// rendering is refused.
+const MAX_RENDER_REACH: f64 = 1000.0;
+
 /// usvg lays out a page sized in mm at 96 CSS pixels per inch; this maps its
 /// pixels back to millimetres.
 const MM_PER_CSS_PX: f64 = 25.4 / 96.0;
@@ -26,6 +30,22 @@ pub fn render(
     background: Option<tiny_skia::Color>,
 ) -> Result<tiny_skia::Pixmap, Error> {
     let transform = mm_to_pixels * Affine::scale(MM_PER_CSS_PX);
+    // tiny-skia 0.12 panics on paths reaching ~1e9 device pixels
+    // (linebender/tiny-skia#167): refuse such geometry first.
+    if let Some(bounds) = tree.root().abs_stroke_bounding_box() {
+        let r = transform.transform_rect_bbox(kurbo::Rect::new(
+            bounds.left() as f64,
+            bounds.top() as f64,
+            bounds.right() as f64,
+            bounds.bottom() as f64,
+        ));
+        let reach = MAX_RENDER_REACH * f64::from(width.max(height)).max(1.0);
+        if ![r.x0, r.y0, r.x1, r.y1].iter().all(|v| v.abs() <= reach) {
+            return Err(Error::runtime(
+                "the drawing has coordinates far outside its page: it cannot be rendered (is the file corrupt?)",
+            ));
+        }
+    }
     let mut pixmap = tiny_skia::Pixmap::new(width.max(1), height.max(1))
         .ok_or_else(|| Error::runtime(format!("cannot allocate a {width}×{height} raster")))?;
     if let Some(color) = background {

@@ -101,7 +101,8 @@ impl PathWriter {
         let origin = self.at;
         for &p in points {
             let q = snap(p);
-            self.pair((q.0 - origin.0, q.1 - origin.1));
+            // Saturating: absurd coordinates give absurd data, never a panic.
+            self.pair((q.0.saturating_sub(origin.0), q.1.saturating_sub(origin.1)));
             self.at = q;
         }
     }
