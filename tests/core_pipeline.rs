@@ -4,7 +4,7 @@
 mod common;
 
 use common::load;
-use scribgen::{Config, metrics, raster};
+use scribgen::{Config, metrics};
 
 fn default_drawing(name: &str) -> scribgen::Drawing {
     scribgen::draw(&load(name), &Config::default(), &mut |_| {}).unwrap()
@@ -14,10 +14,7 @@ fn default_drawing(name: &str) -> scribgen::Drawing {
 fn svg_rendered_by_resvg_matches_the_optimisers_canvas() {
     for name in ["camera.png", "horse.png"] {
         let d = default_drawing(name);
-        let svg = scribgen::output::svg::to_svg(&d.document);
-        let (w, h) = (d.target.width() as u32, d.target.height() as u32);
-        let rendered = raster::svg_darkness(&svg, w, h, d.document.frame).unwrap();
-        let psnr = metrics::psnr_from_mse(metrics::mse(&rendered, &d.darkness));
+        let psnr = common::written_vs_scored_psnr(&d);
         assert!(psnr >= 30.0, "{name}: resvg vs canvas PSNR {psnr:.2} dB");
     }
 }
@@ -89,10 +86,7 @@ fn insert_growth_lays_exactly_the_ink_it_scored() {
     assert_eq!(d.point_count(), 500);
     // The written path, rendered, is the optimiser's canvas: insertions were
     // placed in the path where they were scored.
-    let svg = scribgen::output::svg::to_svg(&d.document);
-    let (w, h) = (d.target.width() as u32, d.target.height() as u32);
-    let rendered = raster::svg_darkness(&svg, w, h, d.document.frame).unwrap();
-    let psnr = metrics::psnr_from_mse(metrics::mse(&rendered, &d.darkness));
+    let psnr = common::written_vs_scored_psnr(&d);
     assert!(
         psnr >= 30.0,
         "insert mode: resvg vs canvas PSNR {psnr:.2} dB"

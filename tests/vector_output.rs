@@ -4,7 +4,7 @@
 mod common;
 
 use common::load;
-use scribgen::{Config, document::PenSpec, metrics, raster};
+use scribgen::{Config, document::PenSpec};
 
 fn pens4() -> Vec<PenSpec> {
     PenSpec::parse_list("black:0.8,#c02020:1.0,#2060c0:0.6,#20a040:1.2").unwrap()
@@ -28,10 +28,7 @@ fn layered_svg_rendered_by_resvg_matches_the_combined_canvas() {
         scribgen::compose::CompositeMode::Shared,
     ] {
         let d = composite4(mode);
-        let svg = scribgen::output::svg::to_svg(&d.document);
-        let (w, h) = (d.target.width() as u32, d.target.height() as u32);
-        let rendered = raster::svg_darkness(&svg, w, h, d.document.frame).unwrap();
-        let psnr = metrics::psnr_from_mse(metrics::mse(&rendered, &d.darkness));
+        let psnr = common::written_vs_scored_psnr(&d);
         assert!(
             psnr >= 30.0,
             "{mode:?}: resvg vs combined canvas {psnr:.2} dB"
@@ -167,15 +164,7 @@ fn pen_width_in_mm_is_what_the_optimiser_draws() {
             ..Config::default()
         };
         let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
-        let svg = scribgen::output::svg::to_svg(&d.document);
-        let rendered = raster::svg_darkness(
-            &svg,
-            d.target.width() as u32,
-            d.target.height() as u32,
-            d.document.frame,
-        )
-        .unwrap();
-        let psnr = metrics::psnr_from_mse(metrics::mse(&rendered, &d.darkness));
+        let psnr = common::written_vs_scored_psnr(&d);
         assert!(psnr >= 30.0, "{page}: {psnr:.2} dB");
     }
 }

@@ -44,3 +44,12 @@ pub fn files_in(dir: &Path) -> Vec<String> {
     names.sort();
     names
 }
+
+/// PSNR of the drawing's SVG, rendered by resvg onto the working raster,
+/// against the optimiser's own canvas: what was written vs what was scored.
+pub fn written_vs_scored_psnr(d: &scribgen::Drawing) -> f64 {
+    let svg = scribgen::output::svg::to_svg(&d.document);
+    let (w, h) = (d.target.width() as u32, d.target.height() as u32);
+    let rendered = scribgen::raster::svg_darkness(&svg, w, h, d.document.frame).unwrap();
+    scribgen::metrics::psnr_from_mse(scribgen::metrics::mse(&rendered, &d.darkness))
+}
