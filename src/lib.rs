@@ -213,6 +213,14 @@ impl Config {
 
     /// Reads a preset: TOML with any of this struct's fields (the rest keep
     /// their defaults). Unknown keys are refused, so a typo is not ignored.
+    ///
+    /// ```
+    /// let preset = std::env::temp_dir().join("scribgen-doc-preset.toml");
+    /// std::fs::write(&preset, "points = 500\ncomposite = 2\npage = \"a4\"\n").unwrap();
+    /// let config = scribgen::Config::from_file(&preset).unwrap();
+    /// assert_eq!((config.points, config.composite, config.page.as_str()), (500, 2, "a4"));
+    /// assert_eq!(config.seed, scribgen::Config::default().seed);
+    /// ```
     pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             Error::runtime(format!("cannot read --config '{}': {e}", path.display()))

@@ -91,6 +91,10 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
                 (None, None) => None,
                 _ => Some(placement(args, &target, paper_page.clone())?),
             };
+            if let Some(p) = &profile {
+                let doc = crate::svg_reader::document(&text)?;
+                plot_time = Some(crate::profile::plot_time_s(&doc, p));
+            }
             crate::eval::evaluate_svg(&text, &target, placement)?
         }
         Some("hpgl" | "plt") => {

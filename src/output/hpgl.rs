@@ -17,6 +17,24 @@ use kurbo::Point;
 use std::fmt::Write;
 
 /// The document as an HP-GL program for `profile` on `paper`.
+///
+/// ```
+/// use scribgen::{document, output, profile::Profile};
+/// let doc = document::Document {
+///     width_mm: 297.0,
+///     height_mm: 210.0,
+///     layers: vec![document::Layer {
+///         pen: document::Pen { number: 2, color: "red".into(), width_mm: 0.5 },
+///         paths: vec![document::polyline(&[(30.0, 30.0).into(), (100.0, 80.0).into()])],
+///     }],
+///     frame: kurbo::Affine::IDENTITY,
+///     metadata: Vec::new(),
+/// };
+/// let profile = Profile::builtin("hp7475a").unwrap();
+/// let paper = profile.paper("a4").unwrap();
+/// let hpgl = output::hpgl::to_hpgl(&doc, &profile, paper, &Default::default()).unwrap();
+/// assert!(hpgl.starts_with("IN;") && hpgl.contains("SP2;") && hpgl.ends_with("SP0;\n"));
+/// ```
 pub fn to_hpgl(
     doc: &Document,
     profile: &Profile,
