@@ -147,25 +147,8 @@ mod tests {
     use super::*;
     use kurbo::{ParamCurve, ParamCurveNearest, PathSeg};
 
-    /// A deterministic wiggly walk: the heading turns by a pseudo-random
-    /// amount each step, as a scribble does.
     fn wiggly_walk(n: usize, step_mm: f64, max_turn: f64, seed: u64) -> Vec<Point> {
-        let mut state = seed;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut heading: f64 = 0.0;
-        let mut p = Point::new(100.0, 100.0);
-        (0..n)
-            .map(|_| {
-                heading += (next() * 2.0 - 1.0) * max_turn;
-                p += kurbo::Vec2::from_angle(heading) * step_mm;
-                p
-            })
-            .collect()
+        crate::vector::test_walk(n, (step_mm, step_mm), max_turn, seed)
     }
 
     fn ends(path: &BezPath) -> Vec<Point> {

@@ -184,22 +184,7 @@ mod tests {
     use kurbo::{ParamCurveArclen, Shape};
 
     fn walk(n: usize, seed: u64) -> Vec<Point> {
-        let mut state = seed;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut heading: f64 = 0.0;
-        let mut p = Point::new(100.0, 100.0);
-        (0..n)
-            .map(|_| {
-                heading += (next() * 2.0 - 1.0) * 0.8;
-                p += kurbo::Vec2::from_angle(heading) * (0.5 + 2.0 * next());
-                p
-            })
-            .collect()
+        crate::vector::test_walk(n, (0.5, 2.5), 0.8, seed)
     }
 
     fn check_pieces(path: &BezPath, pieces: &[BezPath], max_len: f64) {
