@@ -22,7 +22,7 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn run_once(target: &Target, algo: &str, grow: Grow) -> (f64, Vec<Point>) {
+fn run_once(target: &Target, algo: &str, grow: Grow, threads: usize) -> (f64, Vec<Point>) {
     let config = Config::default();
     let mut canvas = InkCanvas::new(target);
     let space = SearchSpace::weighted(target.width(), target.demand());
@@ -35,6 +35,7 @@ fn run_once(target: &Target, algo: &str, grow: Grow) -> (f64, Vec<Point>) {
         max_jump: None,
         lookahead: config.lookahead,
         immigrants: (config.immigrants * config.backbone.population as f64).round() as usize,
+        threads,
     };
     let t = Instant::now();
     let run = optimize::progressive(
@@ -75,12 +76,8 @@ fn main() {
     for (label, algo, grow) in &jobs {
         let mut medians = Vec::new();
         for threads in [1, cores] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
             let times: Vec<f64> = (0..5)
-                .map(|_| pool.install(|| run_once(&target, algo, *grow).0))
+                .map(|_| run_once(&target, algo, *grow, threads).0)
                 .collect();
             medians.push(median(times) * 1e3);
         }
@@ -93,7 +90,7 @@ fn main() {
     }
 
     // Kernel side by side: incremental ΔE vs a full-frame recompute.
-    let (_, points) = run_once(&target, "ga", Grow::Append);
+    let (_, points) = run_once(&target, "ga", Grow::Append, 1);
     let radius = Config::default().pen_width_px / 2.0;
     let mut canvas = InkCanvas::new(&target);
     let mut stamp = Stamp::new();

@@ -92,6 +92,7 @@ pub fn compose(
             max_jump: common.max_jump,
             lookahead: common.lookahead,
             immigrants: common.immigrants,
+            threads: crate::optimize::scoring_threads(),
         };
         let mut own;
         let canvas = match mode {

@@ -1,207 +1,314 @@
 //! Rasterising a round-capped stroke onto the 4 × 4 sub-pixel grid.
 //!
 //! A stroke of radius `r` from `a` to `b` inks the capsule of points within
-//! `r` of the segment. The capsule is convex, so each horizontal line meets
-//! it in one interval: the hull of the chords of its two end discs and of its
-//! body rectangle. The body's chord ends are linear in `y`, so per sub-row
-//! the work is a few multiply-adds (plus a square root on the rows of the
-//! caps), and per pixel a few shifts: the cost is proportional to the pixels
-//! the stroke touches, never to the image.
+//! `r` of the segment. The capsule is convex, so each horizontal sub-row
+//! meets it in one interval: the hull of the chords of its two end discs and
+//! of its body rectangle. [`Capsule::for_each_row`] hands out, per pixel
+//! row, the covered sub-pixel columns of its four sub-rows ([`RowSpans`]);
+//! the scorer turns those into per-pixel masks eight pixels at a time.
+//!
+//! The chord computation has no branches: every sub-row evaluates both end
+//! discs (a square root each) and the body's four edge lines, and empty
+//! pieces are infinities that drop out of the hull. The four sub-rows of a
+//! pixel row are independent lanes, which the compiler vectorises. The work
+//! per stroke is proportional to its pixel rows, never to the image.
 
 use super::SUB;
 use kurbo::Point;
 
-/// A round-capped stroke, prepared for row-by-row chord queries.
+/// A coefficient this small on `x` in a body condition is replaced by this
+/// value with its sign, so that each condition is an `x` interval linear in
+/// `y` without a division by zero. The condition's value changes by at most
+/// `1e-7 × |x − a.x|`, far below a sub-pixel.
+const MIN_COEFFICIENT: f64 = 1e-7;
+
+/// Sub-row centres below a pixel row's top edge.
+pub const SUB_ROW_CENTRES: [f32; SUB] = [0.125, 0.375, 0.625, 0.875];
+
+/// A round-capped stroke, prepared for chord queries per sub-row. Lengths
+/// are in sub-pixel columns and relative to `a`, which keeps them small
+/// enough for f32 (four sub-rows fill one SIMD register).
 pub struct Capsule {
-    a: Point,
-    b: Point,
+    origin: Point,
+    /// `b − a`, working pixels.
+    pub b: (f32, f32),
+    pub r2: f32,
     radius: f64,
-    /// The body, when the stroke is longer than a dot.
-    body: Option<Body>,
+    /// The body's chord at relative height `y` is `[max(lo), min(hi)]`
+    /// with each bound `c + s·y` for `(c, s)` in the pairs below (relative
+    /// sub-pixel columns); a dot has no body (`lo = +∞`).
+    pub lo: [(f32, f32); 2],
+    pub hi: [(f32, f32); 2],
 }
 
-/// The capsule's body rectangle, `0 ≤ u·(p − a) ≤ len` and
-/// `|n·(p − a)| ≤ r` with `u` the unit direction and `n = (−u.y, u.x)`.
-/// For `p = (x, y)` each condition is linear in `x`: when its `x`
-/// coefficient is non-zero it bounds `x` between two lines in `y`;
-/// otherwise it bounds `y` alone. So the chord of the body at height `y` is
-/// `[max(lo lines), min(hi lines)]` for `y` in `[y_min, y_max]`.
-struct Body {
-    y_min: f64,
-    y_max: f64,
-    /// `x ≥ c + s·y` for both `(c, s)`.
-    lo: [(f64, f64); 2],
-    /// `x ≤ c + s·y` for both `(c, s)`.
-    hi: [(f64, f64); 2],
+/// The sub-pixel columns a stroke covers in one pixel row: sub-row `s`
+/// covers columns `c0[s]..=c1[s]` (empty when `c0 > c1`). Columns are in
+/// `[0, 4·width)`; column `4·px + sx` is sub-pixel `sx` of pixel `px`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RowSpans {
+    pub row: usize,
+    pub c0: [i32; SUB],
+    pub c1: [i32; SUB],
+    /// The first and last pixel column with any covered sub-pixel.
+    pub first: i32,
+    pub last: i32,
 }
 
-/// A condition `lo ≤ k·x + m0 + m1·y ≤ hi`, folded into a [`Body`].
-fn add_condition(body: &mut Body, slot: usize, k: f64, m0: f64, m1: f64, lo: f64, hi: f64) {
-    if k.abs() > 1e-12 {
-        let (c_lo, c_hi, slope) = ((lo - m0) / k, (hi - m0) / k, -m1 / k);
-        let (low, high) = if k > 0.0 { (c_lo, c_hi) } else { (c_hi, c_lo) };
-        body.lo[slot] = (low, slope);
-        body.hi[slot] = (high, slope);
-    } else if m1.abs() > 1e-12 {
-        let (y0, y1) = ((lo - m0) / m1, (hi - m0) / m1);
-        body.y_min = body.y_min.max(y0.min(y1));
-        body.y_max = body.y_max.min(y0.max(y1));
-    } else if !(lo <= m0 && m0 <= hi) {
-        body.y_min = f64::INFINITY;
+impl RowSpans {
+    /// The 16-bit sub-pixel mask of pixel column `px` (bit `sy·4 + sx`).
+    #[inline]
+    pub fn mask(&self, px: i32) -> u16 {
+        let mut mask = 0u16;
+        for s in 0..SUB {
+            mask |= (nibble(self.c0[s] - 4 * px, self.c1[s] + 1 - 4 * px) as u16) << (SUB * s);
+        }
+        mask
     }
+}
+
+/// `(1 << k) − 1` for `k` in `0..=4`: the low `k` sub-columns of a pixel.
+pub const LOW_BITS: [u8; 5] = [0, 1, 3, 7, 15];
+
+/// The sub-columns `lo..hi` of a pixel (offsets relative to its first
+/// sub-column, clamped to the pixel), as four bits.
+#[inline]
+pub fn nibble(lo: i32, hi: i32) -> u8 {
+    LOW_BITS[hi.clamp(0, 4) as usize] & !LOW_BITS[lo.clamp(0, 4) as usize]
+}
+
+/// A body condition `lo ≤ k·x + m·y ≤ hi` (relative coordinates) as the
+/// interval `x ∈ [c_lo + s·y, c_hi + s·y]`.
+fn x_interval(k: f64, m: f64, lo: f64, hi: f64) -> ((f64, f64), (f64, f64)) {
+    let k = if k.abs() < MIN_COEFFICIENT {
+        MIN_COEFFICIENT.copysign(k)
+    } else {
+        k
+    };
+    let (c_lo, c_hi, slope) = (lo / k, hi / k, -m / k);
+    if k > 0.0 {
+        ((c_lo, slope), (c_hi, slope))
+    } else {
+        ((c_hi, slope), (c_lo, slope))
+    }
+}
+
+/// A bound `x = c + s·y` in working pixels as the same bound in sub-pixel
+/// columns, in f32.
+fn columns((c, s): (f64, f64)) -> (f32, f32) {
+    ((c * SUB as f64) as f32, (s * SUB as f64) as f32)
 }
 
 impl Capsule {
     pub fn new(a: Point, b: Point, radius: f64) -> Self {
         let d = b - a;
         let len = d.hypot();
-        let body = (len > 1e-9).then(|| {
+        let (lo, hi) = if len > 1e-9 {
             let u = d / len;
-            let mut body = Body {
-                y_min: f64::NEG_INFINITY,
-                y_max: f64::INFINITY,
-                lo: [(f64::NEG_INFINITY, 0.0); 2],
-                hi: [(f64::INFINITY, 0.0); 2],
+            // Along the stroke: u·p ∈ [0, len]; across it: n·p ∈ [−r, r]
+            // with n = (−u.y, u.x), p relative to a.
+            let (lo0, hi0) = x_interval(u.x, u.y, 0.0, len);
+            let (lo1, hi1) = x_interval(-u.y, u.x, -radius, radius);
+            ([columns(lo0), columns(lo1)], [columns(hi0), columns(hi1)])
+        } else {
+            ([(f32::INFINITY, 0.0); 2], [(f32::NEG_INFINITY, 0.0); 2])
+        };
+        Self {
+            origin: a,
+            b: (d.x as f32, d.y as f32),
+            r2: (radius * radius) as f32,
+            radius,
+            lo,
+            hi,
+        }
+    }
+
+    /// The covered columns (relative to `a`, in sub-pixel columns) of four
+    /// sub-rows at relative heights `y`; `lo > hi` where a sub-row misses.
+    /// `CAPS`: whether the end discs can reach these sub-rows at all (they
+    /// only matter within the radius of an end; elsewhere the body's chord
+    /// is the whole chord).
+    #[inline(always)]
+    pub fn chords<const CAPS: bool>(&self, y: [f32; SUB]) -> ([f32; SUB], [f32; SUB]) {
+        let mut lo = [f32::INFINITY; SUB];
+        let mut hi = [f32::NEG_INFINITY; SUB];
+        for s in 0..SUB {
+            let x0 = (self.lo[0].0 + self.lo[0].1 * y[s]).max(self.lo[1].0 + self.lo[1].1 * y[s]);
+            let x1 = (self.hi[0].0 + self.hi[0].1 * y[s]).min(self.hi[1].0 + self.hi[1].1 * y[s]);
+            let body = x0 <= x1;
+            lo[s] = if body { x0 } else { f32::INFINITY };
+            hi[s] = if body { x1 } else { f32::NEG_INFINITY };
+            if CAPS {
+                for (cx, cy) in [(0.0, 0.0), self.b] {
+                    let dy = y[s] - cy;
+                    let h2 = self.r2 - dy * dy;
+                    let h = h2.max(0.0).sqrt() * SUB as f32;
+                    let inside = h2 >= 0.0;
+                    let cx = cx * SUB as f32;
+                    lo[s] = lo[s].min(if inside { cx - h } else { f32::INFINITY });
+                    hi[s] = hi[s].max(if inside { cx + h } else { f32::NEG_INFINITY });
+                }
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Calls `visit` for every pixel row of a `width × height` raster in
+    /// which the capsule covers at least one sub-pixel centre, top to
+    /// bottom.
+    #[inline(always)]
+    pub fn for_each_row(&self, width: usize, height: usize, visit: impl FnMut(&RowSpans)) {
+        if let Some(walk) = RowWalk::new(self, width, height) {
+            walk.for_each_row(visit);
+        }
+    }
+}
+
+/// A capsule's walk over the rows of one raster: the row range and the
+/// conversion of relative chords to absolute sub-pixel columns.
+pub struct RowWalk<'a> {
+    pub capsule: &'a Capsule,
+    pub rows: std::ops::RangeInclusive<usize>,
+    /// The ends' heights, working pixels.
+    ay: f64,
+    by: f64,
+    /// A relative chord end `x` (sub-pixel columns) starts or ends at the
+    /// absolute column `base + ⌈x + fraction⌉` or `base + ⌊x + fraction⌋`.
+    pub base: i32,
+    pub fraction: f32,
+    /// Relative columns are clamped to `[min_rel, max_rel]` before
+    /// conversion, which keeps them in range.
+    pub min_rel: f32,
+    pub max_rel: f32,
+    pub max_col: i32,
+}
+
+impl<'a> RowWalk<'a> {
+    /// `None` when the capsule misses the raster's rows (or is not finite).
+    #[inline(always)]
+    pub fn new(capsule: &'a Capsule, width: usize, height: usize) -> Option<Self> {
+        let max_col = (width * SUB) as i32 - 1;
+        let (ay, by) = (capsule.origin.y, capsule.origin.y + capsule.b.1 as f64);
+        let y_lo = (ay.min(by) - capsule.radius).floor().max(0.0);
+        let y_hi = (ay.max(by) + capsule.radius)
+            .floor()
+            .min(height as f64 - 1.0);
+        let finite = [capsule.b.0, capsule.b.1, capsule.r2]
+            .iter()
+            .all(|v| v.is_finite())
+            && capsule.origin.x.is_finite()
+            && y_lo.is_finite()
+            && y_hi.is_finite();
+        if !finite || y_lo > y_hi {
+            return None;
+        }
+        // Sub-column `c` has relative column `c + 0.5 − 4·a.x`; split the
+        // offset into an integer and a small fraction.
+        let origin = capsule.origin.x * SUB as f64 - 0.5;
+        let base = origin.floor().clamp(-(1 << 24) as f64, (1 << 24) as f64) as i32;
+        Some(Self {
+            capsule,
+            rows: y_lo as usize..=y_hi as usize,
+            ay,
+            by,
+            base,
+            fraction: (origin - base as f64) as f32,
+            min_rel: (-1 - base) as f32,
+            max_rel: (max_col + 1 - base) as f32,
+            max_col,
+        })
+    }
+
+    /// Calls `visit` for every row with at least one covered sub-pixel
+    /// centre, top to bottom.
+    #[inline(always)]
+    pub fn for_each_row(&self, mut visit: impl FnMut(&RowSpans)) {
+        for row in self.rows.clone() {
+            let spans = if self.caps(row) {
+                self.spans::<true>(row)
+            } else {
+                self.spans::<false>(row)
             };
-            // u·(p − a) = u.x·x + (−u.x·a.x − u.y·a.y) + u.y·y ∈ [0, len]
-            add_condition(&mut body, 0, u.x, -u.x * a.x - u.y * a.y, u.y, 0.0, len);
-            // n·(p − a) = −u.y·x + (u.y·a.x − u.x·a.y) + u.x·y ∈ [−r, r]
-            add_condition(
-                &mut body,
-                1,
-                -u.y,
-                u.y * a.x - u.x * a.y,
-                u.x,
-                -radius,
-                radius,
-            );
-            body
-        });
-        Self { a, b, radius, body }
+            if spans.first <= spans.last {
+                visit(&spans);
+            }
+        }
     }
 
-    /// The x interval where the horizontal line at `y` meets the capsule.
-    /// `caps`: whether `y` may be within the radius of an end (else the end
-    /// discs are skipped, as they cannot reach past the body there).
-    #[inline]
-    pub fn span(&self, y: f64, caps: bool) -> Option<(f64, f64)> {
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
-        if caps {
-            let r2 = self.radius * self.radius;
-            for c in [self.a, self.b] {
-                let dy = y - c.y;
-                let h2 = r2 - dy * dy;
-                if h2 >= 0.0 {
-                    let h = h2.sqrt();
-                    lo = lo.min(c.x - h);
-                    hi = hi.max(c.x + h);
-                }
-            }
-        }
-        if let Some(body) = &self.body
-            && y >= body.y_min
-            && y <= body.y_max
-        {
-            let x0 = (body.lo[0].0 + body.lo[0].1 * y).max(body.lo[1].0 + body.lo[1].1 * y);
-            let x1 = (body.hi[0].0 + body.hi[0].1 * y).min(body.hi[1].0 + body.hi[1].1 * y);
-            if x0 <= x1 {
-                lo = lo.min(x0);
-                hi = hi.max(x1);
-            }
-        }
-        (lo <= hi).then_some((lo, hi))
+    /// The relative height of `row`'s top edge.
+    #[inline(always)]
+    pub fn top(&self, row: usize) -> f32 {
+        (row as f64 - self.ay) as f32
     }
 
-    /// Calls `visit(pixel index, sub-pixel mask)` for every pixel of a
-    /// `width × height` raster whose sub-pixel centres the capsule covers,
-    /// in increasing pixel order. Bit `sy·4 + sx` of the mask is sub-pixel
-    /// column `sx`, row `sy`.
-    #[inline]
-    pub fn rasterise(&self, width: usize, height: usize, mut visit: impl FnMut(u32, u16)) {
-        const S: i64 = SUB as i64;
-        let sub = SUB as f64;
-        let max_col = width as i64 * S - 1;
-        let r = self.radius;
-        let y_lo = (self.a.y.min(self.b.y) - r).floor().max(0.0) as i64;
-        let y_hi = ((self.a.y.max(self.b.y) + r).floor() as i64).min(height as i64 - 1);
-        let reach = r + 0.5;
-        for py in y_lo..=y_hi {
-            let mid = py as f64 + 0.5;
-            let caps = (mid - self.a.y).abs() <= reach || (mid - self.b.y).abs() <= reach;
-            // Covered sub-pixel columns [c0, c1] on each of the row's sub-rows.
-            let mut spans = [(0i64, -1i64); SUB];
-            let (mut first, mut last) = (i64::MAX, i64::MIN);
-            for (sy, span) in spans.iter_mut().enumerate() {
-                let yc = py as f64 + (sy as f64 + 0.5) / sub;
-                if let Some((x0, x1)) = self.span(yc, caps) {
-                    let c0 = ceil_column(x0 * sub - 0.5, max_col);
-                    let c1 = floor_column(x1 * sub - 0.5, max_col);
-                    if c0 <= c1 {
-                        *span = (c0, c1);
-                        first = first.min(c0 / S);
-                        last = last.max(c1 / S);
-                    }
-                }
-            }
-            let row_base = (py as usize * width) as u32;
-            // Sixteen pixels (64 sub-columns) at a time: one 64-bit run mask
-            // per sub-row, from which each pixel takes its four bits.
-            let mut chunk = first;
-            while chunk <= last {
-                let origin = chunk * S;
-                let runs = spans.map(|(c0, c1)| run_mask(c0 - origin, c1 - origin));
-                let end = last.min(chunk + 15);
-                for px in chunk..=end {
-                    let shift = ((px - chunk) * S) as u32;
-                    let mut mask = 0u16;
-                    for (sy, run) in runs.iter().enumerate() {
-                        mask |= (((run >> shift) & 0xF) as u16) << (SUB * sy);
-                    }
-                    if mask != 0 {
-                        visit(row_base + px as u32, mask);
-                    }
-                }
-                chunk = end + 1;
-            }
+    /// The relative heights of the four sub-row centres of `row`: `top +
+    /// c` for the centres `c` (the SIMD paths compute the same sums).
+    #[inline(always)]
+    pub fn sub_rows(&self, row: usize) -> [f32; SUB] {
+        let top = self.top(row);
+        SUB_ROW_CENTRES.map(|c| top + c)
+    }
+
+    /// Whether an end disc may reach a sub-row centre of `row` (one within
+    /// `r` of an end's height, with a margin far above f32 rounding). Where
+    /// it cannot, the discs' chords are empty and the body's chord is the
+    /// whole chord, so skipping them changes nothing.
+    #[inline(always)]
+    pub fn caps(&self, row: usize) -> bool {
+        const MARGIN: f64 = 1e-3;
+        let reach = self.capsule.radius + MARGIN;
+        let (top, bottom) = (row as f64 + 0.125, row as f64 + 0.875);
+        [self.ay, self.by]
+            .iter()
+            .any(|&c| c - reach <= bottom && c + reach >= top)
+    }
+
+    /// The covered columns of `row` (`first > last` when none). `CAPS` as
+    /// [`caps`](Self::caps) says for this row.
+    #[inline(always)]
+    pub fn spans<const CAPS: bool>(&self, row: usize) -> RowSpans {
+        let (lo, hi) = self.capsule.chords::<CAPS>(self.sub_rows(row));
+        let mut spans = RowSpans {
+            row,
+            c0: [0; SUB],
+            c1: [0; SUB],
+            first: 0,
+            last: 0,
+        };
+        let (mut first, mut last) = (i32::MAX, -1);
+        for s in 0..SUB {
+            let c0 =
+                self.base + ceil_column((lo[s] + self.fraction).clamp(self.min_rel, self.max_rel));
+            let c1 =
+                self.base + floor_column((hi[s] + self.fraction).clamp(self.min_rel, self.max_rel));
+            spans.c0[s] = c0.max(0);
+            spans.c1[s] = c1.min(self.max_col);
+            let empty = spans.c0[s] > spans.c1[s];
+            first = first.min(if empty { i32::MAX } else { spans.c0[s] });
+            last = last.max(if empty { -1 } else { spans.c1[s] });
         }
+        (spans.first, spans.last) = if first <= last {
+            (first >> 2, last >> 2)
+        } else {
+            (1, 0)
+        };
+        spans
     }
 }
 
-/// `x` (a sub-pixel column coordinate, possibly infinite) clamped to
-/// `[-1, max_col + 1]`; NaN becomes -1. The result is in range for a plain
-/// conversion.
-#[inline]
-fn clamp_column(x: f64, max_col: i64) -> f64 {
-    x.max(-1.0).min(max_col as f64 + 1.0)
-}
-
-/// ⌈x⌉ as a column in `[0, max_col + 1]`, without a libm call (x86-64's
+/// ⌈x⌉ for a finite `x` well inside i32, without a libm call (x86-64's
 /// baseline has no rounding instruction) or saturation checks.
-#[inline]
-fn ceil_column(x: f64, max_col: i64) -> i64 {
-    let x = clamp_column(x, max_col);
-    // SAFETY: `x` is finite and within [-1, max_col + 1], far inside i32.
-    let i = unsafe { x.to_int_unchecked::<i32>() } as i64;
-    (i + ((i as f64) < x) as i64).max(0)
+#[inline(always)]
+fn ceil_column(x: f32) -> i32 {
+    // SAFETY: the caller clamped `x` to within ±2^25, far inside i32 (and
+    // the walk refuses strokes with non-finite ends, so it is not NaN).
+    let i = unsafe { x.to_int_unchecked::<i32>() };
+    i + ((i as f32) < x) as i32
 }
 
-/// ⌊x⌋ as a column in `[-1, max_col]`, as [`ceil_column`].
-#[inline]
-fn floor_column(x: f64, max_col: i64) -> i64 {
-    let x = clamp_column(x, max_col);
+/// ⌊x⌋, as [`ceil_column`].
+#[inline(always)]
+fn floor_column(x: f32) -> i32 {
     // SAFETY: as in `ceil_column`.
-    let i = unsafe { x.to_int_unchecked::<i32>() } as i64;
-    (i - ((i as f64) > x) as i64).min(max_col)
-}
-
-/// Bits `lo..=hi` of a 64-bit word, clipped to the word.
-#[inline]
-fn run_mask(lo: i64, hi: i64) -> u64 {
-    let (lo, hi) = (lo.max(0), hi.min(63));
-    if lo > hi {
-        0
-    } else {
-        (u64::MAX >> (63 - hi)) & (u64::MAX << lo)
-    }
+    let i = unsafe { x.to_int_unchecked::<i32>() };
+    i - ((i as f32) > x) as i32
 }

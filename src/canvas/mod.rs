@@ -14,6 +14,15 @@
 //! `A→P→B`). Each pixel also keeps a 16-bit coverage mask (bit = counter > 0),
 //! which is all that scoring reads.
 //!
+//! # Scoring along the long axis
+//! A stroke is rasterised row by row, and most of the cost is per row (the
+//! chords of four sub-rows), so a steep stroke would pay for many rows of one
+//! or two pixels. The canvas therefore keeps a second, transposed copy of
+//! the masks and demand, and walks every stroke along its longer axis: a
+//! steep stroke is scored as a shallow one in the transposed frame. The
+//! count of covered sub-pixels, and so the error, does not depend on the
+//! frame; stamps are always returned in the upright frame.
+//!
 //! # Error
 //! With darkness `D = c / 16` (c covered sub-pixels) and demand `T = t / 255`,
 //! `(D − T)² = (255·c − 16·t)² / (16·255)²`, so the canvas keeps the error as
@@ -22,9 +31,11 @@
 
 use crate::target::Target;
 mod capsule;
+mod row_score;
 
 use capsule::Capsule;
 use kurbo::Point;
+use row_score::{Kernel, RowSums};
 
 /// Sub-pixels per pixel side.
 pub const SUB: usize = 4;
@@ -32,6 +43,9 @@ pub const SUB: usize = 4;
 pub const SUB_PER_PIXEL: u32 = (SUB * SUB) as u32;
 /// Divisor that turns the integer error into the squared error in \[0, 1\] units.
 pub const ERROR_SCALE: f64 = (16.0 * 255.0) * (16.0 * 255.0);
+/// Zeroed elements after the last pixel of `coverage` and `demand`, so the
+/// row scorer may read a whole step of eight pixels past a row's end.
+const PADDING: usize = 8;
 
 /// The pixels a stroke covers: `(pixel index, sub-pixel mask)` pairs, sorted by
 /// pixel index, each pixel once. Bit `sy * 4 + sx` is sub-pixel column `sx`,
@@ -103,10 +117,18 @@ pub struct Delta {
 pub struct InkCanvas {
     width: usize,
     height: usize,
-    /// Demand per pixel, 0..=255 (255 = full ink wanted).
+    /// Demand per pixel, 0..=255 (255 = full ink wanted), then `PADDING`
+    /// zeros.
     demand: Vec<u8>,
-    /// Covered sub-pixels per pixel (bit set = at least one stroke covers it).
+    /// Covered sub-pixels per pixel (bit set = at least one stroke covers
+    /// it), then `PADDING` zeros.
     coverage: Vec<u16>,
+    /// `coverage` and `demand` transposed (pixel `(x, y)` at `x·height + y`,
+    /// masks with sub-rows and sub-columns swapped), for steep strokes.
+    coverage_t: Vec<u16>,
+    demand_t: Vec<u8>,
+    /// The stroke scorer for this raster and CPU.
+    kernel: Kernel,
     /// Committed strokes covering each sub-pixel, `SUB_PER_PIXEL` per pixel.
     counts: Vec<u16>,
     /// `Σ (255·c − 16·t)²` over all pixels.
@@ -142,7 +164,8 @@ impl InkCanvas {
                 reachable[t][c] = pixel_error[t][c] - best;
             }
         }
-        let demand = target.demand().to_vec();
+        let mut demand = target.demand().to_vec();
+        let pixels = demand.len();
         let error = demand
             .iter()
             .map(|&t| pixel_error[t as usize][0] as i64)
@@ -154,11 +177,19 @@ impl InkCanvas {
             let block = (p / width / UNMET_BLOCK) * unmet_cols + (p % width) / UNMET_BLOCK;
             unmet[block] += reachable[t as usize][0] as i64;
         }
+        let mut demand_t = vec![0; pixels + PADDING];
+        for (p, &t) in demand.iter().enumerate() {
+            demand_t[(p % width) * height + p / width] = t;
+        }
+        demand.resize(pixels + PADDING, 0);
         Self {
             width,
             height,
-            coverage: vec![0; demand.len()],
-            counts: vec![0; demand.len() * SUB_PER_PIXEL as usize],
+            coverage: vec![0; pixels + PADDING],
+            coverage_t: vec![0; pixels + PADDING],
+            demand_t,
+            counts: vec![0; pixels * SUB_PER_PIXEL as usize],
+            kernel: Kernel::best(width.max(height)),
             demand,
             error,
             pixel_error,
@@ -199,7 +230,11 @@ impl InkCanvas {
 
     /// Mean squared error between darkness and demand, both in \[0, 1\].
     pub fn mse(&self) -> f64 {
-        mse_from_error(self.error, self.demand.len())
+        mse_from_error(self.error, self.pixels())
+    }
+
+    fn pixels(&self) -> usize {
+        self.width * self.height
     }
 
     /// Peak signal-to-noise ratio in dB (data range 1).
@@ -209,7 +244,7 @@ impl InkCanvas {
 
     /// Darkness per pixel in \[0, 1\], row-major.
     pub fn darkness(&self) -> Vec<f32> {
-        self.coverage
+        self.coverage[..self.pixels()]
             .iter()
             .map(|m| m.count_ones() as f32 / SUB_PER_PIXEL as f32)
             .collect()
@@ -220,19 +255,83 @@ impl InkCanvas {
     /// to the stroke's pixel count.
     pub fn stamp_segment(&self, a: Point, b: Point, radius: f64, stamp: &mut Stamp) {
         stamp.cells.clear();
-        Capsule::new(a, b, radius).rasterise(self.width, self.height, |p, mask| {
-            stamp.cells.push((p, mask))
+        let frame = self.frame(a, b);
+        Capsule::new(frame.a, frame.b, radius).for_each_row(frame.width, frame.height, |spans| {
+            for px in spans.first..=spans.last {
+                let mask = spans.mask(px);
+                if mask != 0 {
+                    stamp.cells.push(if frame.transposed {
+                        (
+                            (px as usize * self.width + spans.row) as u32,
+                            transpose(mask),
+                        )
+                    } else {
+                        ((spans.row * self.width + px as usize) as u32, mask)
+                    });
+                }
+            }
         });
+        if frame.transposed {
+            stamp.cells.sort_unstable_by_key(|c| c.0);
+        }
+    }
+
+    /// The frame in which the stroke `a → b` has at most as many rows as
+    /// columns, with the stroke's ends in that frame.
+    #[inline]
+    fn frame(&self, a: Point, b: Point) -> Frame<'_> {
+        if (b.y - a.y).abs() > (b.x - a.x).abs() {
+            Frame {
+                coverage: &self.coverage_t,
+                demand: &self.demand_t,
+                width: self.height,
+                height: self.width,
+                a: Point::new(a.y, a.x),
+                b: Point::new(b.y, b.x),
+                transposed: true,
+            }
+        } else {
+            Frame {
+                coverage: &self.coverage,
+                demand: &self.demand,
+                width: self.width,
+                height: self.height,
+                a,
+                b,
+                transposed: false,
+            }
+        }
     }
 
     /// What committing the stroke `a → b` of radius `radius` would change:
-    /// [`delta`](Self::delta) of its stamp, without building the stamp.
+    /// [`delta`](Self::delta) of its stamp, without building the stamp. This
+    /// is the optimiser's hot path.
     pub fn score_segment(&self, a: Point, b: Point, radius: f64) -> Delta {
-        let mut delta = Delta::default();
-        Capsule::new(a, b, radius).rasterise(self.width, self.height, |p, mask| {
-            self.accumulate(&mut delta, p, mask)
-        });
-        delta
+        self.score_segment_with(self.kernel, a, b, radius)
+    }
+
+    fn score_segment_with(&self, kernel: Kernel, a: Point, b: Point, radius: f64) -> Delta {
+        let frame = self.frame(a, b);
+        let capsule = Capsule::new(frame.a, frame.b, radius);
+        let Some(walk) = capsule::RowWalk::new(&capsule, frame.width, frame.height) else {
+            return Delta::default();
+        };
+        let (coverage, demand, width) = (frame.coverage, frame.demand, frame.width);
+        match kernel {
+            Kernel::Scalar => {
+                let mut sums = RowSums::default();
+                walk.for_each_row(|spans| {
+                    row_score::scalar(coverage, demand, width, spans, &mut sums)
+                });
+                sums
+            }
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse4.1"))]
+            Kernel::Sse41 => row_score::sse::stroke(&walk, coverage, demand, width),
+            // SAFETY: `Kernel::available` offers AVX2 only when the CPU has it.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => unsafe { row_score::avx2::stroke(&walk, coverage, demand, width) },
+        }
+        .into()
     }
 
     #[inline]
@@ -349,7 +448,7 @@ impl InkCanvas {
         for &(p, mask) in &stamp.cells {
             coverage[p as usize] |= mask;
         }
-        coverage
+        coverage[..self.pixels()]
             .iter()
             .zip(&self.demand)
             .map(|(m, &t)| self.pixel_error[t as usize][m.count_ones() as usize] as i64)
@@ -366,6 +465,39 @@ impl InkCanvas {
                 (p / self.width / UNMET_BLOCK) * self.unmet_cols + (p % self.width) / UNMET_BLOCK;
             self.unmet[block] += (self.reachable[t][c1] - self.reachable[t][c0]) as i64;
             self.coverage[p] = new;
+            self.coverage_t[(p % self.width) * self.height + p / self.width] = transpose(new);
+        }
+    }
+}
+
+/// A view of the canvas in which a stroke is walked along its long axis.
+struct Frame<'a> {
+    coverage: &'a [u16],
+    demand: &'a [u8],
+    width: usize,
+    height: usize,
+    a: Point,
+    b: Point,
+    transposed: bool,
+}
+
+/// A 4 × 4 sub-pixel mask with rows and columns swapped (bit `sy·4 + sx`
+/// moves to `sx·4 + sy`): two rounds of swapping bit blocks across the
+/// diagonal.
+#[inline]
+fn transpose(mask: u16) -> u16 {
+    let mut m = mask;
+    let t = (m ^ (m >> 3)) & 0x0A0A;
+    m ^= t ^ (t << 3);
+    let t = (m ^ (m >> 6)) & 0x00CC;
+    m ^ t ^ (t << 6)
+}
+
+impl From<RowSums> for Delta {
+    fn from(sums: RowSums) -> Self {
+        Self {
+            error: 255 * sums.error_div_255,
+            fresh: sums.fresh as u32,
         }
     }
 }
@@ -415,6 +547,62 @@ mod tests {
             }
         }
         Stamp { cells }
+    }
+
+    #[test]
+    fn fused_scorer_equals_scalar_reference_on_long_and_wide_strokes() {
+        // Long strokes (many rows without caps), wide pens (rows of many
+        // pixel steps), strokes off the raster, on a canvas with ink.
+        let target = random_target(97, 61, 5);
+        let mut canvas = InkCanvas::new(&target);
+        let kernels = Kernel::available(97);
+        assert!(
+            kernels.len() > 1 || !cfg!(target_arch = "x86_64"),
+            "{kernels:?}"
+        );
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(6);
+        let mut stamp = Stamp::new();
+        let point = |rng: &mut Xoshiro256PlusPlus| {
+            Point::new(
+                rng.random_range(-10.0..107.0),
+                rng.random_range(-10.0..71.0),
+            )
+        };
+        for step in 0..4000 {
+            let (a, b) = (point(&mut rng), point(&mut rng));
+            let r = if rng.random_bool(0.7) {
+                rng.random_range(0.1..1.5)
+            } else {
+                rng.random_range(1.5..12.0)
+            };
+            let fused = canvas.score_segment(a, b, r);
+            for &kernel in &kernels {
+                let other = canvas.score_segment_with(kernel, a, b, r);
+                assert_eq!(fused, other, "{kernel:?}, step {step}");
+            }
+            canvas.stamp_segment(a, b, r, &mut stamp);
+            assert_eq!(fused, canvas.delta(&stamp), "step {step}");
+            if step % 10 == 0 {
+                canvas.commit(&stamp);
+            }
+        }
+        assert!(
+            canvas.darkness().iter().any(|&d| d > 0.0),
+            "strokes were committed"
+        );
+    }
+
+    #[test]
+    fn transpose_swaps_sub_rows_and_columns() {
+        for sy in 0..SUB {
+            for sx in 0..SUB {
+                assert_eq!(transpose(1 << (sy * SUB + sx)), 1 << (sx * SUB + sy));
+            }
+        }
+        for m in [0u16, 0xFFFF, 0x1234, 0x8001, 0x0F0F] {
+            assert_eq!(transpose(transpose(m)), m);
+            assert_eq!(transpose(m).count_ones(), m.count_ones());
+        }
     }
 
     #[test]
@@ -483,6 +671,12 @@ mod tests {
                 let old = committed.swap_remove(rng.random_range(0..committed.len()));
                 canvas.erase(&old);
             } else {
+                // Every stroke scorer (scalar and SIMD) and the stamp's
+                // delta agree exactly.
+                for kernel in Kernel::available(40) {
+                    let score = canvas.score_segment_with(kernel, a, b, r);
+                    assert_eq!(score, canvas.delta(&stamp), "{kernel:?}, step {step}");
+                }
                 let predicted = canvas.delta(&stamp).error;
                 assert_eq!(canvas.full_frame_error_with(&stamp) - before, predicted);
                 canvas.commit(&stamp);
@@ -500,5 +694,6 @@ mod tests {
         }
         assert_eq!(canvas.error(), InkCanvas::new(&target).error());
         assert!(canvas.coverage.iter().all(|&m| m == 0));
+        assert!(canvas.coverage_t.iter().all(|&m| m == 0));
     }
 }

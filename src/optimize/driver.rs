@@ -1,15 +1,16 @@
 //! The progressive driver (the paper's method): one point per generation.
 //!
-//! Each generation the backbone's candidates are scored in one parallel batch
-//! by the error change of the stroke each would add; the best is added to the
-//! path and its ink committed. Scores are exact integers and ties go to the
-//! lowest candidate index, so the result is the same for any thread count.
+//! Each generation the backbone's candidates are scored in one batch, spread
+//! over a [`team`](super::team) of threads, by the error change of the stroke
+//! each would add; the best is added to the path and its ink committed.
+//! Scores are exact integers and ties go to the lowest candidate index, so
+//! the result is the same for any thread count.
 
+use super::team::{self, Replica};
 use super::{Backbone, Generation, Rng, SearchSpace, best_index};
 use crate::canvas::{Delta, InkCanvas, Stamp, mse_from_error};
 use crate::metrics::psnr_from_mse;
 use kurbo::Point;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Where a new point may join the path.
@@ -41,6 +42,9 @@ pub struct ProgressiveParams {
     /// drawn near the end of the drawing (strokes that can continue it),
     /// half anywhere ink is wanted (new regions).
     pub immigrants: usize,
+    /// Threads that score each generation's batch (1 = the calling thread
+    /// alone); see [`scoring_threads`](super::scoring_threads).
+    pub threads: usize,
 }
 
 /// Window of the local immigrants, as a fraction of the long side.
@@ -93,96 +97,132 @@ pub fn progressive(
     rng: &mut Rng,
     progress: &mut dyn FnMut(&GenerationStats),
 ) -> RunResult {
-    let mut path = GrowingPath::new(canvas.width(), canvas.height());
-    let mut stats = Vec::with_capacity(params.points);
-    let mut evaluations = 0u64;
-    for index in 0..params.points {
-        let generation = Generation {
-            index,
-            total: params.points,
-            space,
-            anchor: path.tail().map(|t| path.point(t)),
-        };
-        let candidates = backbone.ask(&generation, rng);
-        let scorer = Scorer {
-            canvas,
-            path: &path,
-            params,
-        };
-        let scored: Vec<(Delta, Placement)> = candidates
-            .par_iter()
-            .map_init(Scratch::default, |scratch, &p| scorer.score(p, scratch))
-            .collect();
-        evaluations += candidates.len() as u64;
-        let unmet_here = generation.anchor.map_or(0, |a| canvas.unmet_near(a));
-        let is_jump = |p: Point, placement: Placement| {
-            placement == Placement::Append
-                && generation
-                    .anchor
-                    .zip(params.max_jump)
-                    .is_some_and(|(a, j)| a.distance(p) > j)
-        };
-        // The pen lifts only when the line cannot improve where it is.
-        let stuck = !candidates
-            .iter()
-            .zip(&scored)
-            .any(|(&p, &(delta, placement))| delta.error < 0 && !is_jump(p, placement));
-        let fitness: Vec<Option<f64>> = candidates
-            .iter()
-            .zip(&scored)
-            .map(|(&p, &(delta, placement))| {
-                // A stroke over existing ink only changes nothing: taking it
-                // would let the drawing loiter on finished edges. A pen-up
-                // jump lays no ink either, but moves the pen: it is allowed
-                // when the line is stuck, and the lookahead must pay for it.
-                let useful = if is_jump(p, placement) {
-                    stuck
-                } else {
-                    delta.fresh > 0 || placement == Placement::Start
-                };
-                if !useful {
-                    return None;
-                }
-                // The lookahead values moving the path's end towards unmet
-                // demand; an insertion leaves the end where it is.
-                let moved_to = match placement {
-                    Placement::Insert { .. } => unmet_here,
-                    _ => canvas.unmet_near(p),
-                };
-                Some(params.lookahead * (moved_to - unmet_here) as f64 - delta.error as f64)
-            })
-            .collect();
-        let fitness = rank_useless_last(&fitness);
-        if let Some(best) = best_index(&fitness) {
-            let point = candidates[best];
-            path.place(canvas, point, scored[best].1, params);
-            let mse = mse_from_error(canvas.error(), canvas.width() * canvas.height());
-            let record = GenerationStats {
-                generation: index,
-                mse,
-                psnr: psnr_from_mse(mse),
-                evaluations,
-                x: point.x,
-                y: point.y,
-            };
-            progress(&record);
-            stats.push(record);
+    let mut state = Drawing {
+        canvas: canvas.clone(),
+        path: GrowingPath::new(canvas.width(), canvas.height()),
+        params: params.clone(),
+    };
+    let mut evaluations = 0;
+    let stats = team::with_team(&state.clone(), params.threads, |team| {
+        let mut stats = Vec::with_capacity(params.points);
+        for index in 0..params.points {
+            let step = generation(&mut state, team, space, backbone, index, rng);
+            evaluations += step.evaluations;
+            if let Some(mut record) = step.record {
+                record.evaluations = evaluations;
+                progress(&record);
+                stats.push(record);
+            }
         }
-        backbone.tell(&fitness, &generation, rng);
-        let anchor = path.tail().map(|t| path.point(t));
-        let immigrants: Vec<Point> = (0..params.immigrants)
-            .map(|i| match anchor {
-                Some(a) if i % 2 == 0 => space.sample_near(a, LOCAL_REACH * space.extent(), rng),
-                _ => space.sample(rng),
-            })
-            .collect();
-        backbone.immigrate(&immigrants);
-    }
+        stats
+    });
+    let Drawing {
+        canvas: done, path, ..
+    } = state;
+    *canvas = done;
     let order = path.in_order();
     RunResult {
         points: order.iter().map(|&id| path.point(id)).collect(),
         born: order.iter().map(|&id| id as usize).collect(),
         stats,
+    }
+}
+
+/// What one generation did: its record when it placed a point (with the
+/// run's evaluation count still to be filled in) and the candidates it
+/// scored.
+struct Step {
+    record: Option<GenerationStats>,
+    evaluations: u64,
+}
+
+/// One generation: ask, score, choose and place, tell, immigrate.
+fn generation(
+    state: &mut Drawing,
+    team: &mut team::Team<'_, Drawing>,
+    space: &SearchSpace,
+    backbone: &mut dyn Backbone,
+    index: usize,
+    rng: &mut Rng,
+) -> Step {
+    let params = &state.params;
+    let anchor = state.path.tail().map(|t| state.path.point(t));
+    let generation = Generation {
+        index,
+        total: params.points,
+        space,
+        anchor,
+    };
+    let candidates = backbone.ask(&generation, rng);
+    let scored = team.score(state, &candidates);
+    let canvas = &state.canvas;
+    let unmet_here = anchor.map_or(0, |a| canvas.unmet_near(a));
+    let is_jump = |p: Point, placement: Placement| {
+        placement == Placement::Append
+            && anchor
+                .zip(params.max_jump)
+                .is_some_and(|(a, j)| a.distance(p) > j)
+    };
+    // The pen lifts only when the line cannot improve where it is.
+    let stuck = !candidates
+        .iter()
+        .zip(&scored)
+        .any(|(&p, &(delta, placement))| delta.error < 0 && !is_jump(p, placement));
+    let fitness: Vec<Option<f64>> = candidates
+        .iter()
+        .zip(&scored)
+        .map(|(&p, &(delta, placement))| {
+            // A stroke over existing ink only changes nothing: taking it
+            // would let the drawing loiter on finished edges. A pen-up jump
+            // lays no ink either, but moves the pen: it is allowed when the
+            // line is stuck, and the lookahead must pay for it.
+            let useful = if is_jump(p, placement) {
+                stuck
+            } else {
+                delta.fresh > 0 || placement == Placement::Start
+            };
+            if !useful {
+                return None;
+            }
+            // The lookahead values moving the path's end towards unmet
+            // demand; an insertion leaves the end where it is.
+            let moved_to = match placement {
+                Placement::Insert { .. } => unmet_here,
+                _ => canvas.unmet_near(p),
+            };
+            Some(params.lookahead * (moved_to - unmet_here) as f64 - delta.error as f64)
+        })
+        .collect();
+    let fitness = rank_useless_last(&fitness);
+    let record = best_index(&fitness).map(|best| {
+        let change = (candidates[best], scored[best].1);
+        state.apply(&change);
+        team.changed(change);
+        let mse = mse_from_error(
+            state.canvas.error(),
+            state.canvas.width() * state.canvas.height(),
+        );
+        GenerationStats {
+            generation: index,
+            mse,
+            psnr: psnr_from_mse(mse),
+            evaluations: 0,
+            x: change.0.x,
+            y: change.0.y,
+        }
+    });
+    backbone.tell(&fitness, &generation, rng);
+    let anchor = state.path.tail().map(|t| state.path.point(t));
+    let immigrants: Vec<Point> = (0..state.params.immigrants)
+        .map(|i| match anchor {
+            Some(a) if i % 2 == 0 => space.sample_near(a, LOCAL_REACH * space.extent(), rng),
+            _ => space.sample(rng),
+        })
+        .collect();
+    backbone.immigrate(&immigrants);
+    Step {
+        record,
+        evaluations: candidates.len() as u64,
     }
 }
 
@@ -218,14 +258,26 @@ struct Scratch {
     both: Stamp,
 }
 
-/// Scores candidates against a frozen canvas and path.
-struct Scorer<'a> {
-    canvas: &'a InkCanvas,
-    path: &'a GrowingPath,
-    params: &'a ProgressiveParams,
+/// The drawing state every scoring thread replicates: the canvas, the path
+/// and the rules.
+#[derive(Clone)]
+struct Drawing {
+    canvas: InkCanvas,
+    path: GrowingPath,
+    params: ProgressiveParams,
 }
 
-impl Scorer<'_> {
+impl Replica for Drawing {
+    type Change = (Point, Placement);
+    type Candidate = Point;
+    type Score = (Delta, Placement);
+    type Scratch = Scratch;
+
+    fn apply(&mut self, &(p, placement): &(Point, Placement)) {
+        self.path
+            .place(&mut self.canvas, p, placement, &self.params);
+    }
+
     /// The error change of the best way to add `p`, and that way.
     fn score(&self, p: Point, s: &mut Scratch) -> (Delta, Placement) {
         let Some(tail) = self.path.tail() else {
@@ -238,8 +290,8 @@ impl Scorer<'_> {
         if self.params.grow == Grow::Insert {
             for after in self.path.segments_near(p) {
                 let (a, b) = self.path.segment(after);
-                stroke(self.canvas, a, p, self.params, &mut s.first);
-                stroke(self.canvas, p, b, self.params, &mut s.second);
+                stroke(&self.canvas, a, p, &self.params, &mut s.first);
+                stroke(&self.canvas, p, b, &self.params, &mut s.second);
                 s.both.set_union(&s.first, &s.second);
                 let delta = self
                     .canvas
@@ -253,7 +305,7 @@ impl Scorer<'_> {
     }
 }
 
-impl Scorer<'_> {
+impl Drawing {
     /// What the stroke `a → b` would change: nothing for a pen-up jump.
     fn stroke_delta(&self, a: Point, b: Point) -> Delta {
         if self
@@ -283,6 +335,7 @@ const NONE: u32 = u32::MAX;
 /// insertion is O(1)), the committed ink of each segment (so that a split
 /// segment can be erased exactly), and a grid for finding segments near a
 /// point.
+#[derive(Clone)]
 struct GrowingPath {
     points: Vec<Point>,
     next: Vec<u32>,
@@ -411,6 +464,7 @@ const INSERT_NEIGHBOURS: usize = 3;
 const GRID_CELL: f64 = 8.0;
 
 /// A uniform grid of point ids for nearest-point queries.
+#[derive(Clone)]
 struct PointGrid {
     cols: usize,
     rows: usize,

@@ -18,12 +18,25 @@ pub mod gsa;
 pub mod hho;
 pub mod pso;
 pub mod random;
+mod team;
 
 pub use driver::{GenerationStats, Grow, ProgressiveParams, RunResult, progressive};
 
 use kurbo::{Point, Rect};
 use rand::RngExt;
 use rand::rngs::Xoshiro256PlusPlus;
+
+/// Threads for scoring a run's batches: the rayon pool's size (`--threads`,
+/// or `RAYON_NUM_THREADS`, or all cores), except on a rayon worker thread,
+/// where runs are already spread over the pool (`batch` draws several images
+/// at a time) and more threads would only compete for the same cores.
+pub fn scoring_threads() -> usize {
+    if rayon::current_thread_index().is_some() {
+        1
+    } else {
+        rayon::current_num_threads()
+    }
+}
 
 /// The portable seeded generator every run uses.
 pub type Rng = Xoshiro256PlusPlus;

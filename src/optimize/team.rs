@@ -1,0 +1,257 @@
+//! Scoring a generation's candidates on several threads with one hand-over
+//! per generation.
+//!
+//! A generation's batch is small (100 strokes, some 50–100 µs of work), so
+//! the usual tools cost as much as they save: a rayon call per generation
+//! wakes a sleeping worker through the kernel (measured: a fifth of a
+//! single-threaded run went to futex wake-ups), and so does a
+//! `std::sync::Barrier`. Instead every helper thread keeps its own replica
+//! of the drawing state, spins briefly between generations, and each
+//! generation receives the batch together with the point chosen in the
+//! previous one, which it applies to its replica itself. Then every thread,
+//! the caller included, claims small blocks of candidates from a shared
+//! counter until none are left, so a thread that started late (or has the
+//! serial work between batches) simply scores fewer. Every score is a pure
+//! function of the (identical) state, so the results do not depend on the
+//! thread count or on who scored what.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
+
+/// What a helper needs from the drawing state it replicates.
+pub trait Replica: Clone + Send {
+    /// The record of one generation's choice, applied to every replica.
+    type Change: Clone + Send;
+    /// A candidate and its score.
+    type Candidate: Copy + Send + Sync;
+    type Score: Copy + Send;
+    /// Per-thread scratch space for scoring.
+    type Scratch: Default;
+
+    fn apply(&mut self, change: &Self::Change);
+    fn score(&self, candidate: Self::Candidate, scratch: &mut Self::Scratch) -> Self::Score;
+}
+
+/// The calling thread's side of a running team.
+pub struct Team<'a, R: Replica> {
+    shared: &'a Shared<R>,
+    helpers: usize,
+    scratch: R::Scratch,
+    pending: Option<R::Change>,
+}
+
+struct Job<R: Replica> {
+    candidates: Arc<[R::Candidate]>,
+    change: Option<R::Change>,
+    stop: bool,
+}
+
+/// Candidates claimed at a time: small enough to balance the threads, large
+/// enough that the shared counter is not contended.
+const BLOCK: usize = 4;
+
+/// Scores with the indices of their candidates.
+type Indexed<R> = Vec<(usize, <R as Replica>::Score)>;
+
+struct Shared<R: Replica> {
+    job: Mutex<Job<R>>,
+    /// Bumped by the caller when a new job is ready.
+    epoch: AtomicU64,
+    /// The next unclaimed candidate of the current job.
+    next: AtomicUsize,
+    /// Helpers done with the current job.
+    done: AtomicUsize,
+    /// Set when a helper panics, so the caller stops waiting.
+    failed: AtomicBool,
+    /// Each helper's scores of the current job.
+    results: Vec<Mutex<Indexed<R>>>,
+}
+
+/// Runs `body` with a team of `threads` threads (the caller and
+/// `threads − 1` helpers, each with a clone of `state`) and returns what
+/// `body` returns. With one thread there are no helpers and no
+/// synchronisation at all.
+pub fn with_team<R: Replica, T>(
+    state: &R,
+    threads: usize,
+    body: impl FnOnce(&mut Team<'_, R>) -> T,
+) -> T {
+    let helpers = threads.max(1) - 1;
+    let shared = Shared::<R> {
+        job: Mutex::new(Job {
+            candidates: Arc::new([]),
+            change: None,
+            stop: false,
+        }),
+        epoch: AtomicU64::new(0),
+        next: AtomicUsize::new(0),
+        done: AtomicUsize::new(0),
+        failed: AtomicBool::new(false),
+        results: (0..helpers).map(|_| Mutex::new(Vec::new())).collect(),
+    };
+    std::thread::scope(|scope| {
+        for index in 0..helpers {
+            let (shared, replica) = (&shared, state.clone());
+            scope.spawn(move || helper(shared, replica, index));
+        }
+        // Dismisses the helpers however `body` ends, so that the scope,
+        // which waits for them, cannot hang on a panic.
+        let _dismiss = Dismiss(&shared);
+        body(&mut Team {
+            shared: &shared,
+            helpers,
+            scratch: R::Scratch::default(),
+            pending: None,
+        })
+    })
+}
+
+struct Dismiss<'a, R: Replica>(&'a Shared<R>);
+
+impl<R: Replica> Drop for Dismiss<'_, R> {
+    fn drop(&mut self) {
+        self.0.lock_job().stop = true;
+        self.0.epoch.fetch_add(1, Ordering::Release);
+    }
+}
+
+impl<R: Replica> Shared<R> {
+    fn lock_job(&self) -> std::sync::MutexGuard<'_, Job<R>> {
+        self.job.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
+impl<R: Replica> Team<'_, R> {
+    /// Scores `candidates` against `state` (the caller's replica, which
+    /// must have had every change so far applied) and returns the scores in
+    /// candidate order.
+    pub fn score(&mut self, state: &R, candidates: &[R::Candidate]) -> Vec<R::Score> {
+        if self.helpers == 0 {
+            return candidates
+                .iter()
+                .map(|&c| state.score(c, &mut self.scratch))
+                .collect();
+        }
+        let shared = self.shared;
+        let candidates: Arc<[R::Candidate]> = candidates.into();
+        {
+            let mut job = shared.lock_job();
+            job.candidates = candidates.clone();
+            job.change = self.pending.take();
+        }
+        shared.next.store(0, Ordering::Relaxed);
+        shared.done.store(0, Ordering::Relaxed);
+        shared.epoch.fetch_add(1, Ordering::Release);
+        let mut scores: Vec<Option<R::Score>> = vec![None; candidates.len()];
+        let mut mine = Vec::new();
+        claim(shared, state, &candidates, &mut self.scratch, &mut mine);
+        for (i, score) in mine {
+            scores[i] = Some(score);
+        }
+        let mut spins = Backoff::default();
+        while shared.done.load(Ordering::Acquire) < self.helpers {
+            assert!(
+                !shared.failed.load(Ordering::Relaxed),
+                "a scoring thread panicked"
+            );
+            spins.wait();
+        }
+        for result in &shared.results {
+            for &(i, score) in result.lock().unwrap_or_else(PoisonError::into_inner).iter() {
+                scores[i] = Some(score);
+            }
+        }
+        scores
+            .into_iter()
+            .map(|s| s.expect("every candidate is claimed once"))
+            .collect()
+    }
+
+    /// Records the generation's choice, which the caller has applied to
+    /// its own replica, for the helpers to apply before the next batch.
+    pub fn changed(&mut self, change: R::Change) {
+        if self.helpers > 0 {
+            debug_assert!(self.pending.is_none(), "one change per generation");
+            self.pending = Some(change);
+        }
+    }
+}
+
+/// Sets `failed` if the helper unwinds, so the caller does not wait forever.
+struct PanicFlag<'a>(&'a AtomicBool);
+
+impl Drop for PanicFlag<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
+/// Scores blocks of the current job's candidates until none are left.
+fn claim<R: Replica>(
+    shared: &Shared<R>,
+    state: &R,
+    candidates: &[R::Candidate],
+    scratch: &mut R::Scratch,
+    out: &mut Indexed<R>,
+) {
+    loop {
+        let start = shared.next.fetch_add(BLOCK, Ordering::Relaxed);
+        if start >= candidates.len() {
+            return;
+        }
+        for (i, &c) in candidates.iter().enumerate().skip(start).take(BLOCK) {
+            out.push((i, state.score(c, scratch)));
+        }
+    }
+}
+
+fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
+    let _flag = PanicFlag(&shared.failed);
+    let mut scratch = R::Scratch::default();
+    let mut seen = 0;
+    loop {
+        let mut spins = Backoff::default();
+        while shared.epoch.load(Ordering::Acquire) == seen {
+            spins.wait();
+        }
+        seen = shared.epoch.load(Ordering::Acquire);
+        let (candidates, change) = {
+            let job = shared.lock_job();
+            if job.stop {
+                return;
+            }
+            (job.candidates.clone(), job.change.clone())
+        };
+        if let Some(change) = change {
+            replica.apply(&change);
+        }
+        let mut result = shared.results[index]
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        result.clear();
+        claim(shared, &replica, &candidates, &mut scratch, &mut result);
+        drop(result);
+        shared.done.fetch_add(1, Ordering::Release);
+    }
+}
+
+/// Busy-waits briefly (a generation's hand-over takes microseconds), then
+/// yields the core so an oversubscribed machine still makes progress.
+#[derive(Default)]
+struct Backoff {
+    spins: u32,
+}
+
+impl Backoff {
+    fn wait(&mut self) {
+        if self.spins < 1 << 14 {
+            self.spins += 1;
+            std::hint::spin_loop();
+        } else {
+            std::thread::yield_now();
+        }
+    }
+}
