@@ -84,7 +84,8 @@ fn x_interval(k: f64, m: f64, lo: f64, hi: f64) -> ((f64, f64), (f64, f64)) {
     } else {
         k
     };
-    let (c_lo, c_hi, slope) = (lo / k, hi / k, -m / k);
+    let inverse = 1.0 / k;
+    let (c_lo, c_hi, slope) = (lo * inverse, hi * inverse, -m * inverse);
     if k > 0.0 {
         ((c_lo, slope), (c_hi, slope))
     } else {
@@ -101,7 +102,7 @@ fn columns((c, s): (f64, f64)) -> (f32, f32) {
 impl Capsule {
     pub fn new(a: Point, b: Point, radius: f64) -> Self {
         let d = b - a;
-        let len = d.hypot();
+        let len = d.hypot2().sqrt();
         let (lo, hi) = if len > 1e-9 {
             let u = d / len;
             // Along the stroke: u·p ∈ [0, len]; across it: n·p ∈ [−r, r]

@@ -141,6 +141,7 @@ pub struct InkCanvas {
     /// Σ `reachable` per `UNMET_BLOCK`² block: where ink is still wanted.
     unmet: Vec<i64>,
     unmet_cols: usize,
+    unmet_rows: usize,
 }
 
 /// Side of the blocks over which the unmet demand is summed, pixels.
@@ -194,6 +195,7 @@ impl InkCanvas {
             error,
             pixel_error,
             reachable,
+            unmet_rows: unmet.len() / unmet_cols,
             unmet,
             unmet_cols,
         }
@@ -203,7 +205,7 @@ impl InkCanvas {
     /// `UNMET_BLOCK` pixels around `p`: what a path standing at `p` could
     /// gain next. O(1).
     pub fn unmet_near(&self, p: Point) -> i64 {
-        let rows = self.unmet.len() / self.unmet_cols;
+        let rows = self.unmet_rows;
         let bx = ((p.x.max(0.0) as usize) / UNMET_BLOCK).min(self.unmet_cols - 1);
         let by = ((p.y.max(0.0) as usize) / UNMET_BLOCK).min(rows - 1);
         let mut sum = 0;

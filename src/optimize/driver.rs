@@ -167,35 +167,44 @@ fn generation(
     let stuck = !candidates
         .iter()
         .zip(&scored)
-        .any(|(&p, &(delta, placement))| delta.error < 0 && !is_jump(p, placement));
+        .any(|(&p, s)| s.delta.error < 0 && !is_jump(p, s.placement));
     let fitness: Vec<Option<f64>> = candidates
         .iter()
         .zip(&scored)
-        .map(|(&p, &(delta, placement))| {
-            // A stroke over existing ink only changes nothing: taking it
-            // would let the drawing loiter on finished edges. A pen-up jump
-            // lays no ink either, but moves the pen: it is allowed when the
-            // line is stuck, and the lookahead must pay for it.
-            let useful = if is_jump(p, placement) {
-                stuck
-            } else {
-                delta.fresh > 0 || placement == Placement::Start
-            };
-            if !useful {
-                return None;
-            }
-            // The lookahead values moving the path's end towards unmet
-            // demand; an insertion leaves the end where it is.
-            let moved_to = match placement {
-                Placement::Insert { .. } => unmet_here,
-                _ => canvas.unmet_near(p),
-            };
-            Some(params.lookahead * (moved_to - unmet_here) as f64 - delta.error as f64)
-        })
+        .map(
+            |(
+                &p,
+                &Scored {
+                    delta,
+                    placement,
+                    unmet,
+                },
+            )| {
+                // A stroke over existing ink only changes nothing: taking it
+                // would let the drawing loiter on finished edges. A pen-up jump
+                // lays no ink either, but moves the pen: it is allowed when the
+                // line is stuck, and the lookahead must pay for it.
+                let useful = if is_jump(p, placement) {
+                    stuck
+                } else {
+                    delta.fresh > 0 || placement == Placement::Start
+                };
+                if !useful {
+                    return None;
+                }
+                // The lookahead values moving the path's end towards unmet
+                // demand; an insertion leaves the end where it is.
+                let moved_to = match placement {
+                    Placement::Insert { .. } => unmet_here,
+                    _ => unmet,
+                };
+                Some(params.lookahead * (moved_to - unmet_here) as f64 - delta.error as f64)
+            },
+        )
         .collect();
     let fitness = rank_useless_last(&fitness);
     let record = best_index(&fitness).map(|best| {
-        let change = (candidates[best], scored[best].1);
+        let change = (candidates[best], scored[best].placement);
         state.apply(&change);
         team.changed(change);
         let mse = mse_from_error(
@@ -270,7 +279,7 @@ struct Drawing {
 impl Replica for Drawing {
     type Change = (Point, Placement);
     type Candidate = Point;
-    type Score = (Delta, Placement);
+    type Score = Scored;
     type Scratch = Scratch;
 
     fn apply(&mut self, &(p, placement): &(Point, Placement)) {
@@ -278,8 +287,30 @@ impl Replica for Drawing {
             .place(&mut self.canvas, p, placement, &self.params);
     }
 
+    /// The error change of the best way to add `p`, that way, and the
+    /// unmet demand around `p` (for the lookahead; computed here because it
+    /// is per candidate and this runs in parallel).
+    fn score(&self, p: Point, s: &mut Scratch) -> Scored {
+        let (delta, placement) = self.best_placement(p, s);
+        Scored {
+            delta,
+            placement,
+            unmet: self.canvas.unmet_near(p),
+        }
+    }
+}
+
+/// A candidate's score: see [`Drawing::score`].
+#[derive(Clone, Copy, Debug)]
+struct Scored {
+    delta: Delta,
+    placement: Placement,
+    unmet: i64,
+}
+
+impl Drawing {
     /// The error change of the best way to add `p`, and that way.
-    fn score(&self, p: Point, s: &mut Scratch) -> (Delta, Placement) {
+    fn best_placement(&self, p: Point, s: &mut Scratch) -> (Delta, Placement) {
         let Some(tail) = self.path.tail() else {
             return (self.stroke_delta(p, p), Placement::Start);
         };
@@ -303,9 +334,7 @@ impl Replica for Drawing {
         }
         best
     }
-}
 
-impl Drawing {
     /// What the stroke `a → b` would change: nothing for a pen-up jump.
     fn stroke_delta(&self, a: Point, b: Point) -> Delta {
         if self

@@ -12,7 +12,7 @@
 //! bred children each generation; those that land on unfinished edges win
 //! selection and pull the population there.
 
-use super::{Backbone, BackboneParams, Generation, Rng};
+use super::{Backbone, BackboneParams, Generation, Rng, best_indices};
 use kurbo::Point;
 use rand::RngExt;
 
@@ -72,14 +72,15 @@ impl Backbone for Ga {
 
     fn tell(&mut self, fitness: &[f64], generation: &Generation, rng: &mut Rng) {
         let space = generation.space;
-        let mut order: Vec<usize> = (0..fitness.len()).collect();
-        order.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
         let roulette = Roulette::new(fitness);
         let sigma = self.params.mutation_scale * space.extent();
         let elite = self.params.elite.min(self.size);
         let bred = self.size - elite;
 
-        let mut next: Vec<Point> = order[..elite].iter().map(|&i| self.population[i]).collect();
+        let mut next: Vec<Point> = best_indices(fitness, elite)
+            .iter()
+            .map(|&i| self.population[i])
+            .collect();
         for _ in 0..bred {
             let a = self.population[roulette.pick(rng)];
             let b = self.population[roulette.pick(rng)];
@@ -143,11 +144,11 @@ fn blend(a: f64, b: f64, rng: &mut Rng) -> f64 {
     a + u * (b - a)
 }
 
-/// A standard normal deviate (Box–Muller).
+/// A standard normal deviate: rand_distr's ziggurat, which needs no
+/// logarithm or cosine for almost every draw (Box–Muller's were a tenth of
+/// the GA's serial work between batches).
 pub(crate) fn gaussian(rng: &mut Rng) -> f64 {
-    let u1 = 1.0 - rng.random::<f64>();
-    let u2 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    rng.sample(rand_distr::StandardNormal)
 }
 
 #[cfg(test)]

@@ -25,6 +25,7 @@ pub use driver::{GenerationStats, Grow, ProgressiveParams, RunResult, progressiv
 use kurbo::{Point, Rect};
 use rand::RngExt;
 use rand::rngs::Xoshiro256PlusPlus;
+use rand_distr::weighted::WeightedAliasIndex;
 
 /// Threads for scoring a run's batches: the rayon pool's size (`--threads`,
 /// or `RAYON_NUM_THREADS`, or all cores), except on a rayon worker thread,
@@ -45,10 +46,10 @@ pub type Rng = Xoshiro256PlusPlus;
 #[derive(Clone, Debug)]
 pub struct SearchSpace {
     bounds: Rect,
-    /// Cumulative sampling weight per cell of a `cols × rows` grid over
-    /// `bounds`, for drawing points where the target wants ink. Empty means
-    /// uniform sampling.
-    cumulative: Vec<u64>,
+    /// Draws a cell of a `cols`-wide grid over `bounds` with probability
+    /// proportional to its weight (Walker's alias method: O(1) a draw), for
+    /// points where the target wants ink. `None` means uniform sampling.
+    cells: Option<WeightedAliasIndex<u32>>,
     cols: usize,
     /// The sampling weights themselves, for local rejection sampling.
     weights: Vec<u8>,
@@ -59,7 +60,7 @@ impl SearchSpace {
     pub fn uniform(bounds: Rect) -> Self {
         Self {
             bounds,
-            cumulative: Vec::new(),
+            cells: None,
             cols: 0,
             weights: Vec::new(),
         }
@@ -71,22 +72,15 @@ impl SearchSpace {
     pub fn weighted(cols: usize, weights: &[u8]) -> Self {
         let rows = weights.len() / cols.max(1);
         let bounds = Rect::new(0.0, 0.0, cols as f64, rows as f64);
-        let mut total = 0u64;
-        let cumulative: Vec<u64> = weights
-            .iter()
-            .map(|&w| {
-                total += w as u64;
-                total
-            })
-            .collect();
-        if total == 0 {
-            return Self::uniform(bounds);
-        }
-        Self {
-            bounds,
-            cumulative,
-            cols,
-            weights: weights.to_vec(),
+        match WeightedAliasIndex::new(weights.iter().map(|&w| w as u32).collect()) {
+            Ok(cells) => Self {
+                bounds,
+                cells: Some(cells),
+                cols,
+                weights: weights.to_vec(),
+            },
+            // All weights zero (a blank target): uniform.
+            Err(_) => Self::uniform(bounds),
         }
     }
 
@@ -96,10 +90,9 @@ impl SearchSpace {
 
     /// A fresh point: where ink is wanted (weighted) or anywhere (uniform).
     pub fn sample(&self, rng: &mut Rng) -> Point {
-        match self.cumulative.last() {
-            Some(&total) => {
-                let pick = rng.random_range(0..total);
-                let cell = self.cumulative.partition_point(|&c| c <= pick);
+        match &self.cells {
+            Some(cells) => {
+                let cell = rng.sample(cells);
                 let (cx, cy) = ((cell % self.cols) as f64, (cell / self.cols) as f64);
                 Point::new(cx + rng.random::<f64>(), cy + rng.random::<f64>())
             }
@@ -187,9 +180,33 @@ pub trait Backbone: Send {
 /// Indices of the `k` lowest fitness values, worst first (ties to the
 /// higher index, so that early members, e.g. elites, survive ties).
 pub fn worst_indices(fitness: &[f64], k: usize) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..fitness.len()).collect();
-    order.sort_by(|&a, &b| fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a)));
-    order.truncate(k);
+    first_in_order(fitness.len(), k, |a, b| {
+        fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a))
+    })
+}
+
+/// The `k` best indices, best first; ties go to the lower index.
+pub fn best_indices(fitness: &[f64], k: usize) -> Vec<usize> {
+    first_in_order(fitness.len(), k, |a, b| {
+        fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b))
+    })
+}
+
+/// The first `k` of `0..n` in the total order `cmp`, in that order: a
+/// selection, then a sort of only those `k` (a backbone asks this every
+/// generation for a few elites or immigrant slots out of a hundred).
+fn first_in_order(
+    n: usize,
+    k: usize,
+    mut cmp: impl FnMut(usize, usize) -> std::cmp::Ordering,
+) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..n).collect();
+    let k = k.min(n);
+    if k < n {
+        order.select_nth_unstable_by(k, |&a, &b| cmp(a, b));
+        order.truncate(k);
+    }
+    order.sort_unstable_by(|&a, &b| cmp(a, b));
     order
 }
 

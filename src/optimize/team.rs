@@ -1,17 +1,16 @@
-//! Scoring a generation's candidates on several threads with one hand-over
-//! per generation.
+//! Scoring a generation's candidates on several threads.
 //!
-//! A generation's batch is small (100 strokes, some 50–100 µs of work), so
-//! the usual tools cost as much as they save: a rayon call per generation
-//! wakes a sleeping worker through the kernel (measured: a fifth of a
+//! A generation's batch is small (100 strokes, some 30 µs of work), so the
+//! usual tools cost as much as they save: a rayon call per generation wakes
+//! a sleeping worker through the kernel (measured: a fifth of a
 //! single-threaded run went to futex wake-ups), and so does a
 //! `std::sync::Barrier`. Instead every helper thread keeps its own replica
-//! of the drawing state, spins briefly between generations, and each
-//! generation receives the batch together with the point chosen in the
-//! previous one, which it applies to its replica itself. Then every thread,
-//! the caller included, claims small blocks of candidates from a shared
-//! counter until none are left, so a thread that started late (or has the
-//! serial work between batches) simply scores fewer. Every score is a pure
+//! of the drawing state and spins briefly between hand-overs. The caller
+//! publishes each generation's choice as soon as it is made, so helpers
+//! apply it to their replicas while the caller runs the backbone; then it
+//! publishes the next batch, and every thread, the caller included, claims
+//! small blocks of candidates from a shared counter until none are left (a
+//! thread that started late simply scores fewer). Every score is a pure
 //! function of the (identical) state, so the results do not depend on the
 //! thread count or on who scored what.
 
@@ -38,33 +37,49 @@ pub struct Team<'a, R: Replica> {
     shared: &'a Shared<R>,
     helpers: usize,
     scratch: R::Scratch,
-    pending: Option<R::Change>,
 }
 
+/// What the caller has published.
 struct Job<R: Replica> {
+    /// Every change so far, in order (helpers keep their place in it).
+    changes: Vec<R::Change>,
+    /// The current batch and its number (0: none yet).
     candidates: Arc<[R::Candidate]>,
-    change: Option<R::Change>,
+    batch: u64,
     stop: bool,
 }
 
-/// Candidates claimed at a time: small enough to balance the threads, large
-/// enough that the shared counter is not contended.
+/// Candidates claimed at a time: small, so that the last block a helper
+/// takes ends soon after the caller's.
 const BLOCK: usize = 4;
+
+/// A value alone on its cache lines (two, for the adjacent-line
+/// prefetcher): the claim counter, which both threads update while scoring,
+/// would otherwise drag the other shared fields between the cores.
+#[repr(align(128))]
+struct Padded<T>(T);
+
+impl<T> std::ops::Deref for Padded<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
 
 /// Scores with the indices of their candidates.
 type Indexed<R> = Vec<(usize, <R as Replica>::Score)>;
 
 struct Shared<R: Replica> {
     job: Mutex<Job<R>>,
-    /// Bumped by the caller when a new job is ready.
+    /// Bumped by the caller after each publication.
     epoch: AtomicU64,
-    /// The next unclaimed candidate of the current job.
-    next: AtomicUsize,
-    /// Helpers done with the current job.
+    /// The next unclaimed candidate of the current batch.
+    next: Padded<AtomicUsize>,
+    /// Helpers done with the current batch.
     done: AtomicUsize,
     /// Set when a helper panics, so the caller stops waiting.
     failed: AtomicBool,
-    /// Each helper's scores of the current job.
+    /// Each helper's scores of the current batch.
     results: Vec<Mutex<Indexed<R>>>,
 }
 
@@ -80,12 +95,13 @@ pub fn with_team<R: Replica, T>(
     let helpers = threads.max(1) - 1;
     let shared = Shared::<R> {
         job: Mutex::new(Job {
+            changes: Vec::new(),
             candidates: Arc::new([]),
-            change: None,
+            batch: 0,
             stop: false,
         }),
         epoch: AtomicU64::new(0),
-        next: AtomicUsize::new(0),
+        next: Padded(AtomicUsize::new(0)),
         done: AtomicUsize::new(0),
         failed: AtomicBool::new(false),
         results: (0..helpers).map(|_| Mutex::new(Vec::new())).collect(),
@@ -102,7 +118,6 @@ pub fn with_team<R: Replica, T>(
             shared: &shared,
             helpers,
             scratch: R::Scratch::default(),
-            pending: None,
         })
     })
 }
@@ -136,15 +151,17 @@ impl<R: Replica> Team<'_, R> {
         let shared = self.shared;
         let candidates: Arc<[R::Candidate]> = candidates.into();
         {
+            // The counters are reset under the lock, so a helper that sees
+            // the new batch also sees them fresh.
             let mut job = shared.lock_job();
+            shared.next.store(0, Ordering::Relaxed);
+            shared.done.store(0, Ordering::Relaxed);
             job.candidates = candidates.clone();
-            job.change = self.pending.take();
+            job.batch += 1;
         }
-        shared.next.store(0, Ordering::Relaxed);
-        shared.done.store(0, Ordering::Relaxed);
         shared.epoch.fetch_add(1, Ordering::Release);
         let mut scores: Vec<Option<R::Score>> = vec![None; candidates.len()];
-        let mut mine = Vec::new();
+        let mut mine = Vec::with_capacity(candidates.len());
         claim(shared, state, &candidates, &mut self.scratch, &mut mine);
         for (i, score) in mine {
             scores[i] = Some(score);
@@ -168,12 +185,12 @@ impl<R: Replica> Team<'_, R> {
             .collect()
     }
 
-    /// Records the generation's choice, which the caller has applied to
+    /// Publishes the generation's choice, which the caller has applied to
     /// its own replica, for the helpers to apply before the next batch.
     pub fn changed(&mut self, change: R::Change) {
         if self.helpers > 0 {
-            debug_assert!(self.pending.is_none(), "one change per generation");
-            self.pending = Some(change);
+            self.shared.lock_job().changes.push(change);
+            self.shared.epoch.fetch_add(1, Ordering::Release);
         }
     }
 }
@@ -189,7 +206,7 @@ impl Drop for PanicFlag<'_> {
     }
 }
 
-/// Scores blocks of the current job's candidates until none are left.
+/// Scores blocks of `candidates` until none are left.
 fn claim<R: Replica>(
     shared: &Shared<R>,
     state: &R,
@@ -211,35 +228,41 @@ fn claim<R: Replica>(
 fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
     let _flag = PanicFlag(&shared.failed);
     let mut scratch = R::Scratch::default();
-    let mut seen = 0;
+    let (mut seen, mut applied, mut scored) = (0, 0, 0);
+    let mut changes = Vec::new();
     loop {
         let mut spins = Backoff::default();
         while shared.epoch.load(Ordering::Acquire) == seen {
             spins.wait();
         }
         seen = shared.epoch.load(Ordering::Acquire);
-        let (candidates, change) = {
+        let (batch, candidates) = {
             let job = shared.lock_job();
             if job.stop {
                 return;
             }
-            (job.candidates.clone(), job.change.clone())
+            changes.extend_from_slice(&job.changes[applied..]);
+            applied = job.changes.len();
+            (job.batch, job.candidates.clone())
         };
-        if let Some(change) = change {
+        for change in changes.drain(..) {
             replica.apply(&change);
         }
-        let mut result = shared.results[index]
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner);
-        result.clear();
-        claim(shared, &replica, &candidates, &mut scratch, &mut result);
-        drop(result);
-        shared.done.fetch_add(1, Ordering::Release);
+        if batch != scored {
+            scored = batch;
+            let mut result = shared.results[index]
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner);
+            result.clear();
+            claim(shared, &replica, &candidates, &mut scratch, &mut result);
+            drop(result);
+            shared.done.fetch_add(1, Ordering::Release);
+        }
     }
 }
 
-/// Busy-waits briefly (a generation's hand-over takes microseconds), then
-/// yields the core so an oversubscribed machine still makes progress.
+/// Busy-waits briefly (a hand-over takes microseconds), then yields the
+/// core so an oversubscribed machine still makes progress.
 #[derive(Default)]
 struct Backoff {
     spins: u32,

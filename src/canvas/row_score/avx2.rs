@@ -11,6 +11,7 @@
 use super::RowSums;
 use crate::canvas::capsule::RowWalk;
 use std::arch::x86_64::*;
+use std::mem::MaybeUninit;
 
 /// Four-pixel steps added into the 32-bit lanes between flushes: a step
 /// adds at most 2 · 16 · 8160 per lane, and a row at most 1024 steps more.
@@ -22,64 +23,180 @@ const EMPTY: ([i32; 4], [i32; 4]) = ([1 << 20; 4], [-1; 4]);
 
 /// As [`sse::stroke`](super::sse::stroke), two rows at a time.
 ///
+/// Two phases, so that no branch waits on a long chain of arithmetic: the
+/// geometry of every row pair (independent of the others, no branches but
+/// the rare end-disc rows) queues the pair's four-pixel [`Step`]s, and one
+/// loop with a known trip count scores the queue.
+///
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
 pub unsafe fn stroke(walk: &RowWalk, coverage: &[u16], demand: &[u8], width: usize) -> RowSums {
     let geometry = Geometry::new(walk);
-    let mut sums = RowSums::default();
-    let mut lanes = Lanes::new();
-    let mut pending = 0;
+    // The queue's storage lives here and is borrowed, never moved: moving
+    // it cost a 2 KB copy per stroke.
+    let mut storage = [MaybeUninit::uninit(); QUEUE];
+    let mut queue = Queue::new(coverage, demand, &mut storage);
     let (mut row, last_row) = (*walk.rows.start(), *walk.rows.end());
     while row <= last_row {
         let pair = row < last_row;
         // A lone last row is paired with itself, its copy then emptied.
         let second = if pair { row + 1 } else { row };
         let (c0, c1) = geometry.columns(walk, [row, second]);
-        let (c0, c1) = if pair {
-            (c0, c1)
-        } else {
-            let high = _mm256_setr_epi32(0, 0, 0, 0, -1, -1, -1, -1);
-            (
-                _mm256_blendv_epi8(c0, _mm256_set1_epi32(EMPTY.0[0]), high),
-                _mm256_blendv_epi8(c1, _mm256_set1_epi32(EMPTY.1[0]), high),
-            )
-        };
+        let lone = _mm256_set1_epi32(if pair { 0 } else { -1 });
+        let high = _mm256_and_si256(_mm256_setr_epi32(0, 0, 0, 0, -1, -1, -1, -1), lone);
+        let c0 = _mm256_blendv_epi8(c0, _mm256_set1_epi32(EMPTY.0[0]), high);
+        let c1 = _mm256_blendv_epi8(c1, _mm256_set1_epi32(EMPTY.1[0]), high);
         let empty = _mm256_cmpgt_epi32(c0, c1);
         let first = per_half_min(_mm256_blendv_epi8(c0, _mm256_set1_epi32(i32::MAX), empty));
         let last = per_half_max(_mm256_blendv_epi8(c1, _mm256_set1_epi32(-1), empty));
-        let steps = |(first, last): (i32, i32)| {
-            if first <= last {
-                ((last >> 2) - (first >> 2)) as usize / 4 + 1
+        // Per half: the first pixel and the number of steps (0 if empty).
+        let half = |first: i32, last: i32| {
+            let some = first <= last;
+            let px = if some { first >> 2 } else { 0 };
+            let steps = if some {
+                ((last >> 2) - px) as usize / 4 + 1
             } else {
                 0
-            }
+            };
+            (px, steps)
         };
-        let (a, b) = ((first.0, last.0), (first.1, last.1));
-        let count = steps(a).max(steps(b));
-        if count > 0 {
-            let first_px = |(first, last): (i32, i32)| if first <= last { first >> 2 } else { 0 };
-            let rows = [row, second];
-            score_pair(
-                coverage,
-                demand,
-                width,
-                rows,
-                (c0, c1),
-                [first_px(a), first_px(b)],
-                count,
-                &mut lanes,
-            );
-        }
-        pending += count;
-        if pending >= STEPS_PER_FLUSH {
-            std::mem::replace(&mut lanes, Lanes::new()).finish(&mut sums);
-            pending = 0;
-        }
+        let (a, b) = (half(first.0, last.0), half(first.1, last.1));
+        queue.push_pair(
+            (c0, c1),
+            [row * width + a.0 as usize, second * width + b.0 as usize],
+            [a.0, b.0],
+            a.1.max(b.1),
+        );
         row += 2;
     }
-    lanes.finish(&mut sums);
-    sums
+    queue.finish()
+}
+
+/// The work of one four-pixel step of a row pair: its span ends relative
+/// to the step's pixels (as `nibbles` wants them) and where its pixels are.
+#[derive(Clone, Copy)]
+struct Step {
+    lo: __m256i,
+    hi: __m256i,
+    at: [usize; 2],
+}
+
+/// Steps queued at most before they are scored.
+const QUEUE: usize = 32;
+
+/// Queued steps and the running sums of the scored ones.
+struct Queue<'a, 's> {
+    coverage: &'a [u16],
+    demand: &'a [u8],
+    /// Loads start at most here, so the four pixels read always exist.
+    limit: usize,
+    /// `steps[..len]` are written (the rest may not be: zeroing the queue
+    /// for every stroke cost more than the queue saved).
+    steps: &'s mut [MaybeUninit<Step>; QUEUE],
+    len: usize,
+    lanes: Lanes,
+    /// Steps in `lanes` since they were last added into `sums`.
+    pending: usize,
+    sums: RowSums,
+}
+
+impl<'a, 's> Queue<'a, 's> {
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn new(
+        coverage: &'a [u16],
+        demand: &'a [u8],
+        steps: &'s mut [MaybeUninit<Step>; QUEUE],
+    ) -> Self {
+        Self {
+            coverage,
+            demand,
+            limit: coverage.len().min(demand.len()) - 4,
+            steps,
+            len: 0,
+            lanes: Lanes::new(),
+            pending: 0,
+            sums: RowSums::default(),
+        }
+    }
+
+    /// Queues `count` steps of a row pair with span ends `columns`, whose
+    /// first pixels are `first` (column) at `at` (index). The first two
+    /// steps are written unconditionally and the length advanced by at
+    /// most two, so the common pair needs no branch.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn push_pair(
+        &mut self,
+        (c0, c1): (__m256i, __m256i),
+        at: [usize; 2],
+        first: [i32; 2],
+        count: usize,
+    ) {
+        if self.len + 2 > QUEUE {
+            self.score();
+        }
+        let origin = _mm256_set_m128i(_mm_set1_epi32(4 * first[1]), _mm_set1_epi32(4 * first[0]));
+        let lo = _mm256_sub_epi32(c0, origin);
+        let hi = _mm256_sub_epi32(_mm256_add_epi32(c1, _mm256_set1_epi32(1)), origin);
+        let (lo, hi) = (_mm256_packs_epi32(lo, lo), _mm256_packs_epi32(hi, hi));
+        let pixel_cols = _mm256_setr_epi16(0, 0, 0, 0, 4, 4, 4, 4, 0, 0, 0, 0, 4, 4, 4, 4);
+        let mut step = Step {
+            lo: _mm256_sub_epi16(lo, pixel_cols),
+            hi: _mm256_sub_epi16(hi, pixel_cols),
+            at,
+        };
+        let next = |step: &Step| Step {
+            lo: _mm256_sub_epi16(step.lo, _mm256_set1_epi16(16)),
+            hi: _mm256_sub_epi16(step.hi, _mm256_set1_epi16(16)),
+            at: [step.at[0] + 4, step.at[1] + 4],
+        };
+        self.steps[self.len].write(step);
+        step = next(&step);
+        self.steps[self.len + 1].write(step);
+        self.len += count.min(2);
+        // Rows wider than eight pixels: shallow strokes and wide pens.
+        for _ in 2..count {
+            if self.len == QUEUE {
+                self.score();
+            }
+            step = next(&step);
+            self.steps[self.len].write(step);
+            self.len += 1;
+        }
+    }
+
+    /// Scores the queued steps.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn score(&mut self) {
+        for step in &self.steps[..self.len] {
+            // SAFETY: the first `len` steps are written.
+            let step = unsafe { step.assume_init_ref() };
+            score_step(
+                self.coverage,
+                self.demand,
+                self.limit,
+                step,
+                &mut self.lanes,
+            );
+        }
+        self.pending += self.len;
+        self.len = 0;
+        if self.pending >= STEPS_PER_FLUSH {
+            std::mem::replace(&mut self.lanes, Lanes::new()).finish(&mut self.sums);
+            self.pending = 0;
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn finish(&mut self) -> RowSums {
+        self.score();
+        self.lanes.finish(&mut self.sums);
+        self.sums
+    }
 }
 
 /// The stroke's constants, broadcast to both halves.
@@ -220,16 +337,24 @@ impl Lanes {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn finish(self, sums: &mut RowSums) {
-        let mut e = [0i32; 8];
-        let mut f = [0i32; 8];
-        // SAFETY: both arrays are 32 bytes.
-        unsafe {
-            _mm256_storeu_si256(e.as_mut_ptr().cast(), self.error);
-            _mm256_storeu_si256(f.as_mut_ptr().cast(), self.fresh);
-        }
-        sums.error_div_255 += e.iter().map(|&v| v as i64).sum::<i64>();
-        sums.fresh += f.iter().map(|&v| v as i64).sum::<i64>();
+        sums.error_div_255 += horizontal_sum(self.error);
+        sums.fresh += horizontal_sum(self.fresh);
     }
+}
+
+/// The sum of eight i32 lanes, as i64.
+#[target_feature(enable = "avx2")]
+#[inline]
+fn horizontal_sum(v: __m256i) -> i64 {
+    let wide = _mm256_add_epi64(
+        _mm256_cvtepi32_epi64(_mm256_castsi256_si128(v)),
+        _mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(v)),
+    );
+    let half = _mm_add_epi64(
+        _mm256_castsi256_si128(wide),
+        _mm256_extracti128_si256::<1>(wide),
+    );
+    _mm_cvtsi128_si64(_mm_add_epi64(half, _mm_unpackhi_epi64(half, half)))
 }
 
 /// Per-lane bit counts of sixteen u16 lanes (nibble lookup).
@@ -269,82 +394,53 @@ fn nibbles(lo: __m256i, hi: __m256i) -> __m256i {
     )
 }
 
-/// Rows `rows[h]` with span ends `columns` (half `h`), `steps` four-pixel
-/// steps from pixel `first[h]`, as `sse::score_row` for each half.
-#[allow(clippy::too_many_arguments)]
+/// One step: per half, the masks of four pixels from the span ends, the
+/// newly covered sub-pixels against the canvas and the error change, as
+/// `sse::score_row` does for one row.
 #[target_feature(enable = "avx2")]
 #[inline]
-fn score_pair(
-    coverage: &[u16],
-    demand: &[u8],
-    width: usize,
-    rows: [usize; 2],
-    (c0, c1): (__m256i, __m256i),
-    first: [i32; 2],
-    steps: usize,
-    lanes: &mut Lanes,
-) {
-    let origin = _mm256_set_m128i(_mm_set1_epi32(4 * first[1]), _mm_set1_epi32(4 * first[0]));
-    let lo = _mm256_sub_epi32(c0, origin);
-    let hi = _mm256_sub_epi32(_mm256_add_epi32(c1, _mm256_set1_epi32(1)), origin);
-    let (lo, hi) = (_mm256_packs_epi32(lo, lo), _mm256_packs_epi32(hi, hi));
-    let pixel_cols = _mm256_setr_epi16(0, 0, 0, 0, 4, 4, 4, 4, 0, 0, 0, 0, 4, 4, 4, 4);
+fn score_step(coverage: &[u16], demand: &[u8], limit: usize, step: &Step, lanes: &mut Lanes) {
     let next_pair = _mm256_set1_epi16(8);
-    let (mut lo_a, mut hi_a) = (
-        _mm256_sub_epi16(lo, pixel_cols),
-        _mm256_sub_epi16(hi, pixel_cols),
-    );
-    let step = _mm256_set1_epi16(16);
     let weights = _mm256_setr_epi16(
         1, 16, 256, 4096, 1, 16, 256, 4096, 1, 16, 256, 4096, 1, 16, 256, 4096,
     );
     let low_quads = _mm256_setr_epi64x(-1, 0, -1, 0);
     let (ones, full) = (_mm256_set1_epi16(1), _mm256_set1_epi16(255));
-    // Loads start at most here, so the four pixels read always exist.
-    let limit = coverage.len().min(demand.len()) - 4;
-    let mut at = [
-        rows[0] * width + first[0] as usize,
-        rows[1] * width + first[1] as usize,
-    ];
-    for _ in 0..steps {
-        let (lo_b, hi_b) = (
-            _mm256_sub_epi16(lo_a, next_pair),
-            _mm256_sub_epi16(hi_a, next_pair),
-        );
-        let pairs = _mm256_hadd_epi16(
-            _mm256_mullo_epi16(nibbles(lo_a, hi_a), weights),
-            _mm256_mullo_epi16(nibbles(lo_b, hi_b), weights),
-        );
-        // Per half, lanes 0..4: the masks of the step's four pixels.
-        let mask = _mm256_and_si256(_mm256_hadd_epi16(pairs, pairs), low_quads);
-        let (pa, pb) = (at[0].min(limit), at[1].min(limit));
-        // SAFETY: `pa, pb ≤ limit`, so each load reads four elements that
-        // exist.
-        let (old, t) = unsafe {
-            let cov = coverage.as_ptr();
-            let dem = demand.as_ptr();
-            (
-                _mm256_set_m128i(
-                    _mm_loadl_epi64(cov.add(pb).cast()),
-                    _mm_loadl_epi64(cov.add(pa).cast()),
-                ),
-                _mm256_cvtepu8_epi16(_mm_set_epi64x(
-                    dem.add(pb).cast::<u32>().read_unaligned() as i64,
-                    dem.add(pa).cast::<u32>().read_unaligned() as i64,
-                )),
-            )
-        };
-        let c0 = popcount16(old);
-        let c1 = popcount16(_mm256_or_si256(old, mask));
-        let gained = _mm256_sub_epi16(c1, c0);
-        let weight = _mm256_sub_epi16(
-            _mm256_mullo_epi16(_mm256_add_epi16(c0, c1), full),
-            _mm256_slli_epi16::<5>(t),
-        );
-        lanes.error = _mm256_add_epi32(lanes.error, _mm256_madd_epi16(gained, weight));
-        lanes.fresh = _mm256_add_epi32(lanes.fresh, _mm256_madd_epi16(gained, ones));
-        lo_a = _mm256_sub_epi16(lo_a, step);
-        hi_a = _mm256_sub_epi16(hi_a, step);
-        at = [at[0] + 4, at[1] + 4];
-    }
+    let (lo_b, hi_b) = (
+        _mm256_sub_epi16(step.lo, next_pair),
+        _mm256_sub_epi16(step.hi, next_pair),
+    );
+    let pairs = _mm256_hadd_epi16(
+        _mm256_mullo_epi16(nibbles(step.lo, step.hi), weights),
+        _mm256_mullo_epi16(nibbles(lo_b, hi_b), weights),
+    );
+    // Per half, lanes 0..4: the masks of the step's four pixels.
+    let mask = _mm256_and_si256(_mm256_hadd_epi16(pairs, pairs), low_quads);
+    // A step past its row's end (the other row of the pair is longer) has
+    // empty masks; clamping keeps its loads on pixels that exist.
+    let (pa, pb) = (step.at[0].min(limit), step.at[1].min(limit));
+    // SAFETY: `pa, pb ≤ limit`, so each load reads four elements that exist.
+    let (old, t) = unsafe {
+        let cov = coverage.as_ptr();
+        let dem = demand.as_ptr();
+        (
+            _mm256_set_m128i(
+                _mm_loadl_epi64(cov.add(pb).cast()),
+                _mm_loadl_epi64(cov.add(pa).cast()),
+            ),
+            _mm256_cvtepu8_epi16(_mm_set_epi64x(
+                dem.add(pb).cast::<u32>().read_unaligned() as i64,
+                dem.add(pa).cast::<u32>().read_unaligned() as i64,
+            )),
+        )
+    };
+    let c0 = popcount16(old);
+    let c1 = popcount16(_mm256_or_si256(old, mask));
+    let gained = _mm256_sub_epi16(c1, c0);
+    let weight = _mm256_sub_epi16(
+        _mm256_mullo_epi16(_mm256_add_epi16(c0, c1), full),
+        _mm256_slli_epi16::<5>(t),
+    );
+    lanes.error = _mm256_add_epi32(lanes.error, _mm256_madd_epi16(gained, weight));
+    lanes.fresh = _mm256_add_epi32(lanes.fresh, _mm256_madd_epi16(gained, ones));
 }
