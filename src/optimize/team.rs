@@ -72,11 +72,11 @@ type Indexed<R> = Vec<(usize, <R as Replica>::Score)>;
 struct Shared<R: Replica> {
     job: Mutex<Job<R>>,
     /// Bumped by the caller after each publication.
-    epoch: AtomicU64,
+    epoch: Padded<AtomicU64>,
     /// The next unclaimed candidate of the current batch.
     next: Padded<AtomicUsize>,
     /// Helpers done with the current batch.
-    done: AtomicUsize,
+    done: Padded<AtomicUsize>,
     /// Set when a helper panics, so the caller stops waiting.
     failed: AtomicBool,
     /// Each helper's scores of the current batch.
@@ -93,19 +93,21 @@ pub fn with_team<R: Replica, T>(
     body: impl FnOnce(&mut Team<'_, R>) -> T,
 ) -> T {
     let helpers = threads.max(1) - 1;
-    let shared = Shared::<R> {
+    // On the heap, with the flags helpers spin on on lines of their own, so
+    // that spinning never shares a cache line with the caller's stack.
+    let shared = Box::new(Shared::<R> {
         job: Mutex::new(Job {
             changes: Vec::new(),
             candidates: Arc::new([]),
             batch: 0,
             stop: false,
         }),
-        epoch: AtomicU64::new(0),
+        epoch: Padded(AtomicU64::new(0)),
         next: Padded(AtomicUsize::new(0)),
-        done: AtomicUsize::new(0),
+        done: Padded(AtomicUsize::new(0)),
         failed: AtomicBool::new(false),
         results: (0..helpers).map(|_| Mutex::new(Vec::new())).collect(),
-    };
+    });
     std::thread::scope(|scope| {
         for index in 0..helpers {
             let (shared, replica) = (&shared, state.clone());
