@@ -4,10 +4,13 @@
 //!
 //! 1. The default job (2000 points, population 100, 256 px), the
 //!    optimisation alone, for every backbone and both growth modes of
-//!    ScribGA, on 1 thread and on all cores: median of 5 runs.
+//!    ScribGA, on 1 thread and on all cores: median of 9 runs, the thread
+//!    counts alternating so that a slow spell of the machine hits both.
 //! 2. The scoring kernel side by side with the full-frame reference
 //!    evaluator (the oracle the tests use): the same 100 candidate strokes
-//!    on a canvas holding the first 1000 strokes of a default drawing.
+//!    (half near the line's end, half anywhere, as the driver's immigrants)
+//!    on a canvas holding the first 1000 strokes of a default drawing; and
+//!    the default job against the same job's evaluations scored full-frame.
 
 use kurbo::Point;
 use rand::SeedableRng;
@@ -22,7 +25,8 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn run_once(target: &Target, algo: &str, grow: Grow, threads: usize) -> (f64, Vec<Point>) {
+/// Seconds, the path and the evaluation count of one run.
+fn run_once(target: &Target, algo: &str, grow: Grow, threads: usize) -> (f64, Vec<Point>, u64) {
     let config = Config::default();
     let mut canvas = InkCanvas::new(target);
     let space = SearchSpace::weighted(target.width(), target.demand());
@@ -46,7 +50,9 @@ fn run_once(target: &Target, algo: &str, grow: Grow, threads: usize) -> (f64, Ve
         &mut rng,
         &mut |_| {},
     );
-    (t.elapsed().as_secs_f64(), run.points)
+    let seconds = t.elapsed().as_secs_f64();
+    let evaluations = run.stats.last().map_or(0, |s| s.evaluations);
+    (seconds, run.points, evaluations)
 }
 
 fn main() {
@@ -73,24 +79,23 @@ fn main() {
             Grow::Insert,
         )))
         .collect();
+    let mut ga_job = (0.0, 0.0);
     for (label, algo, grow) in &jobs {
-        let mut medians = Vec::new();
-        for threads in [1, cores] {
-            let times: Vec<f64> = (0..5)
-                .map(|_| run_once(&target, algo, *grow, threads).0)
-                .collect();
-            medians.push(median(times) * 1e3);
+        let mut times = [Vec::new(), Vec::new()];
+        for _ in 0..9 {
+            for (slot, threads) in [1, cores].into_iter().enumerate() {
+                times[slot].push(run_once(&target, algo, *grow, threads).0);
+            }
         }
-        println!(
-            "| {label} | {:.0} | {:.0} | {:.2}× |",
-            medians[0],
-            medians[1],
-            medians[0] / medians[1]
-        );
+        let [one, all] = times.map(|t| median(t) * 1e3);
+        if *label == "ga, append" {
+            ga_job = (one, all);
+        }
+        println!("| {label} | {one:.0} | {all:.0} | {:.2}× |", one / all);
     }
 
     // Kernel side by side: incremental ΔE vs a full-frame recompute.
-    let (_, points) = run_once(&target, "ga", Grow::Append, 1);
+    let (_, points, evaluations) = run_once(&target, "ga", Grow::Append, 1);
     let radius = Config::default().pen_width_px / 2.0;
     let mut canvas = InkCanvas::new(&target);
     let mut stamp = Stamp::new();
@@ -113,12 +118,12 @@ fn main() {
     let mut incremental = Vec::new();
     let mut reference = Vec::new();
     for _ in 0..7 {
+        // The optimiser's hot path: the fused scorer, no stamp built.
         let t = Instant::now();
         let mut sum = 0i64;
         for _ in 0..100 {
             for &c in &candidates {
-                canvas.stamp_segment(anchor, c, radius, &mut stamp);
-                sum += canvas.delta(&stamp).error;
+                sum += canvas.score_segment(anchor, c, radius).error;
             }
         }
         incremental.push(t.elapsed().as_secs_f64() / 10_000.0);
@@ -134,18 +139,23 @@ fn main() {
     let (inc, full) = (median(incremental), median(reference));
     let mean_len = candidates.iter().map(|c| c.distance(anchor)).sum::<f64>() / 100.0;
     println!(
-        "\n| scorer (1 thread, mean candidate stroke {mean_len:.0} px) | per candidate (µs) | default job, 200 000 candidates (s) |"
+        "\n| scorer (1 thread, mean candidate stroke {mean_len:.0} px) | per candidate (µs) |"
     );
-    println!("|---|---|---|");
+    println!("|---|---|");
+    println!("| incremental O(segment) | {:.3} |", inc * 1e6);
+    println!("| full-frame reference | {:.1} |", full * 1e6);
     println!(
-        "| incremental O(segment) | {:.3} | {:.3} |",
-        inc * 1e6,
-        inc * 2e5
+        "\nratio full-frame / incremental, per candidate: {:.0}×",
+        full / inc
     );
+    let evaluations = evaluations as f64;
     println!(
-        "| full-frame reference | {:.1} | {:.1} (extrapolated) |",
-        full * 1e6,
-        full * 2e5
+        "default job ({evaluations} evaluations) scored full-frame: {:.1} s (extrapolated); \
+         measured job: {:.0} ms on 1 thread ({:.0}×), {:.0} ms on {cores} ({:.0}×)",
+        full * evaluations,
+        ga_job.0,
+        full * evaluations / (ga_job.0 * 1e-3),
+        ga_job.1,
+        full * evaluations / (ga_job.1 * 1e-3),
     );
-    println!("\nratio full-frame / incremental: {:.0}×", full / inc);
 }

@@ -376,20 +376,27 @@ pub fn draw(
     };
     let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
     let darkness = composition.canvas.darkness();
-    let quality = metrics::quality(&target, &darkness);
     let mut document = scribble::document(&composition.runs, &layout, config, &specs)?;
-    let smoothed_quality = if config.smoothing()? == Smoothing::None {
-        None
-    } else {
-        let svg = output::svg::to_svg(&document);
-        let rendered = raster::svg_darkness(
-            &svg,
-            target.width() as u32,
-            target.height() as u32,
-            layout.frame(),
-        )?;
-        Some(metrics::quality(&target, &rendered))
-    };
+    let smoothed = config.smoothing()? != Smoothing::None;
+    // The optimiser's own drawing and the smoothed one as resvg renders it
+    // are scored independently, so on two threads at once.
+    let (quality, smoothed_quality) = rayon::join(
+        || metrics::quality(&target, &darkness),
+        || -> Result<Option<metrics::Quality>, Error> {
+            if !smoothed {
+                return Ok(None);
+            }
+            let svg = output::svg::to_svg(&document);
+            let rendered = raster::svg_darkness(
+                &svg,
+                target.width() as u32,
+                target.height() as u32,
+                layout.frame(),
+            )?;
+            Ok(Some(metrics::quality(&target, &rendered)))
+        },
+    );
+    let smoothed_quality = smoothed_quality?;
     document.metadata = scribble::metadata(
         config,
         &target,
