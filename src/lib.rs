@@ -95,8 +95,10 @@ pub struct Config {
     pub pens: Vec<PenSpec>,
     /// `none`, `catmull-rom` or `fit`.
     pub smooth: String,
-    /// Tolerance of the `fit` smoothing, mm.
-    pub tolerance_mm: f64,
+    /// Tolerance of the `fit` smoothing, mm; `None`: one working pixel on
+    /// the page (the resolution the optimiser drew at; measured: about 45 %
+    /// fewer curves than Catmull-Rom on a default run, edge F1 within 0.01).
+    pub tolerance_mm: Option<f64>,
     /// Strokes longer than this become pen-up moves (the optimiser knows
     /// they lay no ink), mm.
     pub max_jump_mm: Option<f64>,
@@ -124,7 +126,7 @@ impl Default for Config {
             margin_mm: layout::DEFAULT_MARGIN_MM,
             pens: Vec::new(),
             smooth: "none".into(),
-            tolerance_mm: 0.1,
+            tolerance_mm: None,
             max_jump_mm: None,
             split_dist_mm: None,
         }
@@ -180,7 +182,9 @@ impl Config {
             )));
         }
         range("--margin", self.margin_mm, 0.0, 1000.0)?;
-        range("--tolerance", self.tolerance_mm, 0.001, 10.0)?;
+        if let Some(tolerance) = self.tolerance_mm {
+            range("--tolerance", tolerance, 0.001, 10.0)?;
+        }
         if let Some(j) = self.max_jump_mm {
             range("--max-jump", j, 0.01, 10_000.0)?;
         }
@@ -207,7 +211,7 @@ impl Config {
         }
         self.page_size()?;
         self.orientation()?;
-        self.smoothing()?;
+        self.smoothing(1.0)?;
         Ok(())
     }
 
@@ -246,12 +250,14 @@ impl Config {
         self.orientation.parse()
     }
 
-    pub fn smoothing(&self) -> Result<Smoothing, Error> {
+    /// The smoothing, for a layout of `mm_per_px` millimetres per working
+    /// pixel (the default tolerance of `fit` is one working pixel).
+    pub fn smoothing(&self, mm_per_px: f64) -> Result<Smoothing, Error> {
         match self.smooth.to_ascii_lowercase().as_str() {
             "none" => Ok(Smoothing::None),
             "catmull-rom" => Ok(Smoothing::CatmullRom),
             "fit" => Ok(Smoothing::Fit {
-                tolerance_mm: self.tolerance_mm,
+                tolerance_mm: self.tolerance_mm.unwrap_or(mm_per_px),
             }),
             other => Err(Error::usage(format!(
                 "unknown --smooth '{other}': use none, catmull-rom or fit"
@@ -377,7 +383,7 @@ pub fn draw(
     let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
     let darkness = composition.canvas.darkness();
     let mut document = scribble::document(&composition.runs, &layout, config, &specs)?;
-    let smoothed = config.smoothing()? != Smoothing::None;
+    let smoothed = config.smoothing(layout.mm_per_px())? != Smoothing::None;
     // The optimiser's own drawing and the smoothed one as resvg renders it
     // are scored independently, so on two threads at once.
     let (quality, smoothed_quality) = rayon::join(

@@ -257,6 +257,31 @@ fn smoothing_keeps_edge_f1_within_two_hundredths() {
                 .count();
             assert!(cubics > 0);
             assert!(cubics < d.point_count());
+            if smooth == "fit" {
+                // Issue 4's goal: at the default tolerance (one working
+                // pixel) at least 40 % fewer curves than Catmull-Rom.
+                let spline = Config {
+                    smooth: "catmull-rom".into(),
+                    ..config.clone()
+                };
+                let specs = scribgen::run_specs(&config, &d.layout);
+                let reference =
+                    scribgen::scribble::document(&d.runs, &d.layout, &spline, &specs).unwrap();
+                let count = |doc: &scribgen::document::Document| -> usize {
+                    doc.layers
+                        .iter()
+                        .flat_map(|l| &l.paths)
+                        .flat_map(|p| p.elements())
+                        .filter(|e| matches!(e, kurbo::PathEl::CurveTo(..)))
+                        .count()
+                };
+                let (fitted, catmull_rom) = (count(&d.document), count(&reference));
+                eprintln!("{name}: {fitted} fitted cubics, {catmull_rom} Catmull-Rom");
+                assert!(
+                    fitted * 10 <= catmull_rom * 6,
+                    "{name}: {fitted} fitted vs {catmull_rom} Catmull-Rom cubics"
+                );
+            }
         }
     }
 }

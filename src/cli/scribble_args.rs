@@ -62,9 +62,9 @@ pub struct ScribbleArgs {
     /// Smoothing of the strokes: none, catmull-rom or fit.
     #[arg(long, default_value = "none")]
     pub smooth: String,
-    /// Tolerance of --smooth fit, mm.
-    #[arg(long, default_value_t = Config::default().tolerance_mm)]
-    pub tolerance: f64,
+    /// Tolerance of --smooth fit, mm [default: one working pixel on the page].
+    #[arg(long)]
+    pub tolerance: Option<f64>,
     /// Strokes longer than this become pen-up moves (laying no ink), mm.
     #[arg(long)]
     pub max_jump: Option<f64>,
