@@ -127,6 +127,12 @@ pub struct InkCanvas {
     /// masks with sub-rows and sub-columns swapped), for steep strokes.
     coverage_t: Vec<u16>,
     demand_t: Vec<u8>,
+    /// `510·c − 32·t` per pixel (`c` covered sub-pixels, `t` demand), then
+    /// `PADDING` zeros, upright and transposed: the part of a pixel's error
+    /// change that does not depend on the new ink, so that the SIMD scorers
+    /// need one popcount per pixel and no demand (`row_score`).
+    weight: Vec<i16>,
+    weight_t: Vec<i16>,
     /// The stroke scorer for this raster and CPU.
     kernel: Kernel,
     /// Committed strokes covering each sub-pixel, `SUB_PER_PIXEL` per pixel.
@@ -182,6 +188,12 @@ impl InkCanvas {
         for (p, &t) in demand.iter().enumerate() {
             demand_t[(p % width) * height + p / width] = t;
         }
+        let blank_weight = |demand: &[u8]| -> Vec<i16> {
+            let mut weight: Vec<i16> = demand.iter().map(|&t| pixel_weight(0, t)).collect();
+            weight.resize(pixels + PADDING, 0);
+            weight
+        };
+        let (weight, weight_t) = (blank_weight(&demand), blank_weight(&demand_t[..pixels]));
         demand.resize(pixels + PADDING, 0);
         Self {
             width,
@@ -189,6 +201,8 @@ impl InkCanvas {
             coverage: vec![0; pixels + PADDING],
             coverage_t: vec![0; pixels + PADDING],
             demand_t,
+            weight,
+            weight_t,
             counts: vec![0; pixels * SUB_PER_PIXEL as usize],
             kernel: Kernel::best(width.max(height)),
             demand,
@@ -286,6 +300,7 @@ impl InkCanvas {
             Frame {
                 coverage: &self.coverage_t,
                 demand: &self.demand_t,
+                weight: &self.weight_t,
                 width: self.height,
                 height: self.width,
                 a: Point::new(a.y, a.x),
@@ -296,6 +311,7 @@ impl InkCanvas {
             Frame {
                 coverage: &self.coverage,
                 demand: &self.demand,
+                weight: &self.weight,
                 width: self.width,
                 height: self.height,
                 a,
@@ -318,7 +334,8 @@ impl InkCanvas {
         let Some(walk) = capsule::RowWalk::new(&capsule, frame.width, frame.height) else {
             return Delta::default();
         };
-        let (coverage, demand, width) = (frame.coverage, frame.demand, frame.width);
+        let (coverage, demand, weight, width) =
+            (frame.coverage, frame.demand, frame.weight, frame.width);
         match kernel {
             Kernel::Scalar => {
                 let mut sums = RowSums::default();
@@ -328,10 +345,10 @@ impl InkCanvas {
                 sums
             }
             #[cfg(all(target_arch = "x86_64", target_feature = "sse4.1"))]
-            Kernel::Sse41 => row_score::sse::stroke(&walk, coverage, demand, width),
+            Kernel::Sse41 => row_score::sse::stroke(&walk, coverage, weight, width),
             // SAFETY: `Kernel::available` offers AVX2 only when the CPU has it.
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 => unsafe { row_score::avx2::stroke(&walk, coverage, demand, width) },
+            Kernel::Avx2 => unsafe { row_score::avx2::stroke(&walk, coverage, weight, width) },
         }
         .into()
     }
@@ -467,15 +484,25 @@ impl InkCanvas {
                 (p / self.width / UNMET_BLOCK) * self.unmet_cols + (p % self.width) / UNMET_BLOCK;
             self.unmet[block] += (self.reachable[t][c1] - self.reachable[t][c0]) as i64;
             self.coverage[p] = new;
-            self.coverage_t[(p % self.width) * self.height + p / self.width] = transpose(new);
+            let q = (p % self.width) * self.height + p / self.width;
+            self.coverage_t[q] = transpose(new);
+            self.weight[p] = pixel_weight(c1 as u32, t as u8);
+            self.weight_t[q] = self.weight[p];
         }
     }
+}
+
+/// `510·c − 32·t`, in `[−8160, 8160]`: with `g` newly covered sub-pixels a
+/// pixel's error changes by `255·g·(weight + 255·g)`.
+fn pixel_weight(covered: u32, demand: u8) -> i16 {
+    (510 * covered as i32 - 32 * demand as i32) as i16
 }
 
 /// A view of the canvas in which a stroke is walked along its long axis.
 struct Frame<'a> {
     coverage: &'a [u16],
     demand: &'a [u8],
+    weight: &'a [i16],
     width: usize,
     height: usize,
     a: Point,

@@ -14,8 +14,9 @@ use std::arch::x86_64::*;
 use std::mem::MaybeUninit;
 
 /// Four-pixel steps added into the 32-bit lanes between flushes: a step
-/// adds at most 2 · 16 · 8160 per lane, and a row at most 1024 steps more.
-const STEPS_PER_FLUSH: usize = 4096;
+/// adds at most 2 · 16 · 12 240 per lane, and a queue at most 1024 steps
+/// more (a row of 4096 pixels).
+const STEPS_PER_FLUSH: usize = 2048;
 
 /// The span ends of a half with no covered sub-pixel: every nibble is empty
 /// whatever the pixel.
@@ -31,12 +32,12 @@ const EMPTY: ([i32; 4], [i32; 4]) = ([1 << 20; 4], [-1; 4]);
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
-pub unsafe fn stroke(walk: &RowWalk, coverage: &[u16], demand: &[u8], width: usize) -> RowSums {
+pub unsafe fn stroke(walk: &RowWalk, coverage: &[u16], weight: &[i16], width: usize) -> RowSums {
     let geometry = Geometry::new(walk);
     // The queue's storage lives here and is borrowed, never moved: moving
     // it cost a 2 KB copy per stroke.
     let mut storage = [MaybeUninit::uninit(); QUEUE];
-    let mut queue = Queue::new(coverage, demand, &mut storage);
+    let mut queue = Queue::new(coverage, weight, &mut storage);
     let (mut row, last_row) = (*walk.rows.start(), *walk.rows.end());
     while row <= last_row {
         let pair = row < last_row;
@@ -88,7 +89,7 @@ const QUEUE: usize = 32;
 /// Queued steps and the running sums of the scored ones.
 struct Queue<'a, 's> {
     coverage: &'a [u16],
-    demand: &'a [u8],
+    weight: &'a [i16],
     /// Loads start at most here, so the four pixels read always exist.
     limit: usize,
     /// `steps[..len]` are written (the rest may not be: zeroing the queue
@@ -106,13 +107,13 @@ impl<'a, 's> Queue<'a, 's> {
     #[inline]
     fn new(
         coverage: &'a [u16],
-        demand: &'a [u8],
+        weight: &'a [i16],
         steps: &'s mut [MaybeUninit<Step>; QUEUE],
     ) -> Self {
         Self {
             coverage,
-            demand,
-            limit: coverage.len().min(demand.len()) - 4,
+            weight,
+            limit: coverage.len().min(weight.len()) - 4,
             steps,
             len: 0,
             lanes: Lanes::new(),
@@ -176,7 +177,7 @@ impl<'a, 's> Queue<'a, 's> {
             let step = unsafe { step.assume_init_ref() };
             score_step(
                 self.coverage,
-                self.demand,
+                self.weight,
                 self.limit,
                 step,
                 &mut self.lanes,
@@ -399,9 +400,9 @@ fn nibbles(lo: __m256i, hi: __m256i) -> __m256i {
 /// `sse::score_row` does for one row.
 #[target_feature(enable = "avx2")]
 #[inline]
-fn score_step(coverage: &[u16], demand: &[u8], limit: usize, step: &Step, lanes: &mut Lanes) {
+fn score_step(coverage: &[u16], weight: &[i16], limit: usize, step: &Step, lanes: &mut Lanes) {
     let next_pair = _mm256_set1_epi16(8);
-    let weights = _mm256_setr_epi16(
+    let places = _mm256_setr_epi16(
         1, 16, 256, 4096, 1, 16, 256, 4096, 1, 16, 256, 4096, 1, 16, 256, 4096,
     );
     let low_quads = _mm256_setr_epi64x(-1, 0, -1, 0);
@@ -411,8 +412,8 @@ fn score_step(coverage: &[u16], demand: &[u8], limit: usize, step: &Step, lanes:
         _mm256_sub_epi16(step.hi, next_pair),
     );
     let pairs = _mm256_hadd_epi16(
-        _mm256_mullo_epi16(nibbles(step.lo, step.hi), weights),
-        _mm256_mullo_epi16(nibbles(lo_b, hi_b), weights),
+        _mm256_mullo_epi16(nibbles(step.lo, step.hi), places),
+        _mm256_mullo_epi16(nibbles(lo_b, hi_b), places),
     );
     // Per half, lanes 0..4: the masks of the step's four pixels.
     let mask = _mm256_and_si256(_mm256_hadd_epi16(pairs, pairs), low_quads);
@@ -420,27 +421,22 @@ fn score_step(coverage: &[u16], demand: &[u8], limit: usize, step: &Step, lanes:
     // empty masks; clamping keeps its loads on pixels that exist.
     let (pa, pb) = (step.at[0].min(limit), step.at[1].min(limit));
     // SAFETY: `pa, pb ≤ limit`, so each load reads four elements that exist.
-    let (old, t) = unsafe {
-        let cov = coverage.as_ptr();
-        let dem = demand.as_ptr();
+    let (old, base) = unsafe {
+        let (cov, wt) = (coverage.as_ptr(), weight.as_ptr());
         (
             _mm256_set_m128i(
                 _mm_loadl_epi64(cov.add(pb).cast()),
                 _mm_loadl_epi64(cov.add(pa).cast()),
             ),
-            _mm256_cvtepu8_epi16(_mm_set_epi64x(
-                dem.add(pb).cast::<u32>().read_unaligned() as i64,
-                dem.add(pa).cast::<u32>().read_unaligned() as i64,
-            )),
+            _mm256_set_m128i(
+                _mm_loadl_epi64(wt.add(pb).cast()),
+                _mm_loadl_epi64(wt.add(pa).cast()),
+            ),
         )
     };
-    let c0 = popcount16(old);
-    let c1 = popcount16(_mm256_or_si256(old, mask));
-    let gained = _mm256_sub_epi16(c1, c0);
-    let weight = _mm256_sub_epi16(
-        _mm256_mullo_epi16(_mm256_add_epi16(c0, c1), full),
-        _mm256_slli_epi16::<5>(t),
-    );
-    lanes.error = _mm256_add_epi32(lanes.error, _mm256_madd_epi16(gained, weight));
+    // g newly covered sub-pixels change the error by 255·g·(base + 255·g).
+    let gained = popcount16(_mm256_andnot_si256(old, mask));
+    let factor = _mm256_add_epi16(base, _mm256_mullo_epi16(gained, full));
+    lanes.error = _mm256_add_epi32(lanes.error, _mm256_madd_epi16(gained, factor));
     lanes.fresh = _mm256_add_epi32(lanes.fresh, _mm256_madd_epi16(gained, ones));
 }

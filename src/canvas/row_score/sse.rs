@@ -9,15 +9,15 @@ use crate::canvas::capsule::RowWalk;
 use std::arch::x86_64::*;
 
 /// Four-pixel steps added into the 32-bit lanes between flushes: a step
-/// adds at most 2 · 16 · 8160 per lane, and a row at most 1024 steps more.
-const STEPS_PER_FLUSH: usize = 4096;
+/// adds at most 2 · 16 · 12 240 per lane, and a row at most 1024 steps more.
+const STEPS_PER_FLUSH: usize = 2048;
 
 /// The error change of the whole stroke `walk` describes, in the frame
-/// whose masks and demand are `coverage` and `demand` (`width` pixels a
+/// whose masks and pixel weights are `coverage` and `weight` (`width` pixels a
 /// row, at least [`PADDING`](crate::canvas::PADDING) elements past the
 /// last pixel, and `width · 4` within i16).
 #[inline(always)]
-pub fn stroke(walk: &RowWalk, coverage: &[u16], demand: &[u8], width: usize) -> RowSums {
+pub fn stroke(walk: &RowWalk, coverage: &[u16], weight: &[i16], width: usize) -> RowSums {
     unsafe {
         let capsule = walk.capsule;
         let splat = |(c, s): (f32, f32)| (_mm_set1_ps(c), _mm_set1_ps(s));
@@ -76,7 +76,7 @@ pub fn stroke(walk: &RowWalk, coverage: &[u16], demand: &[u8], width: usize) -> 
             if first <= last {
                 let (first, last) = (first >> 2, last >> 2);
                 score_row(
-                    coverage, demand, width, row, c0, c1, first, last, &mut lanes,
+                    coverage, weight, width, row, c0, c1, first, last, &mut lanes,
                 );
                 pending += (last - first) as usize / 4 + 1;
             }
@@ -184,7 +184,7 @@ fn nibbles(lo: __m128i, hi: __m128i) -> __m128i {
 #[inline(always)]
 fn score_row(
     coverage: &[u16],
-    demand: &[u8],
+    weight: &[i16],
     width: usize,
     row: usize,
     c0: __m128i,
@@ -202,7 +202,7 @@ fn score_row(
         let next_pair = _mm_set1_epi16(8);
         let (mut lo_a, mut hi_a) = (_mm_sub_epi16(lo, pixel_cols), _mm_sub_epi16(hi, pixel_cols));
         let step = _mm_set1_epi16(16);
-        let weights = _mm_setr_epi16(1, 16, 256, 4096, 1, 16, 256, 4096);
+        let places = _mm_setr_epi16(1, 16, 256, 4096, 1, 16, 256, 4096);
         let (ones, full) = (_mm_set1_epi16(1), _mm_set1_epi16(255));
         let base = row * width;
         let mut px = first;
@@ -212,25 +212,20 @@ fn score_row(
                 _mm_sub_epi16(hi_a, next_pair),
             );
             let pairs = _mm_hadd_epi16(
-                _mm_mullo_epi16(nibbles(lo_a, hi_a), weights),
-                _mm_mullo_epi16(nibbles(lo_b, hi_b), weights),
+                _mm_mullo_epi16(nibbles(lo_a, hi_a), places),
+                _mm_mullo_epi16(nibbles(lo_b, hi_b), places),
             );
             // Lanes 0..4: the masks of pixels px..px + 4; lanes 4..8: zero.
             let mask = _mm_move_epi64(_mm_hadd_epi16(pairs, pairs));
             let p = base + px as usize;
-            assert!(p + 4 <= coverage.len() && p + 4 <= demand.len());
+            assert!(p + 4 <= coverage.len() && p + 4 <= weight.len());
             let old = _mm_loadl_epi64(coverage.as_ptr().add(p).cast());
-            let t = _mm_cvtepu8_epi16(_mm_cvtsi32_si128(
-                demand.as_ptr().add(p).cast::<i32>().read_unaligned(),
-            ));
-            let c0 = popcount16(old);
-            let c1 = popcount16(_mm_or_si128(old, mask));
-            let gained = _mm_sub_epi16(c1, c0);
-            let weight = _mm_sub_epi16(
-                _mm_mullo_epi16(_mm_add_epi16(c0, c1), full),
-                _mm_slli_epi16(t, 5),
-            );
-            lanes.error = _mm_add_epi32(lanes.error, _mm_madd_epi16(gained, weight));
+            let base = _mm_loadl_epi64(weight.as_ptr().add(p).cast());
+            // g newly covered sub-pixels change the error by
+            // 255·g·(base + 255·g).
+            let gained = popcount16(_mm_andnot_si128(old, mask));
+            let factor = _mm_add_epi16(base, _mm_mullo_epi16(gained, full));
+            lanes.error = _mm_add_epi32(lanes.error, _mm_madd_epi16(gained, factor));
             lanes.fresh = _mm_add_epi32(lanes.fresh, _mm_madd_epi16(gained, ones));
             lo_a = _mm_sub_epi16(lo_a, step);
             hi_a = _mm_sub_epi16(hi_a, step);
