@@ -169,9 +169,12 @@ impl Capsule {
 pub struct RowWalk<'a> {
     pub capsule: &'a Capsule,
     pub rows: std::ops::RangeInclusive<usize>,
-    /// The ends' heights, working pixels.
-    ay: f64,
-    by: f64,
+    /// The relative height of the first row's top edge: row `first + k`
+    /// has its top at `k + top` (`k` is exact in f32, so a vector of rows
+    /// needs no conversion from f64).
+    top: f32,
+    /// Rows an end disc may reach, per end (inclusive; see `caps`).
+    cap_rows: [(f64, f64); 2],
     /// A relative chord end `x` (sub-pixel columns) starts or ends at the
     /// absolute column `base + ⌈x + fraction⌉` or `base + ⌊x + fraction⌋`.
     pub base: i32,
@@ -206,11 +209,16 @@ impl<'a> RowWalk<'a> {
         // offset into an integer and a small fraction.
         let origin = capsule.origin.x * SUB as f64 - 0.5;
         let base = origin.floor().clamp(-(1 << 24) as f64, (1 << 24) as f64) as i32;
+        // A disc at height c reaches a sub-row centre of row r (at r + 0.125
+        // to r + 0.875) when r + 0.125 ≤ c + reach and r + 0.875 ≥ c − reach,
+        // with a margin far above f32 rounding.
+        let reach = capsule.radius + 1e-3;
+        let cap_rows = [ay, by].map(|c| ((c - reach - 0.875).ceil(), (c + reach - 0.125).floor()));
         Some(Self {
             capsule,
             rows: y_lo as usize..=y_hi as usize,
-            ay,
-            by,
+            top: (y_lo - ay) as f32,
+            cap_rows,
             base,
             fraction: (origin - base as f64) as f32,
             min_rel: (-1 - base) as f32,
@@ -238,7 +246,13 @@ impl<'a> RowWalk<'a> {
     /// The relative height of `row`'s top edge.
     #[inline(always)]
     pub fn top(&self, row: usize) -> f32 {
-        (row as f64 - self.ay) as f32
+        (row - self.rows.start()) as f32 + self.top
+    }
+
+    /// The relative height of the first row's top edge (see `top`).
+    #[inline(always)]
+    pub fn first_top(&self) -> f32 {
+        self.top
     }
 
     /// The relative heights of the four sub-row centres of `row`: `top +
@@ -255,12 +269,8 @@ impl<'a> RowWalk<'a> {
     /// whole chord, so skipping them changes nothing.
     #[inline(always)]
     pub fn caps(&self, row: usize) -> bool {
-        const MARGIN: f64 = 1e-3;
-        let reach = self.capsule.radius + MARGIN;
-        let (top, bottom) = (row as f64 + 0.125, row as f64 + 0.875);
-        [self.ay, self.by]
-            .iter()
-            .any(|&c| c - reach <= bottom && c + reach >= top)
+        let r = row as f64;
+        self.cap_rows.iter().any(|&(lo, hi)| lo <= r && r <= hi)
     }
 
     /// The covered columns of `row` (`first > last` when none). `CAPS` as

@@ -205,6 +205,7 @@ struct Geometry {
     lo: [(__m256, __m256); 2],
     hi: [(__m256, __m256); 2],
     centres: __m256,
+    first_top: __m256,
     /// The end discs' centres `(4·x, y)`, relative to `a`.
     discs: [(__m256, __m256); 2],
     r2: __m256,
@@ -225,6 +226,7 @@ impl Geometry {
             lo: [splat(capsule.lo[0]), splat(capsule.lo[1])],
             hi: [splat(capsule.hi[0]), splat(capsule.hi[1])],
             centres: _mm256_setr_ps(0.125, 0.375, 0.625, 0.875, 0.125, 0.375, 0.625, 0.875),
+            first_top: _mm256_set1_ps(walk.first_top()),
             discs: [
                 (_mm256_set1_ps(0.0), _mm256_set1_ps(0.0)),
                 (
@@ -248,11 +250,12 @@ impl Geometry {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn columns(&self, walk: &RowWalk, rows: [usize; 2]) -> (__m256i, __m256i) {
-        let top = _mm256_set_m128(
-            _mm_set1_ps(walk.top(rows[1])),
-            _mm_set1_ps(walk.top(rows[0])),
-        );
-        let y = _mm256_add_ps(top, self.centres);
+        // As `RowWalk::top`: the exact row offset plus the first row's top.
+        let offset = _mm256_cvtepi32_ps(_mm256_set_m128i(
+            _mm_set1_epi32((rows[1] - walk.rows.start()) as i32),
+            _mm_set1_epi32((rows[0] - walk.rows.start()) as i32),
+        ));
+        let y = _mm256_add_ps(_mm256_add_ps(offset, self.first_top), self.centres);
         let line = |(c, s): (__m256, __m256)| _mm256_add_ps(c, _mm256_mul_ps(s, y));
         let x0 = _mm256_max_ps(line(self.lo[0]), line(self.lo[1]));
         let x1 = _mm256_min_ps(line(self.hi[0]), line(self.hi[1]));
