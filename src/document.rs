@@ -48,6 +48,16 @@ impl Document {
             .sum()
     }
 
+    /// Cubic Bézier segments over all paths (what `--smooth fit` reduces).
+    pub fn cubic_count(&self) -> usize {
+        self.layers
+            .iter()
+            .flat_map(|l| &l.paths)
+            .flat_map(|p| p.elements())
+            .filter(|e| matches!(e, kurbo::PathEl::CurveTo(..)))
+            .count()
+    }
+
     /// Pen-up travel in millimetres: from the end of each path to the start
     /// of the next, within each layer and across layers.
     pub fn pen_up_mm(&self) -> f64 {

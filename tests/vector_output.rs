@@ -267,15 +267,7 @@ fn smoothing_keeps_edge_f1_within_two_hundredths() {
                 let specs = scribgen::run_specs(&config, &d.layout);
                 let reference =
                     scribgen::scribble::document(&d.runs, &d.layout, &spline, &specs).unwrap();
-                let count = |doc: &scribgen::document::Document| -> usize {
-                    doc.layers
-                        .iter()
-                        .flat_map(|l| &l.paths)
-                        .flat_map(|p| p.elements())
-                        .filter(|e| matches!(e, kurbo::PathEl::CurveTo(..)))
-                        .count()
-                };
-                let (fitted, catmull_rom) = (count(&d.document), count(&reference));
+                let (fitted, catmull_rom) = (d.document.cubic_count(), reference.cubic_count());
                 eprintln!("{name}: {fitted} fitted cubics, {catmull_rom} Catmull-Rom");
                 assert!(
                     fitted * 10 <= catmull_rom * 6,

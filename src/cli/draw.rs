@@ -477,21 +477,16 @@ fn curve_counts(drawing: &Drawing, config: &Config) -> Result<Option<(usize, usi
     if !config.smooth.eq_ignore_ascii_case("fit") {
         return Ok(None);
     }
-    let cubics = |doc: &crate::document::Document| {
-        doc.layers
-            .iter()
-            .flat_map(|l| &l.paths)
-            .flat_map(|p| p.elements())
-            .filter(|e| matches!(e, kurbo::PathEl::CurveTo(..)))
-            .count()
-    };
     let spline = Config {
         smooth: "catmull-rom".into(),
         ..config.clone()
     };
     let specs = crate::run_specs(config, &drawing.layout);
     let reference = crate::scribble::document(&drawing.runs, &drawing.layout, &spline, &specs)?;
-    Ok(Some((cubics(&drawing.document), cubics(&reference))))
+    Ok(Some((
+        drawing.document.cubic_count(),
+        reference.cubic_count(),
+    )))
 }
 
 fn minutes(seconds: f64) -> String {

@@ -27,8 +27,8 @@ pub use scribble_args::ScribbleArgs;
     about = "Scribble art for pen plotters from photographs"
 )]
 pub struct Cli {
-    /// Worker threads for scoring candidates (default: all cores, or
-    /// RAYON_NUM_THREADS when set). Results do not depend on it.
+    /// Worker threads (default: all cores, or RAYON_NUM_THREADS when set);
+    /// scoring uses at most one per core. Results do not depend on it.
     #[arg(long, global = true)]
     pub threads: Option<usize>,
     #[command(subcommand)]

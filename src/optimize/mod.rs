@@ -28,14 +28,16 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand_distr::weighted::WeightedAliasIndex;
 
 /// Threads for scoring a run's batches: the rayon pool's size (`--threads`,
-/// or `RAYON_NUM_THREADS`, or all cores), except on a rayon worker thread,
-/// where runs are already spread over the pool (`batch` draws several images
-/// at a time) and more threads would only compete for the same cores.
+/// or `RAYON_NUM_THREADS`, or all cores) but at most one per core (scoring
+/// threads spin between generations, so two on one core would take turns
+/// waiting for each other), and 1 on a rayon worker thread, where runs are
+/// already spread over the pool (`batch` draws several images at a time).
 pub fn scoring_threads() -> usize {
     if rayon::current_thread_index().is_some() {
         1
     } else {
-        rayon::current_num_threads()
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        rayon::current_num_threads().min(cores)
     }
 }
 
