@@ -13,9 +13,9 @@ use crate::canvas::capsule::RowWalk;
 use std::arch::x86_64::*;
 use std::mem::MaybeUninit;
 
-/// Four-pixel steps added into the 32-bit lanes between flushes: a step
-/// adds at most 2 · 16 · 12 240 per lane, and a queue at most 1024 steps
-/// more (a row of 4096 pixels).
+/// Four-pixel steps added into the 32-bit lanes between flushes (checked
+/// after each queue of at most [`QUEUE`] steps): a step adds at most
+/// 2 · 16 · 12 240 per lane, so the lanes stay far inside i32.
 const STEPS_PER_FLUSH: usize = 2048;
 
 /// The span ends of a half with no covered sub-pixel: every nibble is empty
