@@ -96,8 +96,8 @@ pub struct Config {
     /// `none`, `catmull-rom` or `fit`.
     pub smooth: String,
     /// Tolerance of the `fit` smoothing, mm; `None`: one working pixel on
-    /// the page (the resolution the optimiser drew at; measured: about 45 %
-    /// fewer curves than Catmull-Rom on a default run, edge F1 within 0.01).
+    /// the page (the resolution the optimiser drew at; measured on default
+    /// runs: 48–56 % fewer curves than Catmull-Rom, edge F1 within 0.02).
     pub tolerance_mm: Option<f64>,
     /// Strokes longer than this become pen-up moves (the optimiser knows
     /// they lay no ink), mm.
