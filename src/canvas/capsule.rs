@@ -246,7 +246,7 @@ impl<'a> RowWalk<'a> {
     /// The relative height of `row`'s top edge.
     #[inline(always)]
     pub fn top(&self, row: usize) -> f32 {
-        (row - self.rows.start()) as f32 + self.top
+        (row - self.rows.start()) as f32 + self.first_top()
     }
 
     /// The relative height of the first row's top edge (see `top`).

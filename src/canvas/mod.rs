@@ -334,8 +334,7 @@ impl InkCanvas {
         let Some(walk) = capsule::RowWalk::new(&capsule, frame.width, frame.height) else {
             return Delta::default();
         };
-        let (coverage, demand, weight, width) =
-            (frame.coverage, frame.demand, frame.weight, frame.width);
+        let (coverage, demand, width) = (frame.coverage, frame.demand, frame.width);
         match kernel {
             Kernel::Scalar => {
                 let mut sums = RowSums::default();
@@ -345,10 +344,12 @@ impl InkCanvas {
                 sums
             }
             #[cfg(all(target_arch = "x86_64", target_feature = "sse4.1"))]
-            Kernel::Sse41 => row_score::sse::stroke(&walk, coverage, weight, width),
+            Kernel::Sse41 => row_score::sse::stroke(&walk, coverage, frame.weight, width),
             // SAFETY: `Kernel::available` offers AVX2 only when the CPU has it.
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 => unsafe { row_score::avx2::stroke(&walk, coverage, weight, width) },
+            Kernel::Avx2 => unsafe {
+                row_score::avx2::stroke(&walk, coverage, frame.weight, width)
+            },
         }
         .into()
     }
@@ -502,6 +503,8 @@ fn pixel_weight(covered: u32, demand: u8) -> i16 {
 struct Frame<'a> {
     coverage: &'a [u16],
     demand: &'a [u8],
+    /// Read by the SIMD kernels only.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     weight: &'a [i16],
     width: usize,
     height: usize,

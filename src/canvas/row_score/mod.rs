@@ -64,12 +64,13 @@ impl Kernel {
     pub fn available(width: usize) -> Vec<Kernel> {
         let mut kernels = vec![Kernel::Scalar];
         if width * super::SUB < i16::MAX as usize {
-            #[cfg(all(target_arch = "x86_64", target_feature = "sse4.1"))]
-            kernels.push(Kernel::Sse41);
-            #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2") {
-                kernels.push(Kernel::Avx2);
-            }
+            let simd: Vec<Option<Kernel>> = vec![
+                #[cfg(all(target_arch = "x86_64", target_feature = "sse4.1"))]
+                Some(Kernel::Sse41),
+                #[cfg(target_arch = "x86_64")]
+                std::arch::is_x86_feature_detected!("avx2").then_some(Kernel::Avx2),
+            ];
+            kernels.extend(simd.into_iter().flatten());
         }
         kernels
     }
