@@ -538,3 +538,74 @@ impl PointGrid {
         found.into_iter().take(k).map(|f| f.1).collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::{BackboneParams, backbone};
+    use crate::target::Target;
+    use rand::SeedableRng;
+
+    /// A small run of `algo` on `threads` threads: its path, per-generation
+    /// records and the final canvas error.
+    fn run(algo: &str, grow: Grow, threads: usize) -> (RunResult, i64) {
+        let (w, h) = (48, 40);
+        let demand = (0..w * h)
+            .map(|p| {
+                let (x, y) = ((p % w) as i32, (p / w) as i32);
+                // Two rings of edges: something to trace in every quadrant.
+                let r = (x - 24).pow(2) + (y - 20).pow(2);
+                if (100..160).contains(&r) || (300..380).contains(&r) {
+                    255
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let target = Target::from_demand(w, h, demand);
+        let mut canvas = InkCanvas::new(&target);
+        let space = SearchSpace::weighted(w, target.demand());
+        let params = BackboneParams {
+            population: 24,
+            ..BackboneParams::default()
+        };
+        let mut backbone = backbone(algo, &params).unwrap();
+        let params = ProgressiveParams {
+            points: 150,
+            pen_radius: 0.6,
+            grow,
+            max_jump: Some(12.0),
+            lookahead: 0.1,
+            immigrants: 6,
+            threads,
+        };
+        let mut rng = Rng::seed_from_u64(11);
+        let result = progressive(
+            &mut canvas,
+            &space,
+            backbone.as_mut(),
+            &params,
+            &mut rng,
+            &mut |_| {},
+        );
+        (result, canvas.error())
+    }
+
+    #[test]
+    fn any_number_of_scoring_threads_gives_the_same_run() {
+        // More threads than cores too: helpers then yield while they wait.
+        for (algo, grow) in [
+            ("ga", Grow::Append),
+            ("hho", Grow::Append),
+            ("ga", Grow::Insert),
+        ] {
+            let (reference, error) = run(algo, grow, 1);
+            assert_eq!(reference.points.len(), 150, "{algo} {grow:?}");
+            for threads in [2, 3, 5] {
+                let (other, other_error) = run(algo, grow, threads);
+                assert_eq!(other, reference, "{algo} {grow:?}, {threads} threads");
+                assert_eq!(other_error, error, "{algo} {grow:?}, {threads} threads");
+            }
+        }
+    }
+}
