@@ -18,7 +18,7 @@
 //! A stroke is rasterised row by row, and most of the cost is per row (the
 //! chords of four sub-rows), so a steep stroke would pay for many rows of one
 //! or two pixels. The canvas therefore keeps a second, transposed copy of
-//! the masks and demand, and walks every stroke along its longer axis: a
+//! the masks, demand and weights, and walks every stroke along its longer axis: a
 //! steep stroke is scored as a shallow one in the transposed frame. The
 //! count of covered sub-pixels, and so the error, does not depend on the
 //! frame; stamps are always returned in the upright frame.
@@ -43,8 +43,9 @@ pub const SUB: usize = 4;
 pub const SUB_PER_PIXEL: u32 = (SUB * SUB) as u32;
 /// Divisor that turns the integer error into the squared error in \[0, 1\] units.
 pub const ERROR_SCALE: f64 = (16.0 * 255.0) * (16.0 * 255.0);
-/// Zeroed elements after the last pixel of `coverage` and `demand`, so the
-/// row scorer may read a whole step of eight pixels past a row's end.
+/// Zeroed elements after the last pixel of every per-pixel array, so a SIMD
+/// step (four pixels, after the last pixel at most three of them) may read
+/// past a row's end.
 const PADDING: usize = 8;
 
 /// The pixels a stroke covers: `(pixel index, sub-pixel mask)` pairs, sorted by

@@ -103,7 +103,9 @@ pub fn progressive(
         params: params.clone(),
     };
     let mut evaluations = 0;
-    let stats = team::with_team(&state.clone(), params.threads, |team| {
+    // One replica of the drawing per helper thread; none on one thread.
+    let replicas = (1..params.threads).map(|_| state.clone()).collect();
+    let stats = team::with_team(replicas, |team| {
         let mut stats = Vec::with_capacity(params.points);
         for index in 0..params.points {
             let step = generation(&mut state, team, space, backbone, index, rng);

@@ -83,16 +83,12 @@ struct Shared<R: Replica> {
     results: Vec<Mutex<Indexed<R>>>,
 }
 
-/// Runs `body` with a team of `threads` threads (the caller and
-/// `threads − 1` helpers, each with a clone of `state`) and returns what
-/// `body` returns. With one thread there are no helpers and no
-/// synchronisation at all.
-pub fn with_team<R: Replica, T>(
-    state: &R,
-    threads: usize,
-    body: impl FnOnce(&mut Team<'_, R>) -> T,
-) -> T {
-    let helpers = threads.max(1) - 1;
+/// Runs `body` with a team of the caller and one helper thread per replica
+/// in `replicas` (copies of the caller's state) and returns what `body`
+/// returns. Without replicas there are no helpers and no synchronisation at
+/// all.
+pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_, R>) -> T) -> T {
+    let helpers = replicas.len();
     // On the heap, with the flags helpers spin on on lines of their own, so
     // that spinning never shares a cache line with the caller's stack.
     let shared = Box::new(Shared::<R> {
@@ -109,8 +105,8 @@ pub fn with_team<R: Replica, T>(
         results: (0..helpers).map(|_| Mutex::new(Vec::new())).collect(),
     });
     std::thread::scope(|scope| {
-        for index in 0..helpers {
-            let (shared, replica) = (&shared, state.clone());
+        for (index, replica) in replicas.into_iter().enumerate() {
+            let shared = &shared;
             scope.spawn(move || helper(shared, replica, index));
         }
         // Dismisses the helpers however `body` ends, so that the scope,
