@@ -3,14 +3,16 @@
 //! A stroke of radius `r` from `a` to `b` inks the capsule of points within
 //! `r` of the segment. The capsule is convex, so each horizontal sub-row
 //! meets it in one interval: the hull of the chords of its two end discs and
-//! of its body rectangle. [`Capsule::for_each_row`] hands out, per pixel
-//! row, the covered sub-pixel columns of its four sub-rows ([`RowSpans`]);
-//! the scorer turns those into per-pixel masks eight pixels at a time.
+//! of its body rectangle. [`RowWalk`] holds what a stroke needs once per
+//! raster (its rows, the conversion to absolute sub-pixel columns) and hands
+//! out, per pixel row, the covered sub-pixel columns of its four sub-rows
+//! ([`RowSpans`]); the stamp builder and the scalar scorer read those, and
+//! the SIMD scorers compute the same columns, operation for operation.
 //!
-//! The chord computation has no branches: every sub-row evaluates both end
-//! discs (a square root each) and the body's four edge lines, and empty
-//! pieces are infinities that drop out of the hull. The four sub-rows of a
-//! pixel row are independent lanes, which the compiler vectorises. The work
+//! The chord computation has no branches inside a row: every sub-row
+//! evaluates the body's four edge lines, and on the few rows an end disc can
+//! reach also both discs (a square root each); empty pieces are infinities
+//! that drop out of the hull. Coordinates are f32 relative to `a`. The work
 //! per stroke is proportional to its pixel rows, never to the image.
 
 use super::SUB;
