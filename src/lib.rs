@@ -211,6 +211,7 @@ impl Config {
         }
         self.page_size()?;
         self.orientation()?;
+        // Only the name is checked here; the tolerance needs the layout.
         self.smoothing(1.0)?;
         Ok(())
     }

@@ -145,8 +145,8 @@ fn blend(a: f64, b: f64, rng: &mut Rng) -> f64 {
 }
 
 /// A standard normal deviate: rand_distr's ziggurat, which needs no
-/// logarithm or cosine for almost every draw (Box–Muller's were a tenth of
-/// the GA's serial work between batches).
+/// logarithm or cosine for almost every draw (Box–Muller's were about 3 %
+/// of a 1-thread run, all of it serial work between batches).
 pub(crate) fn gaussian(rng: &mut Rng) -> f64 {
     rng.sample(rand_distr::StandardNormal)
 }
