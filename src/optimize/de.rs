@@ -144,24 +144,14 @@ impl Backbone for DifferentialEvolution {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_functions::{minimise, rastrigin, sphere};
+    use super::super::test_functions::{minimise, random_search, rastrigin, sphere};
     use super::*;
-    use crate::optimize::random::RandomSearch;
-
-    /// Random search with the same number of evaluations (2N a generation).
-    fn random_params() -> BackboneParams {
-        let params = BackboneParams::default();
-        BackboneParams {
-            population: 2 * params.population,
-            ..params
-        }
-    }
 
     #[test]
     fn de_finds_the_sphere_minimum_and_beats_random() {
         let params = BackboneParams::default();
         let de = minimise(&mut DifferentialEvolution::new(&params), sphere, 100, 7);
-        let random = minimise(&mut RandomSearch::new(&random_params()), sphere, 100, 7);
+        let random = minimise(&mut random_search(2 * params.population), sphere, 100, 7);
         // Measured over seeds 0..20: at most 1.8e-22.
         assert!(de < 1e-15, "DE reached {de}");
         assert!(de < random, "DE {de} vs random {random}");
@@ -171,7 +161,12 @@ mod tests {
     fn de_escapes_rastrigin_local_minima() {
         let params = BackboneParams::default();
         let de = minimise(&mut DifferentialEvolution::new(&params), rastrigin, 200, 11);
-        let random = minimise(&mut RandomSearch::new(&random_params()), rastrigin, 200, 11);
+        let random = minimise(
+            &mut random_search(2 * params.population),
+            rastrigin,
+            200,
+            11,
+        );
         // Measured: exactly 0 (the global minimum) for every seed in 0..20.
         assert!(de < 1e-6, "DE reached {de}");
         assert!(de < random, "DE {de} vs random {random}");

@@ -274,18 +274,8 @@ impl Backbone for HarrisHawks {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_functions::{minimise, rastrigin, sphere};
+    use super::super::test_functions::{minimise, random_search, rastrigin, sphere};
     use super::*;
-    use crate::optimize::random::RandomSearch;
-
-    /// Random search with the largest batch HHO may ask for (3N + 1).
-    fn random_params() -> BackboneParams {
-        let params = BackboneParams::default();
-        BackboneParams {
-            population: 3 * params.population + 1,
-            ..params
-        }
-    }
 
     #[test]
     fn gamma_and_mantegna_sigma_match_known_values() {
@@ -300,7 +290,12 @@ mod tests {
     fn hho_finds_the_sphere_minimum_and_beats_random() {
         let params = BackboneParams::default();
         let hho = minimise(&mut HarrisHawks::new(&params), sphere, 100, 7);
-        let random = minimise(&mut RandomSearch::new(&random_params()), sphere, 100, 7);
+        let random = minimise(
+            &mut random_search(3 * params.population + 1),
+            sphere,
+            100,
+            7,
+        );
         // Measured over seeds 0..20: at most 4.0e-10.
         // Measured: exactly 0 (the global minimum) for every seed in 0..20.
         assert!(hho < 1e-6, "HHO reached {hho}");
@@ -311,7 +306,12 @@ mod tests {
     fn hho_escapes_rastrigin_local_minima() {
         let params = BackboneParams::default();
         let hho = minimise(&mut HarrisHawks::new(&params), rastrigin, 200, 11);
-        let random = minimise(&mut RandomSearch::new(&random_params()), rastrigin, 200, 11);
+        let random = minimise(
+            &mut random_search(3 * params.population + 1),
+            rastrigin,
+            200,
+            11,
+        );
         // Measured: exactly 0 (the global minimum) for every seed in 0..20.
         assert!(hho < 1e-6, "HHO reached {hho}");
         assert!(hho < random, "HHO {hho} vs random {random}");

@@ -325,6 +325,15 @@ pub(crate) mod test_functions {
         best
     }
 
+    /// The `random` baseline with `points` evaluations a generation, to
+    /// match a backbone's budget (DE and PSO score 2N, HHO up to 3N + 1).
+    pub fn random_search(points: usize) -> random::RandomSearch {
+        random::RandomSearch::new(&BackboneParams {
+            population: points,
+            ..BackboneParams::default()
+        })
+    }
+
     /// Shifted sphere, minimum 0 at (1, -2).
     pub fn sphere(p: Point) -> f64 {
         (p.x - 1.0).powi(2) + (p.y + 2.0).powi(2)

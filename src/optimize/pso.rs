@@ -140,24 +140,14 @@ impl Backbone for ParticleSwarm {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_functions::{minimise, rastrigin, sphere};
+    use super::super::test_functions::{minimise, random_search, rastrigin, sphere};
     use super::*;
-    use crate::optimize::random::RandomSearch;
-
-    /// Random search with the same number of evaluations (2N a generation).
-    fn random_params() -> BackboneParams {
-        let params = BackboneParams::default();
-        BackboneParams {
-            population: 2 * params.population,
-            ..params
-        }
-    }
 
     #[test]
     fn pso_finds_the_sphere_minimum_and_beats_random() {
         let params = BackboneParams::default();
         let pso = minimise(&mut ParticleSwarm::new(&params), sphere, 100, 7);
-        let random = minimise(&mut RandomSearch::new(&random_params()), sphere, 100, 7);
+        let random = minimise(&mut random_search(2 * params.population), sphere, 100, 7);
         // Measured over seeds 0..20: at most 1.5e-12.
         assert!(pso < 1e-9, "PSO reached {pso}");
         assert!(pso < random, "PSO {pso} vs random {random}");
@@ -167,7 +157,12 @@ mod tests {
     fn pso_escapes_rastrigin_local_minima() {
         let params = BackboneParams::default();
         let pso = minimise(&mut ParticleSwarm::new(&params), rastrigin, 200, 11);
-        let random = minimise(&mut RandomSearch::new(&random_params()), rastrigin, 200, 11);
+        let random = minimise(
+            &mut random_search(2 * params.population),
+            rastrigin,
+            200,
+            11,
+        );
         // Measured: exactly 0 (the global minimum) for every seed in 0..20.
         assert!(pso < 1e-6, "PSO reached {pso}");
         assert!(pso < random, "PSO {pso} vs random {random}");
