@@ -11,6 +11,7 @@ use super::{Backbone, Generation, Rng, SearchSpace, best_index};
 use crate::canvas::{Delta, InkCanvas, Stamp, mse_from_error};
 use crate::metrics::psnr_from_mse;
 use kurbo::Point;
+use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 /// Where a new point may join the path.
@@ -101,6 +102,7 @@ pub fn progressive(
         canvas: canvas.clone(),
         path: GrowingPath::new(canvas.width(), canvas.height()),
         params: params.clone(),
+        space,
     };
     let mut evaluations = 0;
     // One replica of the drawing per helper thread; none on one thread.
@@ -108,7 +110,7 @@ pub fn progressive(
     let stats = team::with_team(replicas, |team| {
         let mut stats = Vec::with_capacity(params.points);
         for index in 0..params.points {
-            let step = generation(&mut state, team, space, backbone, index, rng);
+            let step = generation(&mut state, team, backbone, index, rng);
             evaluations += step.evaluations;
             if let Some(mut record) = step.record {
                 record.evaluations = evaluations;
@@ -139,14 +141,17 @@ struct Step {
 }
 
 /// One generation: ask, score, choose and place, tell, immigrate.
-fn generation(
-    state: &mut Drawing,
-    team: &mut team::Team<'_, Drawing>,
-    space: &SearchSpace,
+fn generation<'a>(
+    state: &mut Drawing<'a>,
+    team: &mut team::Team<'_, Drawing<'a>>,
     backbone: &mut dyn Backbone,
     index: usize,
     rng: &mut Rng,
 ) -> Step {
+    let space = state.space;
+    // The immigrants' own stream, so that a helper can draw them while the
+    // backbone runs here.
+    let immigrant_seed = rng.random();
     let params = &state.params;
     let anchor = state.path.tail().map(|t| state.path.point(t));
     let generation = Generation {
@@ -205,8 +210,12 @@ fn generation(
         )
         .collect();
     let fitness = rank_useless_last(&fitness);
-    let record = best_index(&fitness).map(|best| {
-        let change = (candidates[best], scored[best].placement);
+    let choice = best_index(&fitness).map(|best| Choice {
+        point: candidates[best],
+        placement: scored[best].placement,
+        immigrant_seed,
+    });
+    let record = choice.map(|change| {
         state.apply(&change);
         team.changed(change);
         let mse = mse_from_error(
@@ -218,18 +227,15 @@ fn generation(
             mse,
             psnr: psnr_from_mse(mse),
             evaluations: 0,
-            x: change.0.x,
-            y: change.0.y,
+            x: change.point.x,
+            y: change.point.y,
         }
     });
     backbone.tell(&fitness, &generation, rng);
-    let anchor = state.path.tail().map(|t| state.path.point(t));
-    let immigrants: Vec<Point> = (0..state.params.immigrants)
-        .map(|i| match anchor {
-            Some(a) if i % 2 == 0 => space.sample_near(a, LOCAL_REACH * space.extent(), rng),
-            _ => space.sample(rng),
-        })
-        .collect();
+    let immigrants = match choice {
+        Some(change) => team.prepared(state, &change),
+        None => state.immigrants(immigrant_seed),
+    };
     backbone.immigrate(&immigrants);
     Step {
         record,
@@ -270,23 +276,43 @@ struct Scratch {
 }
 
 /// The drawing state every scoring thread replicates: the canvas, the path
-/// and the rules.
+/// and the rules, and the search space all share.
 #[derive(Clone)]
-struct Drawing {
+struct Drawing<'a> {
     canvas: InkCanvas,
     path: GrowingPath,
     params: ProgressiveParams,
+    space: &'a SearchSpace,
 }
 
-impl Replica for Drawing {
-    type Change = (Point, Placement);
+/// A generation's choice, as every replica applies it.
+#[derive(Clone, Copy, Debug)]
+struct Choice {
+    point: Point,
+    placement: Placement,
+    /// The seed of the next immigrants' stream ([`Drawing::immigrants`]).
+    immigrant_seed: u64,
+}
+
+impl Replica for Drawing<'_> {
+    type Change = Choice;
     type Candidate = Point;
     type Score = Scored;
     type Scratch = Scratch;
+    type Prepared = Vec<Point>;
 
-    fn apply(&mut self, &(p, placement): &(Point, Placement)) {
-        self.path
-            .place(&mut self.canvas, p, placement, &self.params);
+    fn apply(&mut self, change: &Choice) {
+        self.path.place(
+            &mut self.canvas,
+            change.point,
+            change.placement,
+            &self.params,
+        );
+    }
+
+    /// The next generation's immigrants.
+    fn prepare(&self, change: &Choice) -> Vec<Point> {
+        self.immigrants(change.immigrant_seed)
     }
 
     /// The error change of the best way to add `p`, that way, and the
@@ -310,7 +336,23 @@ struct Scored {
     unmet: i64,
 }
 
-impl Drawing {
+impl Drawing<'_> {
+    /// Random immigrants ([`Backbone::immigrate`]) from the stream `seed`:
+    /// half near the end of the drawing, half anywhere ink is wanted.
+    fn immigrants(&self, seed: u64) -> Vec<Point> {
+        let mut rng = Rng::seed_from_u64(seed);
+        let space = self.space;
+        let anchor = self.path.tail().map(|t| self.path.point(t));
+        (0..self.params.immigrants)
+            .map(|i| match anchor {
+                Some(a) if i % 2 == 0 => {
+                    space.sample_near(a, LOCAL_REACH * space.extent(), &mut rng)
+                }
+                _ => space.sample(&mut rng),
+            })
+            .collect()
+    }
+
     /// The error change of the best way to add `p`, and that way.
     fn best_placement(&self, p: Point, s: &mut Scratch) -> (Delta, Placement) {
         let Some(tail) = self.path.tail() else {
