@@ -151,6 +151,19 @@ impl<R: Replica> Drop for Dismiss<'_, R> {
 }
 
 impl<R: Replica> Shared<R> {
+    /// Spins until `counter` reaches `target` (a helper's signal), or
+    /// panics when a helper has.
+    fn wait_for(&self, counter: &AtomicUsize, target: usize) {
+        let mut spins = Backoff::default();
+        while counter.load(Ordering::Acquire) < target {
+            assert!(
+                !self.failed.load(Ordering::Relaxed),
+                "a scoring thread panicked"
+            );
+            spins.wait();
+        }
+    }
+
     /// The candidates of `share` (0: the caller's) in a batch of `len`.
     fn share(&self, share: usize, len: usize) -> std::ops::Range<usize> {
         let shares = self.next.len();
@@ -196,14 +209,7 @@ impl<R: Replica> Team<'_, R> {
         for (i, score) in mine {
             scores[i] = Some(score);
         }
-        let mut spins = Backoff::default();
-        while shared.done.load(Ordering::Acquire) < self.helpers {
-            assert!(
-                !shared.failed.load(Ordering::Relaxed),
-                "a scoring thread panicked"
-            );
-            spins.wait();
-        }
+        shared.wait_for(&shared.done, self.helpers);
         for result in &shared.results {
             for &(i, score) in result.lock().unwrap_or_else(PoisonError::into_inner).iter() {
                 scores[i] = Some(score);
@@ -233,14 +239,7 @@ impl<R: Replica> Team<'_, R> {
             return state.prepare(change);
         }
         let shared = self.shared;
-        let mut spins = Backoff::default();
-        while shared.prepared_after.load(Ordering::Acquire) < self.published {
-            assert!(
-                !shared.failed.load(Ordering::Relaxed),
-                "a scoring thread panicked"
-            );
-            spins.wait();
-        }
+        shared.wait_for(&shared.prepared_after, self.published);
         let (after, prepared) = shared
             .prepared
             .lock()
