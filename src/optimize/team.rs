@@ -10,9 +10,9 @@
 //! apply it to their replicas while the caller runs the backbone; then it
 //! publishes the next batch, and every thread, the caller included, claims
 //! small blocks of candidates, first from its own share of the batch, then
-//! from the others' (a thread that started late simply scores fewer). Every score is a pure
-//! function of the (identical) state, so the results do not depend on the
-//! thread count or on who scored what.
+//! from the others' (a thread that started late simply scores fewer). Every
+//! score is a pure function of the (identical) state, so the results do not
+//! depend on the thread count or on who scored what.
 //!
 //! The first helper also does the work that follows from a change alone
 //! ([`Replica::prepare`]) while the caller runs the backbone, and hands the
