@@ -159,6 +159,7 @@ fn generation<'a>(
         total: params.points,
         space,
         anchor,
+        immigrants: params.immigrants,
     };
     let candidates = backbone.ask(&generation, rng);
     let scored = team.score(state, &candidates);

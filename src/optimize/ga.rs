@@ -75,7 +75,8 @@ impl Backbone for Ga {
         let roulette = Roulette::new(fitness);
         let sigma = self.params.mutation_scale * space.extent();
         let elite = self.params.elite.min(self.size);
-        let bred = self.size - elite;
+        // The last children would make way for the immigrants: not bred.
+        let bred = self.size - elite - generation.immigrants.min(self.size - elite);
 
         let mut next: Vec<Point> = best_indices(fitness, elite)
             .iter()
@@ -99,9 +100,10 @@ impl Backbone for Ga {
     }
 
     /// The bred children are in random order and unscored, so the last ones
-    /// make way (the elites at the front never do).
+    /// make way (the elites at the front never do); `tell` has not bred the
+    /// children the driver announced it would replace.
     fn immigrate(&mut self, points: &[Point]) {
-        let keep = self.population.len().saturating_sub(points.len());
+        let keep = self.size.saturating_sub(points.len());
         self.population.truncate(keep);
         self.population.extend_from_slice(points);
     }

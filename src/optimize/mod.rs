@@ -155,6 +155,10 @@ pub struct Generation<'a> {
     /// Where the drawing currently ends (the next stroke starts there), if
     /// anywhere yet. Static problems have none.
     pub anchor: Option<Point>,
+    /// How many members [`Backbone::immigrate`] will replace after this
+    /// generation's `tell` (none on static problems): a backbone whose
+    /// replaced members are known in advance need not produce them.
+    pub immigrants: usize,
 }
 
 impl Generation<'_> {
@@ -314,6 +318,7 @@ pub(crate) mod test_functions {
                 total: generations,
                 space: &space,
                 anchor: None,
+                immigrants: 0,
             };
             let points = backbone.ask(&generation, &mut rng);
             let fitness: Vec<f64> = points.iter().map(|&p| -f(p)).collect();
