@@ -217,8 +217,10 @@ fn generation<'a>(
         immigrant_seed,
     });
     let record = choice.map(|change| {
-        state.apply(&change);
+        // Published first: the helpers' path to the next batch (apply,
+        // then the immigrants) is longer than the caller's apply.
         team.changed(change);
+        state.apply(&change);
         let mse = mse_from_error(
             state.canvas.error(),
             state.canvas.width() * state.canvas.height(),
@@ -233,11 +235,14 @@ fn generation<'a>(
         }
     });
     backbone.tell(&fitness, &generation, rng);
-    let immigrants = match choice {
-        Some(change) => team.prepared(state, &change),
-        None => state.immigrants(immigrant_seed),
-    };
-    backbone.immigrate(&immigrants);
+    match choice {
+        Some(change) => backbone.immigrate(team.prepared(state, &change)),
+        None => {
+            let mut immigrants = Vec::new();
+            state.immigrants(immigrant_seed, &mut immigrants);
+            backbone.immigrate(&immigrants);
+        }
+    }
     Step {
         record,
         evaluations: candidates.len() as u64,
@@ -312,8 +317,8 @@ impl Replica for Drawing<'_> {
     }
 
     /// The next generation's immigrants.
-    fn prepare(&self, change: &Choice) -> Vec<Point> {
-        self.immigrants(change.immigrant_seed)
+    fn prepare(&self, change: &Choice, out: &mut Vec<Point>) {
+        self.immigrants(change.immigrant_seed, out);
     }
 
     /// The error change of the best way to add `p`, that way, and the
@@ -340,18 +345,15 @@ struct Scored {
 impl Drawing<'_> {
     /// Random immigrants ([`Backbone::immigrate`]) from the stream `seed`:
     /// half near the end of the drawing, half anywhere ink is wanted.
-    fn immigrants(&self, seed: u64) -> Vec<Point> {
+    fn immigrants(&self, seed: u64, out: &mut Vec<Point>) {
         let mut rng = Rng::seed_from_u64(seed);
         let space = self.space;
         let anchor = self.path.tail().map(|t| self.path.point(t));
-        (0..self.params.immigrants)
-            .map(|i| match anchor {
-                Some(a) if i % 2 == 0 => {
-                    space.sample_near(a, LOCAL_REACH * space.extent(), &mut rng)
-                }
-                _ => space.sample(&mut rng),
-            })
-            .collect()
+        out.clear();
+        out.extend((0..self.params.immigrants).map(|i| match anchor {
+            Some(a) if i % 2 == 0 => space.sample_near(a, LOCAL_REACH * space.extent(), &mut rng),
+            _ => space.sample(&mut rng),
+        }));
     }
 
     /// The error change of the best way to add `p`, and that way.
@@ -416,6 +418,10 @@ struct GrowingPath {
     prev: Vec<u32>,
     /// `stamps[i]`: the ink of the segment from point `i` to its successor.
     stamps: Vec<Stamp>,
+    /// Where each new stamp is built before it is stored at its exact
+    /// size: growing a fresh stamp cell by cell reallocated it several
+    /// times a generation, on every thread.
+    building: Stamp,
     head: u32,
     tail: u32,
     grid: PointGrid,
@@ -428,6 +434,7 @@ impl GrowingPath {
             next: Vec::new(),
             prev: Vec::new(),
             stamps: Vec::new(),
+            building: Stamp::new(),
             head: NONE,
             tail: NONE,
             grid: PointGrid::new(width, height),
@@ -485,18 +492,16 @@ impl GrowingPath {
         let id = self.push_point(p);
         match placement {
             Placement::Start => {
-                let mut dot = Stamp::new();
-                stroke(canvas, p, p, params, &mut dot);
-                canvas.commit(&dot);
+                stroke(canvas, p, p, params, &mut self.building);
+                canvas.commit(&self.building);
                 self.head = id;
                 self.tail = id;
             }
             Placement::Append => {
                 let tail = self.tail as usize;
-                let mut ink = Stamp::new();
-                stroke(canvas, self.points[tail], p, params, &mut ink);
-                canvas.commit(&ink);
-                self.stamps[tail] = ink;
+                stroke(canvas, self.points[tail], p, params, &mut self.building);
+                canvas.commit(&self.building);
+                self.stamps[tail] = self.building.clone();
                 self.next[tail] = id;
                 self.prev[id as usize] = tail as u32;
                 self.tail = id;
@@ -505,13 +510,11 @@ impl GrowingPath {
                 let (a, b) = self.segment(after);
                 let successor = self.next[after as usize];
                 canvas.erase(&self.stamps[after as usize]);
-                let (mut first, mut second) = (Stamp::new(), Stamp::new());
-                stroke(canvas, a, p, params, &mut first);
-                stroke(canvas, p, b, params, &mut second);
-                canvas.commit(&first);
-                canvas.commit(&second);
-                self.stamps[after as usize] = first;
-                self.stamps[id as usize] = second;
+                for (from, to, ink) in [(a, p, after), (p, b, id)] {
+                    stroke(canvas, from, to, params, &mut self.building);
+                    canvas.commit(&self.building);
+                    self.stamps[ink as usize] = self.building.clone();
+                }
                 self.next[after as usize] = id;
                 self.prev[id as usize] = after;
                 self.next[id as usize] = successor;

@@ -18,7 +18,6 @@
 //! ([`Replica::prepare`]) while the caller runs the backbone, and hands the
 //! result over ([`Team::prepared`]).
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
 
@@ -32,13 +31,13 @@ pub trait Replica: Clone + Send {
     /// Per-thread scratch space for scoring.
     type Scratch: Default;
 
-    /// What [`prepare`](Self::prepare) makes.
-    type Prepared: Send;
+    /// What [`prepare`](Self::prepare) makes, into a buffer that is reused.
+    type Prepared: Default + Send;
 
     fn apply(&mut self, change: &Self::Change);
     /// Work that depends only on the state after `change` (applied):
     /// done by a helper while the caller runs the backbone.
-    fn prepare(&self, change: &Self::Change) -> Self::Prepared;
+    fn prepare(&self, change: &Self::Change, out: &mut Self::Prepared);
     fn score(&self, candidate: Self::Candidate, scratch: &mut Self::Scratch) -> Self::Score;
 }
 
@@ -49,6 +48,9 @@ pub struct Team<'a, R: Replica> {
     /// Changes published so far.
     published: usize,
     scratch: R::Scratch,
+    /// The last [`Replica::prepare`] result handed over; its buffer goes
+    /// back to the helper with the next hand-over.
+    prepared: R::Prepared,
 }
 
 /// What the caller has published.
@@ -56,7 +58,7 @@ struct Job<R: Replica> {
     /// Every change so far, in order (helpers keep their place in it).
     changes: Vec<R::Change>,
     /// The current batch and its number (0: none yet).
-    candidates: Arc<[R::Candidate]>,
+    candidates: Vec<R::Candidate>,
     batch: u64,
     stop: bool,
 }
@@ -90,9 +92,8 @@ struct Shared<R: Replica> {
     next: Vec<Padded<AtomicUsize>>,
     /// Helpers done with the current batch.
     done: Padded<AtomicUsize>,
-    /// The first helper's [`Replica::prepare`] result, with the number of
-    /// changes it followed.
-    prepared: Mutex<Option<(usize, R::Prepared)>>,
+    /// The first helper's [`Replica::prepare`] result.
+    prepared: Mutex<R::Prepared>,
     /// The number of changes the latest `prepared` followed.
     prepared_after: Padded<AtomicUsize>,
     /// Set when a helper panics, so the caller stops waiting.
@@ -112,14 +113,14 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
     let shared = Box::new(Shared::<R> {
         job: Mutex::new(Job {
             changes: Vec::new(),
-            candidates: Arc::new([]),
+            candidates: Vec::new(),
             batch: 0,
             stop: false,
         }),
         epoch: Padded(AtomicU64::new(0)),
         next: (0..=helpers).map(|_| Padded(AtomicUsize::new(0))).collect(),
         done: Padded(AtomicUsize::new(0)),
-        prepared: Mutex::new(None),
+        prepared: Mutex::new(R::Prepared::default()),
         prepared_after: Padded(AtomicUsize::new(0)),
         failed: AtomicBool::new(false),
         results: (0..helpers).map(|_| Mutex::new(Vec::new())).collect(),
@@ -137,6 +138,7 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
             helpers,
             published: 0,
             scratch: R::Scratch::default(),
+            prepared: R::Prepared::default(),
         })
     })
 }
@@ -187,7 +189,6 @@ impl<R: Replica> Team<'_, R> {
                 .collect();
         }
         let shared = self.shared;
-        let candidates: Arc<[R::Candidate]> = candidates.into();
         {
             // The counters are reset under the lock, so a helper that sees
             // the new batch also sees them fresh.
@@ -199,13 +200,14 @@ impl<R: Replica> Team<'_, R> {
                 );
             }
             shared.done.store(0, Ordering::Relaxed);
-            job.candidates = candidates.clone();
+            job.candidates.clear();
+            job.candidates.extend_from_slice(candidates);
             job.batch += 1;
         }
         shared.epoch.fetch_add(1, Ordering::Release);
         let mut scores: Vec<Option<R::Score>> = vec![None; candidates.len()];
         let mut mine = Vec::with_capacity(candidates.len());
-        claim(shared, 0, state, &candidates, &mut self.scratch, &mut mine);
+        claim(shared, 0, state, candidates, &mut self.scratch, &mut mine);
         for (i, score) in mine {
             scores[i] = Some(score);
         }
@@ -221,8 +223,8 @@ impl<R: Replica> Team<'_, R> {
             .collect()
     }
 
-    /// Publishes the generation's choice, which the caller has applied to
-    /// its own replica, for the helpers to apply before the next batch.
+    /// Publishes the generation's choice for the helpers to apply before
+    /// the next batch (the caller applies it to its own replica too).
     pub fn changed(&mut self, change: R::Change) {
         if self.helpers > 0 {
             self.shared.lock_job().changes.push(change);
@@ -234,20 +236,24 @@ impl<R: Replica> Team<'_, R> {
     /// [`Replica::prepare`] for `change`, the last change published (and
     /// applied to `state`): from the first helper, which started on it when
     /// the change was published, or made here when there are no helpers.
-    pub fn prepared(&mut self, state: &R, change: &R::Change) -> R::Prepared {
+    pub fn prepared(&mut self, state: &R, change: &R::Change) -> &R::Prepared {
         if self.helpers == 0 {
-            return state.prepare(change);
+            state.prepare(change, &mut self.prepared);
+        } else {
+            let shared = self.shared;
+            shared.wait_for(&shared.prepared_after, self.published);
+            // A swap, not a move: each buffer is allocated once and freed
+            // by the thread that made it. (Freeing another thread's memory
+            // took glibc's arena locks, and now and then a futex call.)
+            std::mem::swap(
+                &mut *shared
+                    .prepared
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner),
+                &mut self.prepared,
+            );
         }
-        let shared = self.shared;
-        shared.wait_for(&shared.prepared_after, self.published);
-        let (after, prepared) = shared
-            .prepared
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .take()
-            .expect("a preparation for the last change");
-        debug_assert_eq!(after, self.published);
-        prepared
+        &self.prepared
     }
 }
 
@@ -295,31 +301,38 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
     let mut scratch = R::Scratch::default();
     let (mut seen, mut applied, mut scored) = (0, 0, 0);
     let mut changes = Vec::new();
+    let mut candidates = Vec::new();
     loop {
         let mut spins = Backoff::default();
         while shared.epoch.load(Ordering::Acquire) == seen {
             spins.wait();
         }
         seen = shared.epoch.load(Ordering::Acquire);
-        let (batch, candidates) = {
+        let batch = {
             let job = shared.lock_job();
             if job.stop {
                 return;
             }
             changes.extend_from_slice(&job.changes[applied..]);
             applied = job.changes.len();
-            (job.batch, job.candidates.clone())
+            if job.batch != scored {
+                candidates.clear();
+                candidates.extend_from_slice(&job.candidates);
+            }
+            job.batch
         };
         let last = changes.last().cloned();
         for change in changes.drain(..) {
             replica.apply(&change);
         }
         if let Some(change) = last.filter(|_| index == 0) {
-            let prepared = replica.prepare(&change);
-            *shared
-                .prepared
-                .lock()
-                .unwrap_or_else(PoisonError::into_inner) = Some((applied, prepared));
+            replica.prepare(
+                &change,
+                &mut shared
+                    .prepared
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner),
+            );
             shared.prepared_after.store(applied, Ordering::Release);
         }
         if batch != scored {
