@@ -78,10 +78,12 @@ impl Backbone for Ga {
         // The last children would make way for the immigrants: not bred.
         let bred = self.size - elite - generation.immigrants.min(self.size - elite);
 
-        let mut next: Vec<Point> = best_indices(fitness, elite)
-            .iter()
-            .map(|&i| self.population[i])
-            .collect();
+        let mut next = Vec::with_capacity(self.size);
+        next.extend(
+            best_indices(fitness, elite)
+                .iter()
+                .map(|&i| self.population[i]),
+        );
         for _ in 0..bred {
             let a = self.population[roulette.pick(rng)];
             let b = self.population[roulette.pick(rng)];

@@ -51,6 +51,11 @@ pub struct Team<'a, R: Replica> {
     /// The last [`Replica::prepare`] result handed over; its buffer goes
     /// back to the helper with the next hand-over.
     prepared: R::Prepared,
+    /// The caller's own scores of a batch, then all of them in order
+    /// (reused: a batch's buffers are a few kilobytes, past the
+    /// allocator's per-thread caches).
+    mine: Indexed<R>,
+    merged: Vec<Option<R::Score>>,
 }
 
 /// What the caller has published.
@@ -139,6 +144,8 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
             published: 0,
             scratch: R::Scratch::default(),
             prepared: R::Prepared::default(),
+            mine: Vec::new(),
+            merged: Vec::new(),
         })
     })
 }
@@ -205,10 +212,19 @@ impl<R: Replica> Team<'_, R> {
             job.batch += 1;
         }
         shared.epoch.fetch_add(1, Ordering::Release);
-        let mut scores: Vec<Option<R::Score>> = vec![None; candidates.len()];
-        let mut mine = Vec::with_capacity(candidates.len());
-        claim(shared, 0, state, candidates, &mut self.scratch, &mut mine);
-        for (i, score) in mine {
+        self.mine.clear();
+        claim(
+            shared,
+            0,
+            state,
+            candidates,
+            &mut self.scratch,
+            &mut self.mine,
+        );
+        let scores = &mut self.merged;
+        scores.clear();
+        scores.resize(candidates.len(), None);
+        for &(i, score) in &self.mine {
             scores[i] = Some(score);
         }
         shared.wait_for(&shared.done, self.helpers);
@@ -218,7 +234,7 @@ impl<R: Replica> Team<'_, R> {
             }
         }
         scores
-            .into_iter()
+            .iter()
             .map(|s| s.expect("every candidate is claimed once"))
             .collect()
     }
