@@ -198,21 +198,26 @@ pub fn best_indices(fitness: &[f64], k: usize) -> Vec<usize> {
     })
 }
 
-/// The first `k` of `0..n` in the total order `cmp`, in that order: a
-/// selection, then a sort of only those `k` (a backbone asks this every
-/// generation for a few elites or immigrant slots out of a hundred).
+/// The first `k` of `0..n` in the total order `cmp`, in that order: one
+/// pass that keeps the `k` first seen so far sorted (a backbone asks this
+/// every generation for a few elites or immigrant slots out of a hundred;
+/// most members lose against the current `k`-th at once, so this costs
+/// about one comparison a member, where a selection and a sort cost several).
 fn first_in_order(
     n: usize,
     k: usize,
     mut cmp: impl FnMut(usize, usize) -> std::cmp::Ordering,
 ) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..n).collect();
     let k = k.min(n);
-    if k < n {
-        order.select_nth_unstable_by(k, |&a, &b| cmp(a, b));
+    let mut order: Vec<usize> = Vec::with_capacity(k + 1);
+    for i in 0..n {
+        if order.len() == k && order.last().is_none_or(|&last| cmp(i, last).is_ge()) {
+            continue;
+        }
+        let at = order.partition_point(|&j| cmp(j, i).is_lt());
+        order.insert(at, i);
         order.truncate(k);
     }
-    order.sort_unstable_by(|&a, &b| cmp(a, b));
     order
 }
 
@@ -348,5 +353,38 @@ pub(crate) mod test_functions {
     pub fn rastrigin(p: Point) -> f64 {
         let tau = std::f64::consts::TAU;
         20.0 + p.x * p.x - 10.0 * (tau * p.x).cos() + p.y * p.y - 10.0 * (tau * p.y).cos()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The one-pass selection against a full sort, on fitness with many
+    /// ties (which must go to the lower index for the best, the higher for
+    /// the worst), for every `k`.
+    #[test]
+    fn best_and_worst_indices_match_a_full_sort() {
+        let mut rng = Rng::seed_from_u64(5);
+        for n in [0, 1, 7, 100] {
+            let fitness: Vec<f64> = (0..n).map(|_| rng.random_range(0..6) as f64).collect();
+            let mut by_best: Vec<usize> = (0..n).collect();
+            by_best.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
+            let mut by_worst: Vec<usize> = (0..n).collect();
+            by_worst.sort_by(|&a, &b| fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a)));
+            for k in 0..=n + 1 {
+                assert_eq!(
+                    best_indices(&fitness, k),
+                    by_best[..k.min(n)],
+                    "n {n} k {k}"
+                );
+                assert_eq!(
+                    worst_indices(&fitness, k),
+                    by_worst[..k.min(n)],
+                    "n {n} k {k}"
+                );
+            }
+        }
     }
 }
