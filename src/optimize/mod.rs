@@ -186,39 +186,44 @@ pub trait Backbone: Send {
 /// Indices of the `k` lowest fitness values, worst first (ties to the
 /// higher index, so that early members, e.g. elites, survive ties).
 pub fn worst_indices(fitness: &[f64], k: usize) -> Vec<usize> {
-    first_in_order(fitness.len(), k, |a, b| {
-        fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a))
-    })
+    let last = fitness.len().wrapping_sub(1);
+    first_in_order(fitness, k, |f, i| (order_key(f), last - i), |t| last - t)
 }
 
 /// The `k` best indices, best first; ties go to the lower index.
 pub fn best_indices(fitness: &[f64], k: usize) -> Vec<usize> {
-    first_in_order(fitness.len(), k, |a, b| {
-        fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b))
-    })
+    first_in_order(fitness, k, |f, i| (!order_key(f), i), |t| t)
 }
 
-/// The first `k` of `0..n` in the total order `cmp`, in that order: one
-/// pass that keeps the `k` first seen so far sorted (a backbone asks this
-/// every generation for a few elites or immigrant slots out of a hundred;
-/// most members lose against the current `k`-th at once, so this costs
-/// about one comparison a member, where a selection and a sort cost several).
+/// `f`'s place in [`f64::total_cmp`]'s order, as an integer.
+fn order_key(f: f64) -> i64 {
+    let bits = f.to_bits() as i64;
+    bits ^ (((bits >> 63) as u64) >> 1) as i64
+}
+
+/// The `k` members first in the order of their (unique) keys, in that
+/// order; `index` recovers a member from its key's tie-break. Integer keys
+/// compare in a cycle or two, where `total_cmp` and a tie-break through a
+/// closure took ten. A backbone asks this every generation (a few elites,
+/// thirty immigrant slots out of a hundred).
 fn first_in_order(
-    n: usize,
+    fitness: &[f64],
     k: usize,
-    mut cmp: impl FnMut(usize, usize) -> std::cmp::Ordering,
+    key: impl Fn(f64, usize) -> (i64, usize),
+    index: impl Fn(usize) -> usize,
 ) -> Vec<usize> {
-    let k = k.min(n);
-    let mut order: Vec<usize> = Vec::with_capacity(k + 1);
-    for i in 0..n {
-        if order.len() == k && order.last().is_none_or(|&last| cmp(i, last).is_ge()) {
-            continue;
-        }
-        let at = order.partition_point(|&j| cmp(j, i).is_lt());
-        order.insert(at, i);
-        order.truncate(k);
+    let mut keys: Vec<(i64, usize)> = fitness
+        .iter()
+        .enumerate()
+        .map(|(i, &f)| key(f, i))
+        .collect();
+    let k = k.min(keys.len());
+    if k < keys.len() {
+        keys.select_nth_unstable(k);
+        keys.truncate(k);
     }
-    order
+    keys.sort_unstable();
+    keys.into_iter().map(|(_, t)| index(t)).collect()
 }
 
 /// Settings every backbone understands.
