@@ -4,8 +4,9 @@
 //!
 //! 1. The default job (2000 points, population 100, 256 px), the
 //!    optimisation alone, for every backbone and both growth modes of
-//!    ScribGA, on 1 thread and on all cores: median of 9 runs, the thread
-//!    counts alternating so that a slow spell of the machine hits both.
+//!    ScribGA, on 1 thread and on all cores: median of 15 runs after one
+//!    untimed warm-up run each, the thread counts alternating so that a
+//!    slow spell of the machine hits both.
 //! 2. The scoring kernel side by side with the full-frame reference
 //!    evaluator (the oracle the tests use): the same 100 candidate strokes
 //!    (half near the line's end, half anywhere, as the driver's immigrants)
@@ -82,9 +83,13 @@ fn main() {
     let mut ga_job = (0.0, 0.0);
     for (label, algo, grow) in &jobs {
         let mut times = [Vec::new(), Vec::new()];
-        for _ in 0..9 {
+        for run in 0..=15 {
             for (slot, threads) in [1, cores].into_iter().enumerate() {
-                times[slot].push(run_once(&target, algo, *grow, threads).0);
+                let seconds = run_once(&target, algo, *grow, threads).0;
+                // Run 0 warms up the allocator, the caches and the cores.
+                if run > 0 {
+                    times[slot].push(seconds);
+                }
             }
         }
         let [one, all] = times.map(|t| median(t) * 1e3);
