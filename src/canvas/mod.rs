@@ -429,32 +429,38 @@ impl InkCanvas {
     /// Adds the stroke's ink to the canvas.
     pub fn commit(&mut self, stamp: &Stamp) {
         for &(p, mask) in &stamp.cells {
-            let counts = &mut self.counts[p as usize * SUB_PER_PIXEL as usize..];
-            let mut bits = mask;
-            while bits != 0 {
-                let b = bits.trailing_zeros() as usize;
-                counts[b] = counts[b].saturating_add(1);
-                bits &= bits - 1;
+            let counts = self.pixel_counts(p);
+            // All sixteen counters, branch-free: the compiler makes this a
+            // few vector instructions, where a loop over the set bits took
+            // a dependent step per bit (most of a commit).
+            for (b, count) in counts.iter_mut().enumerate() {
+                *count = count.saturating_add(mask >> b & 1);
             }
             let old = self.coverage[p as usize];
             self.set_coverage(p as usize, old | mask);
         }
     }
 
+    /// The sub-pixel counters of pixel `p`.
+    fn pixel_counts(&mut self, p: u32) -> &mut [u16; SUB_PER_PIXEL as usize] {
+        let start = p as usize * SUB_PER_PIXEL as usize;
+        (&mut self.counts[start..start + SUB_PER_PIXEL as usize])
+            .try_into()
+            .expect("sixteen counters a pixel")
+    }
+
     /// Removes a previously committed stroke's ink from the canvas.
     pub fn erase(&mut self, stamp: &Stamp) {
         for &(p, mask) in &stamp.cells {
-            let counts = &mut self.counts[p as usize * SUB_PER_PIXEL as usize..];
+            let counts = self.pixel_counts(p);
+            // Branch-free, as in `commit`: the sub-pixels whose last stroke
+            // this was lose their ink.
             let mut lost = 0u16;
-            let mut bits = mask;
-            while bits != 0 {
-                let b = bits.trailing_zeros() as usize;
-                debug_assert!(counts[b] > 0, "erasing ink that was never committed");
-                counts[b] = counts[b].saturating_sub(1);
-                if counts[b] == 0 {
-                    lost |= 1 << b;
-                }
-                bits &= bits - 1;
+            for (b, count) in counts.iter_mut().enumerate() {
+                let bit = mask >> b & 1;
+                debug_assert!(*count >= bit, "erasing ink that was never committed");
+                *count = count.saturating_sub(bit);
+                lost |= (bit & u16::from(*count == 0)) << b;
             }
             let old = self.coverage[p as usize];
             self.set_coverage(p as usize, old & !lost);
