@@ -136,7 +136,11 @@ pub struct InkCanvas {
     weight_t: Vec<i16>,
     /// The stroke scorer for this raster and CPU.
     kernel: Kernel,
-    /// Committed strokes covering each sub-pixel, `SUB_PER_PIXEL` per pixel.
+    /// Committed strokes covering each sub-pixel, `SUB_PER_PIXEL` per pixel,
+    /// kept only once [`make_erasable`](Self::make_erasable) is called
+    /// (empty before): a drawing that only adds ink never needs them, and
+    /// at 32 bytes a pixel they were three quarters of the canvas, copied
+    /// with every replica a run makes.
     counts: Vec<u16>,
     /// `Σ (255·c − 16·t)²` over all pixels.
     error: i64,
@@ -204,7 +208,7 @@ impl InkCanvas {
             demand_t,
             weight,
             weight_t,
-            counts: vec![0; pixels * SUB_PER_PIXEL as usize],
+            counts: Vec::new(),
             kernel: Kernel::best(width.max(height)),
             demand,
             error,
@@ -377,9 +381,32 @@ impl InkCanvas {
         delta
     }
 
+    /// Starts counting the strokes over each sub-pixel, so that strokes
+    /// committed from now on can be [erased](Self::erase). Ink already on
+    /// the canvas counts once per covered sub-pixel: it is never erased, so
+    /// only whether it is there matters.
+    pub fn make_erasable(&mut self) {
+        if self.is_erasable() {
+            return;
+        }
+        self.counts = vec![0; self.pixels() * SUB_PER_PIXEL as usize];
+        for p in 0..self.pixels() {
+            let mask = self.coverage[p];
+            for (b, count) in self.pixel_counts(p as u32).iter_mut().enumerate() {
+                *count = mask >> b & 1;
+            }
+        }
+    }
+
+    pub fn is_erasable(&self) -> bool {
+        !self.counts.is_empty()
+    }
+
     /// What erasing the committed stroke `old` and committing `new` instead
-    /// would change, without touching the canvas.
+    /// would change, without touching the canvas. Needs
+    /// [`make_erasable`](Self::make_erasable) before `old` was committed.
     pub fn delta_replace(&self, old: &Stamp, new: &Stamp) -> Delta {
+        assert!(self.is_erasable(), "delta_replace needs make_erasable");
         let mut delta = Delta::default();
         let (x, y) = (&old.cells, &new.cells);
         let (mut i, mut j) = (0, 0);
@@ -428,13 +455,15 @@ impl InkCanvas {
 
     /// Adds the stroke's ink to the canvas.
     pub fn commit(&mut self, stamp: &Stamp) {
+        let erasable = self.is_erasable();
         for &(p, mask) in &stamp.cells {
-            let counts = self.pixel_counts(p);
-            // All sixteen counters, branch-free: the compiler makes this a
-            // few vector instructions, where a loop over the set bits took
-            // a dependent step per bit (most of a commit).
-            for (b, count) in counts.iter_mut().enumerate() {
-                *count = count.saturating_add(mask >> b & 1);
+            if erasable {
+                // All sixteen counters, branch-free: the compiler makes this
+                // a few vector instructions, where a loop over the set bits
+                // took a dependent step per bit.
+                for (b, count) in self.pixel_counts(p).iter_mut().enumerate() {
+                    *count = count.saturating_add(mask >> b & 1);
+                }
             }
             let old = self.coverage[p as usize];
             self.set_coverage(p as usize, old | mask);
@@ -449,8 +478,10 @@ impl InkCanvas {
             .expect("sixteen counters a pixel")
     }
 
-    /// Removes a previously committed stroke's ink from the canvas.
+    /// Removes a stroke's ink from the canvas; the stroke must have been
+    /// committed after [`make_erasable`](Self::make_erasable).
     pub fn erase(&mut self, stamp: &Stamp) {
+        assert!(self.is_erasable(), "erase needs make_erasable");
         for &(p, mask) in &stamp.cells {
             let counts = self.pixel_counts(p);
             // Branch-free, as in `commit`: the sub-pixels whose last stroke
@@ -687,8 +718,7 @@ mod tests {
         let target = random_target(40, 31, 3);
         let mut canvas = InkCanvas::new(&target);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
-        let mut committed: Vec<Stamp> = Vec::new();
-        for step in 0..3000 {
+        let random_stroke = |canvas: &InkCanvas, rng: &mut Xoshiro256PlusPlus| {
             let a = Point::new(rng.random_range(-1.0..41.0), rng.random_range(-1.0..32.0));
             let b = Point::new(
                 a.x + rng.random_range(-12.0..12.0),
@@ -697,6 +727,20 @@ mod tests {
             let r = rng.random_range(0.1..2.5);
             let mut stamp = Stamp::new();
             canvas.stamp_segment(a, b, r, &mut stamp);
+            (a, b, r, stamp)
+        };
+        // Permanent ink from before the canvas counts strokes (an earlier
+        // layer): erasing later strokes over it must leave it.
+        for _ in 0..20 {
+            let (.., stamp) = random_stroke(&canvas, &mut rng);
+            canvas.commit(&stamp);
+        }
+        let permanent = canvas.clone();
+        assert!(!canvas.is_erasable());
+        canvas.make_erasable();
+        let mut committed: Vec<Stamp> = Vec::new();
+        for step in 0..3000 {
+            let (a, b, r, stamp) = random_stroke(&canvas, &mut rng);
             let before = canvas.error();
             if !committed.is_empty() && rng.random_bool(0.3) {
                 // Score a replacement without touching the canvas, then do it.
@@ -731,8 +775,9 @@ mod tests {
         for s in committed.drain(..) {
             canvas.erase(&s);
         }
-        assert_eq!(canvas.error(), InkCanvas::new(&target).error());
-        assert!(canvas.coverage.iter().all(|&m| m == 0));
-        assert!(canvas.coverage_t.iter().all(|&m| m == 0));
+        assert_eq!(canvas.error(), permanent.error());
+        assert_eq!(canvas.coverage, permanent.coverage);
+        assert_eq!(canvas.coverage_t, permanent.coverage_t);
+        assert!(permanent.coverage.iter().any(|&m| m != 0));
     }
 }

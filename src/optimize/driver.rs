@@ -104,6 +104,10 @@ pub fn progressive(
         params: params.clone(),
         space,
     };
+    // Insertion replaces strokes; appending only ever adds ink.
+    if params.grow == Grow::Insert {
+        state.canvas.make_erasable();
+    }
     let mut evaluations = 0;
     // One replica of the drawing per helper thread; none on one thread.
     let replicas = (1..params.threads).map(|_| state.clone()).collect();
