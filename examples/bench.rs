@@ -5,8 +5,8 @@
 //! 1. The default job (2000 points, population 100, 256 px), the
 //!    optimisation alone, for every backbone and both growth modes of
 //!    ScribGA, on 1 thread and on all cores: median of 15 runs after one
-//!    untimed warm-up run each, the thread counts alternating so that a
-//!    slow spell of the machine hits both.
+//!    untimed warm-up run each, jobs and thread counts taking turns so that
+//!    a slow spell of the machine hits them all.
 //! 2. The scoring kernel side by side with the full-frame reference
 //!    evaluator (the oracle the tests use): the same 100 candidate strokes
 //!    (half near the line's end, half anywhere, as the driver's immigrants)
@@ -20,6 +20,9 @@ use scribgen::optimize::{self, Grow, ProgressiveParams, Rng, SearchSpace};
 use scribgen::target::Target;
 use scribgen::{Config, optimize::BackboneParams};
 use std::time::Instant;
+
+/// Timed runs per job and thread count, after one warm-up run.
+const RUNS: usize = 15;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -80,23 +83,27 @@ fn main() {
             Grow::Insert,
         )))
         .collect();
-    let mut ga_job = (0.0, 0.0);
-    for (label, algo, grow) in &jobs {
-        let mut times = [Vec::new(), Vec::new()];
-        for run in 0..=15 {
+    // Round-robin over the jobs, so that a slow spell of the machine (its
+    // speed drifts by up to a fifth) hits every job alike instead of one.
+    let mut times = vec![[Vec::new(), Vec::new()]; jobs.len()];
+    for run in 0..=RUNS {
+        for ((_, algo, grow), job_times) in jobs.iter().zip(&mut times) {
             for (slot, threads) in [1, cores].into_iter().enumerate() {
                 let seconds = run_once(&target, algo, *grow, threads).0;
                 // Run 0 warms up the allocator, the caches and the cores.
                 if run > 0 {
-                    times[slot].push(seconds);
+                    job_times[slot].push(seconds);
                 }
             }
         }
-        let [one, all] = times.map(|t| median(t) * 1e3);
-        if *label == "ga, append" {
+    }
+    let mut ga_job = (0.0, 0.0);
+    for ((label, ..), job_times) in jobs.iter().zip(times) {
+        let [one, all] = job_times.map(|t| median(t) * 1e3);
+        if label == "ga, append" {
             ga_job = (one, all);
         }
-        println!("| {label} | {one:.0} | {all:.0} | {:.2}× |", one / all);
+        println!("| {label} | {one:.1} | {all:.1} | {:.2}× |", one / all);
     }
 
     // Kernel side by side: incremental ΔE vs a full-frame recompute.
