@@ -122,6 +122,7 @@ pub fn progressive(
                 stats.push(record);
             }
         }
+        team.catch_up(&mut state);
         stats
     });
     let Drawing {
@@ -157,7 +158,13 @@ fn generation<'a>(
     // backbone runs here.
     let immigrant_seed = rng.random();
     let params = &state.params;
-    let anchor = state.path.tail().map(|t| state.path.point(t));
+    // Where the path ends after the last choice, which the caller's own
+    // replica may not have applied yet (`Team::changed`): an insertion
+    // leaves the end where it was.
+    let anchor = match team.pending() {
+        Some(change) if !matches!(change.placement, Placement::Insert { .. }) => Some(change.point),
+        _ => state.path.tail().map(|t| state.path.point(t)),
+    };
     let generation = Generation {
         index,
         total: params.points,
@@ -167,6 +174,7 @@ fn generation<'a>(
     };
     let candidates = backbone.ask(&generation, rng);
     let scored = team.score(state, &candidates);
+    let params = &state.params;
     let canvas = &state.canvas;
     let unmet_here = anchor.map_or(0, |a| canvas.unmet_near(a));
     let is_jump = |p: Point, placement: Placement| {
@@ -215,20 +223,19 @@ fn generation<'a>(
         )
         .collect();
     let fitness = rank_useless_last(&fitness);
-    let choice = best_index(&fitness).map(|best| Choice {
+    let best = best_index(&fitness);
+    let choice = best.map(|best| Choice {
         point: candidates[best],
         placement: scored[best].placement,
         immigrant_seed,
     });
-    let record = choice.map(|change| {
-        // Published first: the helpers' path to the next batch (apply,
-        // then the immigrants) is longer than the caller's apply.
-        team.changed(change);
-        state.apply(&change);
-        let mse = mse_from_error(
-            state.canvas.error(),
-            state.canvas.width() * state.canvas.height(),
-        );
+    let record = best.zip(choice).map(|(best, change)| {
+        // The error after the change is the error now plus the chosen
+        // candidate's exact error change: the caller's replica applies
+        // the change only later (`Team::changed`).
+        let error = state.canvas.error() + scored[best].delta.error;
+        team.changed(state, change);
+        let mse = mse_from_error(error, state.canvas.width() * state.canvas.height());
         GenerationStats {
             generation: index,
             mse,

@@ -8,9 +8,10 @@
 //! of the drawing state and spins briefly between hand-overs. The caller
 //! publishes each generation's choice as soon as it is made, so helpers
 //! apply it to their replicas while the caller runs the backbone; then it
-//! publishes the next batch, and every thread, the caller included, claims
-//! small blocks of candidates, first from its own share of the batch, then
-//! from the others' (a thread that started late simply scores fewer). Every
+//! publishes the next batch, applies the choice to its own replica, and
+//! every thread, the caller included, claims small blocks of candidates,
+//! first from its own share of the batch, then from the others' (a thread
+//! that started late simply scores fewer). Every
 //! score is a pure function of the (identical) state, so the results do not
 //! depend on the thread count or on who scored what.
 //!
@@ -47,6 +48,11 @@ pub struct Team<'a, R: Replica> {
     helpers: usize,
     /// Changes published so far.
     published: usize,
+    /// The last change, published but not yet applied to the caller's own
+    /// replica: [`score`](Self::score) applies it once the next batch is
+    /// out, so that the helpers start scoring while the caller catches up
+    /// (the caller's apply is off the path to the batch).
+    pending: Option<R::Change>,
     scratch: R::Scratch,
     /// The last [`Replica::prepare`] result handed over; its buffer goes
     /// back to the helper with the next hand-over.
@@ -142,6 +148,7 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
             shared: &shared,
             helpers,
             published: 0,
+            pending: None,
             scratch: R::Scratch::default(),
             prepared: R::Prepared::default(),
             mine: Vec::new(),
@@ -185,10 +192,10 @@ impl<R: Replica> Shared<R> {
 }
 
 impl<R: Replica> Team<'_, R> {
-    /// Scores `candidates` against `state` (the caller's replica, which
-    /// must have had every change so far applied) and returns the scores in
-    /// candidate order.
-    pub fn score(&mut self, state: &R, candidates: &[R::Candidate]) -> Vec<R::Score> {
+    /// Scores `candidates` against `state` (the caller's replica, with
+    /// every change so far [published](Self::changed)) and returns the
+    /// scores in candidate order.
+    pub fn score(&mut self, state: &mut R, candidates: &[R::Candidate]) -> Vec<R::Score> {
         if self.helpers == 0 {
             return candidates
                 .iter()
@@ -212,6 +219,7 @@ impl<R: Replica> Team<'_, R> {
             job.batch += 1;
         }
         shared.epoch.fetch_add(1, Ordering::Release);
+        self.catch_up(state);
         self.mine.clear();
         claim(
             shared,
@@ -240,12 +248,31 @@ impl<R: Replica> Team<'_, R> {
     }
 
     /// Publishes the generation's choice for the helpers to apply before
-    /// the next batch (the caller applies it to its own replica too).
-    pub fn changed(&mut self, change: R::Change) {
-        if self.helpers > 0 {
-            self.shared.lock_job().changes.push(change);
-            self.published += 1;
-            self.shared.epoch.fetch_add(1, Ordering::Release);
+    /// the next batch. `state`, the caller's replica, gets it at once when
+    /// there are no helpers, else once the next batch is published (see
+    /// [`pending`](Self::pending); [`catch_up`](Self::catch_up) applies it
+    /// at the end).
+    pub fn changed(&mut self, state: &mut R, change: R::Change) {
+        if self.helpers == 0 {
+            state.apply(&change);
+            return;
+        }
+        self.shared.lock_job().changes.push(change.clone());
+        self.published += 1;
+        self.shared.epoch.fetch_add(1, Ordering::Release);
+        self.catch_up(state);
+        self.pending = Some(change);
+    }
+
+    /// The last change, if the caller's replica has yet to apply it.
+    pub fn pending(&self) -> Option<&R::Change> {
+        self.pending.as_ref()
+    }
+
+    /// Applies the pending change, if any, to `state`.
+    pub fn catch_up(&mut self, state: &mut R) {
+        if let Some(change) = self.pending.take() {
+            state.apply(&change);
         }
     }
 
