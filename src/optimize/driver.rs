@@ -174,6 +174,8 @@ fn generation<'a>(
     };
     let candidates = backbone.ask(&generation, rng);
     let scored = team.score(state, &candidates);
+    // Borrowed again: scoring needed the state mutably (`Team::score`
+    // applies the last choice to it).
     let params = &state.params;
     let canvas = &state.canvas;
     let unmet_here = anchor.map_or(0, |a| canvas.unmet_near(a));

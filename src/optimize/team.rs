@@ -11,9 +11,9 @@
 //! publishes the next batch, applies the choice to its own replica, and
 //! every thread, the caller included, claims small blocks of candidates,
 //! first from its own share of the batch, then from the others' (a thread
-//! that started late simply scores fewer). Every
-//! score is a pure function of the (identical) state, so the results do not
-//! depend on the thread count or on who scored what.
+//! that started late simply scores fewer). Every score is a pure function
+//! of the (identical) state, so the results do not depend on the thread
+//! count or on who scored what.
 //!
 //! The first helper also does the work that follows from a change alone
 //! ([`Replica::prepare`]) while the caller runs the backbone, and hands the
