@@ -341,7 +341,7 @@ pub(crate) mod test_functions {
     }
 
     /// The `random` baseline with `points` evaluations a generation, to
-    /// match a backbone's budget (DE and PSO score 2N, HHO up to 3N + 1).
+    /// match a backbone's budget (DE scores 2N, PSO up to 2N, HHO up to 3N + 1).
     pub fn random_search(points: usize) -> random::RandomSearch {
         random::RandomSearch::new(&BackboneParams {
             population: points,

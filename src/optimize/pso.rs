@@ -21,10 +21,12 @@
 //!
 //! Personal bests are remembered positions whose scores go stale as the
 //! landscape changes, so each generation asks for the `N` positions *and* the
-//! `N` personal bests (`2N` points, positions first; only the `N` positions in
-//! the first generation, before any personal best exists). `p_i` becomes
-//! `x_i` when `f(x_i) > f(p_i)` in the same batch, and `g` is the personal
-//! best with the highest fresh score.
+//! personal bests (positions first; only the `N` positions in the first
+//! generation, before any personal best exists). A personal best that is
+//! the particle's position (an immigrant, at rest where it started) is not
+//! asked twice: its fresh score is the position's. `p_i` becomes `x_i` when
+//! `f(x_i) > f(p_i)` in the same batch, and `g` is the personal best with
+//! the highest fresh score.
 
 use super::{Backbone, BackboneParams, Generation, Rng, best_index, worst_indices};
 use kurbo::{Point, Vec2};
@@ -49,6 +51,9 @@ pub struct ParticleSwarm {
     personal: Vec<Point>,
     /// Fresh fitness of each personal best, from the last `tell`.
     personal_fitness: Vec<f64>,
+    /// The particles whose personal bests the last `ask` asked for, in
+    /// order after the positions (the others sit on their personal bests).
+    asked_personal: Vec<usize>,
 }
 
 impl ParticleSwarm {
@@ -59,6 +64,7 @@ impl ParticleSwarm {
             velocities: Vec::new(),
             personal: Vec::new(),
             personal_fitness: Vec::new(),
+            asked_personal: Vec::new(),
         }
     }
 }
@@ -79,8 +85,11 @@ impl Backbone for ParticleSwarm {
                 })
                 .collect();
         }
+        self.asked_personal.clear();
+        self.asked_personal
+            .extend((0..self.personal.len()).filter(|&i| self.personal[i] != self.positions[i]));
         let mut asked = self.positions.clone();
-        asked.extend_from_slice(&self.personal);
+        asked.extend(self.asked_personal.iter().map(|&i| self.personal[i]));
         asked
     }
 
@@ -89,13 +98,18 @@ impl Backbone for ParticleSwarm {
         if n == 0 {
             return;
         }
-        let (current, remembered) = fitness.split_at(n);
+        let (current, asked_personal) = fitness.split_at(n);
         // Fresh scores of the personal bests after the update.
         let mut personal_fitness = current.to_vec();
         if self.personal.is_empty() {
             self.personal = self.positions.clone();
         } else {
-            debug_assert_eq!(remembered.len(), n);
+            debug_assert_eq!(asked_personal.len(), self.asked_personal.len());
+            // A personal best not asked for is the position: same score.
+            let mut remembered = current.to_vec();
+            for (&i, &f) in self.asked_personal.iter().zip(asked_personal) {
+                remembered[i] = f;
+            }
             for i in 0..n {
                 if current[i] > remembered[i] {
                     self.personal[i] = self.positions[i];
@@ -166,6 +180,41 @@ mod tests {
         // Measured: exactly 0 (the global minimum) for every seed in 0..20.
         assert!(pso < 1e-6, "PSO reached {pso}");
         assert!(pso < random, "PSO {pso} vs random {random}");
+    }
+
+    /// An immigrant sits on its personal best: asked once, and its
+    /// personal best gets its position's score; the other personal bests
+    /// keep their own scores.
+    #[test]
+    fn a_personal_best_on_its_position_is_asked_once() {
+        use crate::optimize::SearchSpace;
+        use kurbo::Rect;
+        use rand::SeedableRng;
+        let params = BackboneParams {
+            population: 4,
+            ..BackboneParams::default()
+        };
+        let mut pso = ParticleSwarm::new(&params);
+        let space = SearchSpace::uniform(Rect::new(0.0, 0.0, 10.0, 10.0));
+        let generation = Generation {
+            index: 0,
+            total: 10,
+            space: &space,
+            anchor: None,
+            immigrants: 2,
+        };
+        let mut rng = Rng::seed_from_u64(1);
+        assert_eq!(pso.ask(&generation, &mut rng).len(), 4);
+        pso.tell(&[1.0, 2.0, 3.0, 4.0], &generation, &mut rng);
+        // The two worst (particles 0 and 1) restart at the immigrants.
+        let immigrants = [Point::new(1.0, 1.0), Point::new(2.0, 2.0)];
+        pso.immigrate(&immigrants);
+        let asked = pso.ask(&generation, &mut rng);
+        assert_eq!(&asked[..2], &immigrants);
+        assert_eq!(asked[4..], [pso.personal[2], pso.personal[3]]);
+        pso.tell(&[0.5, 0.25, 0.0, 0.0, 10.0, 20.0], &generation, &mut rng);
+        assert_eq!(pso.personal_fitness, [0.5, 0.25, 10.0, 20.0]);
+        assert_eq!(&pso.personal[..2], &immigrants);
     }
 
     #[test]
