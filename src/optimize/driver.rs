@@ -161,10 +161,8 @@ fn generation<'a>(
     // Where the path ends after the last choice, which the caller's own
     // replica may not have applied yet (`Team::changed`): an insertion
     // leaves the end where it was.
-    let anchor = match team.pending() {
-        Some(change) if !matches!(change.placement, Placement::Insert { .. }) => Some(change.point),
-        _ => state.path.tail().map(|t| state.path.point(t)),
-    };
+    let tail = state.end();
+    let anchor = team.pending().map_or(tail, |change| change.end(tail));
     let generation = Generation {
         index,
         total: params.points,
@@ -252,7 +250,7 @@ fn generation<'a>(
         Some(change) => backbone.immigrate(team.prepared(state, &change)),
         None => {
             let mut immigrants = Vec::new();
-            state.immigrants(immigrant_seed, &mut immigrants);
+            state.immigrants(immigrant_seed, anchor, &mut immigrants);
             backbone.immigrate(&immigrants);
         }
     }
@@ -313,6 +311,17 @@ struct Choice {
     immigrant_seed: u64,
 }
 
+impl Choice {
+    /// Where the path ends after this choice, if it ended at `end` before:
+    /// an insertion leaves the end where it was.
+    fn end(&self, end: Option<Point>) -> Option<Point> {
+        match self.placement {
+            Placement::Insert { .. } => end,
+            _ => Some(self.point),
+        }
+    }
+}
+
 impl Replica for Drawing<'_> {
     type Change = Choice;
     type Candidate = Point;
@@ -329,9 +338,10 @@ impl Replica for Drawing<'_> {
         );
     }
 
-    /// The next generation's immigrants.
+    /// The next generation's immigrants, near where `change` leaves the
+    /// path's end (the same before and after it is applied).
     fn prepare(&self, change: &Choice, out: &mut Vec<Point>) {
-        self.immigrants(change.immigrant_seed, out);
+        self.immigrants(change.immigrant_seed, change.end(self.end()), out);
     }
 
     /// The error change of the best way to add `p`, that way, and the
@@ -356,12 +366,17 @@ struct Scored {
 }
 
 impl Drawing<'_> {
+    /// Where the path ends.
+    fn end(&self) -> Option<Point> {
+        self.path.tail().map(|t| self.path.point(t))
+    }
+
     /// Random immigrants ([`Backbone::immigrate`]) from the stream `seed`:
-    /// half near the end of the drawing, half anywhere ink is wanted.
-    fn immigrants(&self, seed: u64, out: &mut Vec<Point>) {
+    /// half near `anchor`, the end of the drawing, half anywhere ink is
+    /// wanted.
+    fn immigrants(&self, seed: u64, anchor: Option<Point>, out: &mut Vec<Point>) {
         let mut rng = Rng::seed_from_u64(seed);
         let space = self.space;
-        let anchor = self.path.tail().map(|t| self.path.point(t));
         out.clear();
         out.extend((0..self.params.immigrants).map(|i| match anchor {
             Some(a) if i % 2 == 0 => space.sample_near(a, LOCAL_REACH * space.extent(), &mut rng),

@@ -36,8 +36,10 @@ pub trait Replica: Clone + Send {
     type Prepared: Default + Send;
 
     fn apply(&mut self, change: &Self::Change);
-    /// Work that depends only on the state after `change` (applied):
-    /// done by a helper while the caller runs the backbone.
+    /// Work that follows from `change` alone: done by a helper while the
+    /// caller runs the backbone, before the helper applies `change` (the
+    /// caller alone does it after), so the result must not depend on
+    /// whether `change` has been applied.
     fn prepare(&self, change: &Self::Change, out: &mut Self::Prepared);
     fn score(&self, candidate: Self::Candidate, scratch: &mut Self::Scratch) -> Self::Score;
 }
@@ -364,19 +366,24 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
             }
             job.batch
         };
-        let last = changes.last().cloned();
+        let last = changes.pop();
         for change in changes.drain(..) {
             replica.apply(&change);
         }
-        if let Some(change) = last.filter(|_| index == 0) {
-            replica.prepare(
-                &change,
-                &mut shared
-                    .prepared
-                    .lock()
-                    .unwrap_or_else(PoisonError::into_inner),
-            );
-            shared.prepared_after.store(applied, Ordering::Release);
+        if let Some(change) = last {
+            // Prepared first: the caller may be waiting for it, and a
+            // change's apply is the longer job.
+            if index == 0 {
+                replica.prepare(
+                    &change,
+                    &mut shared
+                        .prepared
+                        .lock()
+                        .unwrap_or_else(PoisonError::into_inner),
+                );
+                shared.prepared_after.store(applied, Ordering::Release);
+            }
+            replica.apply(&change);
         }
         if batch != scored {
             scored = batch;
