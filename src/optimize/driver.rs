@@ -101,7 +101,14 @@ pub fn progressive(
     let mut state = Drawing {
         canvas: canvas.clone(),
         path: GrowingPath::new(canvas.width(), canvas.height()),
-        params: params.clone(),
+        params: ProgressiveParams {
+            immigrants: if backbone.takes_immigrants() {
+                params.immigrants
+            } else {
+                0
+            },
+            ..params.clone()
+        },
         space,
     };
     // Insertion replaces strokes; appending only ever adds ink.

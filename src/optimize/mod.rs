@@ -181,6 +181,11 @@ pub trait Backbone: Send {
     /// `points`, forgetting their memory (velocity, personal best). The
     /// driver calls this for every backbone alike, after each `tell`.
     fn immigrate(&mut self, points: &[Point]);
+    /// Whether [`immigrate`](Self::immigrate) uses its points: the driver
+    /// draws none for a backbone that would drop them.
+    fn takes_immigrants(&self) -> bool {
+        true
+    }
 }
 
 /// Indices of the `k` lowest fitness values, worst first (ties to the

@@ -28,4 +28,8 @@ impl Backbone for RandomSearch {
 
     /// Every generation is fresh already.
     fn immigrate(&mut self, _points: &[Point]) {}
+
+    fn takes_immigrants(&self) -> bool {
+        false
+    }
 }
