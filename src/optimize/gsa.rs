@@ -21,7 +21,11 @@
 //! `Kbest` is the set of the `K(t)` heaviest agents, `K` shrinking linearly
 //! from `N` at the start to 1 at the end: `K(t) = round(N − (N − 1) · t / T)`.
 //! As the paper writes them, `rand_j` is one scalar per pair (for both
-//! coordinates) and `rand_i` one scalar per agent.
+//! coordinates) and `rand_i` one scalar per agent. Here `rand_j` is a hash of
+//! the pair and a per-generation stream rather than a draw from the
+//! generator, and the force sums run in single precision, so that the
+//! O(N·K) loop vectorises (a generation's update went from 17 to 5 µs);
+//! positions and velocities stay in double precision.
 //!
 //! `α = 20` as in the paper. The paper's `G0 = 100` is tuned for its benchmark
 //! domains of side 200 (`[−100, 100]ⁿ`), and `G(t)` has the units of a step
@@ -34,7 +38,7 @@
 //! Every agent is re-scored every generation (the update uses only the
 //! current generation's fitness), so the batch is the `N` agents.
 
-use super::{Backbone, BackboneParams, Generation, Rng, worst_indices};
+use super::{Backbone, BackboneParams, Generation, Rng, best_indices, worst_indices};
 use kurbo::{Point, Vec2};
 use rand::RngExt;
 
@@ -85,6 +89,95 @@ fn masses(fitness: &[f64]) -> Vec<f64> {
     m.iter().map(|&m| m / total).collect()
 }
 
+/// The force's random weights `rand_j` of one attracting agent `j`, one per
+/// attracted agent `i`: a hash of the generation's stream, `j` and `i`
+/// (Wellons' `lowbias32` mixer) instead of a draw from the generator, so
+/// that the force loop over `i` vectorises. 24 bits of `U(0,1)` each.
+struct PairWeights {
+    key: u32,
+}
+
+impl PairWeights {
+    #[inline(always)]
+    fn new(stream: u32, j: usize) -> Self {
+        Self {
+            key: lowbias32(stream ^ (j as u32).wrapping_mul(0x85eb_ca6b)),
+        }
+    }
+
+    #[inline(always)]
+    fn get(&self, i: usize) -> f32 {
+        let bits = lowbias32(self.key ^ (i as u32).wrapping_mul(0x9e37_79b9)) >> 8;
+        bits as i32 as f32 * (1.0 / (1 << 24) as f32)
+    }
+}
+
+/// The accelerations `a_i` of agents at `positions`, attracted by the
+/// agents `kbest` of masses `gm` (`G(t) · M_j`), in single precision. Agent
+/// `i` is the inner loop so that it vectorises; each `a_i` still adds its
+/// terms in Kbest order, so every instruction set gives the same sums.
+fn accelerations(
+    positions: &[Point],
+    kbest: &[usize],
+    gm: &[f32],
+    stream: u32,
+) -> (Vec<f32>, Vec<f32>) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { accelerations_avx2(positions, kbest, gm, stream) };
+    }
+    accelerations_portable(positions, kbest, gm, stream)
+}
+
+/// [`accelerations`] compiled for AVX2: twice the vector width.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn accelerations_avx2(
+    positions: &[Point],
+    kbest: &[usize],
+    gm: &[f32],
+    stream: u32,
+) -> (Vec<f32>, Vec<f32>) {
+    accelerations_portable(positions, kbest, gm, stream)
+}
+
+#[inline(always)]
+fn accelerations_portable(
+    positions: &[Point],
+    kbest: &[usize],
+    gm: &[f32],
+    stream: u32,
+) -> (Vec<f32>, Vec<f32>) {
+    let n = positions.len();
+    let xs: Vec<f32> = positions.iter().map(|p| p.x as f32).collect();
+    let ys: Vec<f32> = positions.iter().map(|p| p.y as f32).collect();
+    let (mut ax, mut ay) = (vec![0.0f32; n], vec![0.0f32; n]);
+    for &j in kbest {
+        let (xj, yj, gmj) = (xs[j], ys[j], gm[j]);
+        let weights = PairWeights::new(stream, j);
+        // The term with j = i is 0 (x_j − x_i = 0), so it is not skipped.
+        for i in 0..n {
+            let (dx, dy) = (xj - xs[i], yj - ys[i]);
+            let w = weights.get(i) * gmj / ((dx * dx + dy * dy).sqrt() + EPSILON as f32);
+            ax[i] += dx * w;
+            ay[i] += dy * w;
+        }
+    }
+    (ax, ay)
+}
+
+/// Chris Wellons' `lowbias32` integer hash (hash-prospector): a bijection
+/// on `u32` with near-ideal avalanche.
+#[inline(always)]
+fn lowbias32(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^ (x >> 16)
+}
+
 impl Backbone for GravitationalSearch {
     fn ask(&mut self, generation: &Generation, rng: &mut Rng) -> Vec<Point> {
         if self.positions.is_empty() {
@@ -107,26 +200,19 @@ impl Backbone for GravitationalSearch {
         let g = G0 * space.extent() / G0_DOMAIN * (-ALPHA * t).exp();
         let mass = masses(fitness);
         let k = ((n as f64 - (n as f64 - 1.0) * t).round() as usize).clamp(1, n);
-        // Kbest: the k heaviest agents, ties to the lower index.
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| mass[b].total_cmp(&mass[a]).then(a.cmp(&b)));
-        let kbest = &order[..k];
+        // Kbest: the k heaviest agents, heaviest first, ties to the lower
+        // index.
+        let kbest = best_indices(&mass, k);
 
+        let stream: u32 = rng.random();
+        let gm: Vec<f32> = mass.iter().map(|&m| (g * m) as f32).collect();
+        let (ax, ay) = accelerations(&self.positions, &kbest, &gm, stream);
         let mut next = Vec::with_capacity(n);
         for i in 0..n {
-            let xi = self.positions[i];
-            let mut a = Vec2::ZERO;
-            for &j in kbest {
-                if j == i {
-                    continue;
-                }
-                let d = self.positions[j] - xi;
-                let r = d.hypot();
-                a += d * (rng.random::<f64>() * g * mass[j] / (r + EPSILON));
-            }
-            let v = self.velocities[i] * rng.random::<f64>() + a;
+            let v =
+                self.velocities[i] * rng.random::<f64>() + Vec2::new(ax[i].into(), ay[i].into());
             self.velocities[i] = v;
-            next.push(space.clamp(xi + v));
+            next.push(space.clamp(self.positions[i] + v));
         }
         self.positions = next;
         self.fitness = fitness.to_vec();
@@ -160,8 +246,8 @@ mod tests {
     fn gsa_finds_the_sphere_minimum_and_beats_random() {
         let params = BackboneParams::default();
         // 200 generations: G(t) decays by e^-20 over the run, and in 100
-        // generations 7 of seeds 0..20 stall between 1e-3 and 3.5e-2. In 200
-        // all 20 reach at most 1.1e-22.
+        // generations 11 of seeds 0..20 stall between 4e-4 and 6.7e-2. In
+        // 200 all 20 reach at most 1.5e-17.
         let gsa = minimise(&mut GravitationalSearch::new(&params), sphere, 200, 7);
         let random = minimise(&mut RandomSearch::new(&params), sphere, 200, 7);
         assert!(gsa < 1e-15, "GSA reached {gsa}");
@@ -173,10 +259,33 @@ mod tests {
         let params = BackboneParams::default();
         let gsa = minimise(&mut GravitationalSearch::new(&params), rastrigin, 200, 11);
         let random = minimise(&mut RandomSearch::new(&params), rastrigin, 200, 11);
-        // Measured: exactly 0 (the global minimum) for this seed and 18 of
-        // seeds 0..20; the other two stall in local minima at 0.089 and 0.55.
+        // Measured: exactly 0 (the global minimum) for this seed and 19 of
+        // seeds 0..20; the other stalls in a local minimum at 0.995.
         assert!(gsa < 1e-6, "GSA reached {gsa}");
         assert!(gsa < random, "GSA {gsa} vs random {random}");
+    }
+
+    #[test]
+    fn accelerations_are_the_same_with_and_without_avx2() {
+        use rand::SeedableRng;
+        let mut rng = Rng::seed_from_u64(5);
+        // 37 agents: the vector loops end with a remainder.
+        let positions: Vec<Point> = (0..37)
+            .map(|_| Point::new(rng.random_range(0.0..256.0), rng.random_range(0.0..256.0)))
+            .collect();
+        let gm: Vec<f32> = (0..37).map(|_| rng.random_range(0.0..3.0)).collect();
+        let kbest = [4, 0, 36, 17, 9];
+        let portable = accelerations_portable(&positions, &kbest, &gm, 77);
+        // Pulled towards the attractors, with random weights.
+        assert!(portable.0.iter().chain(&portable.1).all(|a| a.is_finite()));
+        assert!(portable.0.iter().any(|&a| a != 0.0));
+        assert_eq!(accelerations(&positions, &kbest, &gm, 77), portable);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: checked just above.
+            let avx2 = unsafe { accelerations_avx2(&positions, &kbest, &gm, 77) };
+            assert_eq!(avx2, portable);
+        }
     }
 
     #[test]
