@@ -132,13 +132,13 @@ impl Backbone for DifferentialEvolution {
         }
     }
 
-    fn immigrate(&mut self, points: &[Point]) {
-        for (&i, &p) in worst_indices(&self.fitness, points.len())
-            .iter()
-            .zip(points)
-        {
+    /// The worst parents make way; `ask` asks the parents first.
+    fn immigrate(&mut self, points: &[Point]) -> Vec<usize> {
+        let slots = worst_indices(&self.fitness, points.len());
+        for (&i, &p) in slots.iter().zip(points) {
             self.population[i] = p;
         }
+        slots
     }
 }
 

@@ -120,8 +120,10 @@ pub fn progressive(
     let replicas = (1..params.threads).map(|_| state.clone()).collect();
     let stats = team::with_team(replicas, |team| {
         let mut stats = Vec::with_capacity(params.points);
+        let mut ahead = Vec::new();
         for index in 0..params.points {
-            let step = generation(&mut state, team, backbone, index, rng);
+            let step = generation(&mut state, team, backbone, index, &ahead, rng);
+            ahead = step.ahead;
             evaluations += step.evaluations;
             if let Some(mut record) = step.record {
                 record.evaluations = evaluations;
@@ -150,14 +152,20 @@ pub fn progressive(
 struct Step {
     record: Option<GenerationStats>,
     evaluations: u64,
+    /// Where the next batch holds the immigrants a helper drew, for
+    /// [`Team::score`](team::Team::score).
+    ahead: Vec<usize>,
 }
 
 /// One generation: ask, score, choose and place, tell, immigrate.
+/// `ahead`: where the batch holds the immigrants of the last generation's
+/// choice.
 fn generation<'a>(
     state: &mut Drawing<'a>,
     team: &mut team::Team<'_, Drawing<'a>>,
     backbone: &mut dyn Backbone,
     index: usize,
+    ahead: &[usize],
     rng: &mut Rng,
 ) -> Step {
     let space = state.space;
@@ -178,7 +186,7 @@ fn generation<'a>(
         immigrants: params.immigrants,
     };
     let candidates = backbone.ask(&generation, rng);
-    let scored = team.score(state, &candidates);
+    let scored = team.score(state, &candidates, ahead);
     // Borrowed again: scoring needed the state mutably (`Team::score`
     // applies the last choice to it).
     let params = &state.params;
@@ -253,17 +261,20 @@ fn generation<'a>(
         }
     });
     backbone.tell(&fitness, &generation, rng);
-    match choice {
+    let ahead = match choice {
         Some(change) => backbone.immigrate(team.prepared(state, &change)),
         None => {
+            // Drawn here: no helper has scored them.
             let mut immigrants = Vec::new();
             state.immigrants(immigrant_seed, anchor, &mut immigrants);
             backbone.immigrate(&immigrants);
+            Vec::new()
         }
-    }
+    };
     Step {
         record,
         evaluations: candidates.len() as u64,
+        ahead,
     }
 }
 

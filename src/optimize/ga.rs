@@ -104,10 +104,11 @@ impl Backbone for Ga {
     /// The bred children are in random order and unscored, so the last ones
     /// make way (the elites at the front never do); `tell` has not bred the
     /// children the driver announced it would replace.
-    fn immigrate(&mut self, points: &[Point]) {
+    fn immigrate(&mut self, points: &[Point]) -> Vec<usize> {
         let keep = self.size.saturating_sub(points.len());
         self.population.truncate(keep);
         self.population.extend_from_slice(points);
+        (keep..self.population.len()).collect()
     }
 }
 

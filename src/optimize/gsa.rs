@@ -219,14 +219,13 @@ impl Backbone for GravitationalSearch {
     }
 
     /// The lightest agents (worst last score) restart at the immigrants, at rest.
-    fn immigrate(&mut self, points: &[Point]) {
-        for (&i, &p) in worst_indices(&self.fitness, points.len())
-            .iter()
-            .zip(points)
-        {
+    fn immigrate(&mut self, points: &[Point]) -> Vec<usize> {
+        let slots = worst_indices(&self.fitness, points.len());
+        for (&i, &p) in slots.iter().zip(points) {
             self.positions[i] = p;
             self.velocities[i] = Vec2::ZERO;
         }
+        slots
     }
 }
 

@@ -261,14 +261,14 @@ impl Backbone for HarrisHawks {
         }
     }
 
-    /// The hawks that ended worst in the last `tell` perch at the immigrants.
-    fn immigrate(&mut self, points: &[Point]) {
-        for (&i, &p) in worst_indices(&self.fitness, points.len())
-            .iter()
-            .zip(points)
-        {
+    /// The hawks that ended worst in the last `tell` perch at the immigrants
+    /// (asked first, in hawk order).
+    fn immigrate(&mut self, points: &[Point]) -> Vec<usize> {
+        let slots = worst_indices(&self.fitness, points.len());
+        for (&i, &p) in slots.iter().zip(points) {
             self.moves[i] = Move::To(p);
         }
+        slots
     }
 }
 

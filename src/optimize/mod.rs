@@ -180,7 +180,11 @@ pub trait Backbone: Send {
     /// members that scored worst in the last `tell` are replaced by
     /// `points`, forgetting their memory (velocity, personal best). The
     /// driver calls this for every backbone alike, after each `tell`.
-    fn immigrate(&mut self, points: &[Point]);
+    ///
+    /// Returns where the next [`ask`](Self::ask) puts each point (`ask()[slots[k]]
+    /// == points[k]`), so that the driver can score immigrants before the
+    /// batch is asked for.
+    fn immigrate(&mut self, points: &[Point]) -> Vec<usize>;
     /// Whether [`immigrate`](Self::immigrate) uses its points: the driver
     /// draws none for a backbone that would drop them.
     fn takes_immigrants(&self) -> bool {
@@ -394,6 +398,48 @@ mod tests {
                     by_worst[..k.min(n)],
                     "n {n} k {k}"
                 );
+            }
+        }
+    }
+
+    /// `immigrate`'s slots are where the next `ask` puts each immigrant,
+    /// for every backbone and generations deep into a run.
+    #[test]
+    fn immigrants_are_asked_where_immigrate_says() {
+        let space = SearchSpace::uniform(Rect::new(0.0, 0.0, 100.0, 100.0));
+        for name in backbone_names() {
+            let mut backbone = backbone(name, &BackboneParams::default()).unwrap();
+            let mut rng = Rng::seed_from_u64(3);
+            let total = 20;
+            for index in 0..total {
+                let generation = Generation {
+                    index,
+                    total,
+                    space: &space,
+                    anchor: Some(Point::new(50.0, 50.0)),
+                    immigrants: 30,
+                };
+                let asked = backbone.ask(&generation, &mut rng);
+                let fitness: Vec<f64> = asked.iter().map(|p| -(p.x - 30.0).abs() - p.y).collect();
+                backbone.tell(&fitness, &generation, &mut rng);
+                let immigrants: Vec<Point> = (0..30).map(|_| space.sample(&mut rng)).collect();
+                let slots = backbone.immigrate(&immigrants);
+                if !backbone.takes_immigrants() {
+                    assert!(slots.is_empty(), "{name}");
+                    continue;
+                }
+                assert_eq!(slots.len(), 30, "{name}");
+                let next = Generation {
+                    index: index + 1,
+                    ..generation
+                };
+                let asked = backbone.ask(&next, &mut rng);
+                for (&slot, &p) in slots.iter().zip(&immigrants) {
+                    assert_eq!(asked[slot], p, "{name}, generation {index}");
+                }
+                // The probe asked once more: answer it, as the driver would.
+                let fitness: Vec<f64> = asked.iter().map(|p| -p.y).collect();
+                backbone.tell(&fitness, &next, &mut rng);
             }
         }
     }

@@ -139,16 +139,16 @@ impl Backbone for ParticleSwarm {
     }
 
     /// The particles with the worst personal bests restart at the
-    /// immigrants, at rest, with the immigrant as their personal best.
-    fn immigrate(&mut self, points: &[Point]) {
-        for (&i, &p) in worst_indices(&self.personal_fitness, points.len())
-            .iter()
-            .zip(points)
-        {
+    /// immigrants, at rest, with the immigrant as their personal best
+    /// (asked once, with the positions).
+    fn immigrate(&mut self, points: &[Point]) -> Vec<usize> {
+        let slots = worst_indices(&self.personal_fitness, points.len());
+        for (&i, &p) in slots.iter().zip(points) {
             self.positions[i] = p;
             self.velocities[i] = Vec2::ZERO;
             self.personal[i] = p;
         }
+        slots
     }
 }
 
@@ -208,7 +208,7 @@ mod tests {
         pso.tell(&[1.0, 2.0, 3.0, 4.0], &generation, &mut rng);
         // The two worst (particles 0 and 1) restart at the immigrants.
         let immigrants = [Point::new(1.0, 1.0), Point::new(2.0, 2.0)];
-        pso.immigrate(&immigrants);
+        assert_eq!(pso.immigrate(&immigrants), [0, 1]);
         let asked = pso.ask(&generation, &mut rng);
         assert_eq!(&asked[..2], &immigrants);
         assert_eq!(asked[4..], [pso.personal[2], pso.personal[3]]);

@@ -27,7 +27,9 @@ impl Backbone for RandomSearch {
     fn tell(&mut self, _fitness: &[f64], _generation: &Generation, _rng: &mut Rng) {}
 
     /// Every generation is fresh already.
-    fn immigrate(&mut self, _points: &[Point]) {}
+    fn immigrate(&mut self, _points: &[Point]) -> Vec<usize> {
+        Vec::new()
+    }
 
     fn takes_immigrants(&self) -> bool {
         false

@@ -17,7 +17,10 @@
 //!
 //! The first helper also does the work that follows from a change alone
 //! ([`Replica::prepare`]) while the caller runs the backbone, and hands the
-//! result over ([`Team::prepared`]).
+//! result over ([`Team::prepared`]). Those are candidates of the next batch
+//! (random immigrants), so then, until the batch comes, it scores them
+//! ahead: a backbone update that takes longer than the helper's own work
+//! no longer leaves the helper idle.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
@@ -32,8 +35,9 @@ pub trait Replica: Clone + Send {
     /// Per-thread scratch space for scoring.
     type Scratch: Default;
 
-    /// What [`prepare`](Self::prepare) makes, into a buffer that is reused.
-    type Prepared: Default + Send;
+    /// What [`prepare`](Self::prepare) makes, into a buffer that is reused:
+    /// candidates that the next batch will hold.
+    type Prepared: Default + Send + AsRef<[Self::Candidate]>;
 
     fn apply(&mut self, change: &Self::Change);
     /// Work that follows from `change` alone: done by a helper while the
@@ -64,6 +68,8 @@ pub struct Team<'a, R: Replica> {
     /// allocator's per-thread caches).
     mine: Indexed<R>,
     merged: Vec<Option<R::Score>>,
+    /// Which candidates of the batch are scored ahead.
+    is_ahead: Vec<bool>,
 }
 
 /// What the caller has published.
@@ -72,6 +78,9 @@ struct Job<R: Replica> {
     changes: Vec<R::Change>,
     /// The current batch and its number (0: none yet).
     candidates: Vec<R::Candidate>,
+    /// Where the batch holds the last [`Replica::prepare`] result's
+    /// candidates, in their order (empty: it holds none).
+    ahead: Vec<usize>,
     batch: u64,
     stop: bool,
 }
@@ -105,6 +114,10 @@ struct Shared<R: Replica> {
     next: Vec<Padded<AtomicUsize>>,
     /// Helpers done with the current batch.
     done: Padded<AtomicUsize>,
+    /// The next unclaimed candidate of the last `prepare` result: reset
+    /// with each change, claimed by the first helper ahead of the batch,
+    /// then by every thread as the batch's last share.
+    ahead_next: Padded<AtomicUsize>,
     /// The first helper's [`Replica::prepare`] result.
     prepared: Mutex<R::Prepared>,
     /// The number of changes the latest `prepared` followed.
@@ -127,12 +140,14 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
         job: Mutex::new(Job {
             changes: Vec::new(),
             candidates: Vec::new(),
+            ahead: Vec::new(),
             batch: 0,
             stop: false,
         }),
         epoch: Padded(AtomicU64::new(0)),
         next: (0..=helpers).map(|_| Padded(AtomicUsize::new(0))).collect(),
         done: Padded(AtomicUsize::new(0)),
+        ahead_next: Padded(AtomicUsize::new(0)),
         prepared: Mutex::new(R::Prepared::default()),
         prepared_after: Padded(AtomicUsize::new(0)),
         failed: AtomicBool::new(false),
@@ -155,6 +170,7 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
             prepared: R::Prepared::default(),
             mine: Vec::new(),
             merged: Vec::new(),
+            is_ahead: Vec::new(),
         })
     })
 }
@@ -196,8 +212,16 @@ impl<R: Replica> Shared<R> {
 impl<R: Replica> Team<'_, R> {
     /// Scores `candidates` against `state` (the caller's replica, with
     /// every change so far [published](Self::changed)) and returns the
-    /// scores in candidate order.
-    pub fn score(&mut self, state: &mut R, candidates: &[R::Candidate]) -> Vec<R::Score> {
+    /// scores in candidate order. `ahead[k]` is where `candidates` holds
+    /// the `k`-th candidate [prepared](Self::prepared) for the last change,
+    /// which the first helper may have scored already (empty: the batch
+    /// holds none of them, or they were not prepared by a helper).
+    pub fn score(
+        &mut self,
+        state: &mut R,
+        candidates: &[R::Candidate],
+        ahead: &[usize],
+    ) -> Vec<R::Score> {
         if self.helpers == 0 {
             return candidates
                 .iter()
@@ -218,16 +242,23 @@ impl<R: Replica> Team<'_, R> {
             shared.done.store(0, Ordering::Relaxed);
             job.candidates.clear();
             job.candidates.extend_from_slice(candidates);
+            job.ahead.clear();
+            job.ahead.extend_from_slice(ahead);
             job.batch += 1;
         }
         shared.epoch.fetch_add(1, Ordering::Release);
         self.catch_up(state);
         self.mine.clear();
+        mark_ahead(&mut self.is_ahead, candidates.len(), ahead);
         claim(
             shared,
             0,
             state,
-            candidates,
+            Batch {
+                candidates,
+                ahead,
+                is_ahead: &self.is_ahead,
+            },
             &mut self.scratch,
             &mut self.mine,
         );
@@ -259,7 +290,12 @@ impl<R: Replica> Team<'_, R> {
             state.apply(&change);
             return;
         }
-        self.shared.lock_job().changes.push(change.clone());
+        {
+            let mut job = self.shared.lock_job();
+            job.changes.push(change.clone());
+            // Under the lock: a helper that sees the change sees this too.
+            self.shared.ahead_next.store(0, Ordering::Relaxed);
+        }
         self.published += 1;
         self.shared.epoch.fetch_add(1, Ordering::Release);
         self.catch_up(state);
@@ -313,18 +349,39 @@ impl Drop for PanicFlag<'_> {
     }
 }
 
-/// Scores blocks of `candidates` until none are left: first from the
-/// thread's own share, then from the others'. A counter that only its owner
+/// A batch as the scoring threads see it.
+#[derive(Clone, Copy)]
+struct Batch<'a, C> {
+    candidates: &'a [C],
+    /// See [`Team::score`].
+    ahead: &'a [usize],
+    /// `is_ahead[i]`: `i` is in `ahead`.
+    is_ahead: &'a [bool],
+}
+
+/// Sets `is_ahead` to mark the candidates `ahead` in a batch of `len`.
+fn mark_ahead(is_ahead: &mut Vec<bool>, len: usize, ahead: &[usize]) {
+    is_ahead.clear();
+    is_ahead.resize(len, false);
+    for &i in ahead {
+        is_ahead[i] = true;
+    }
+}
+
+/// Scores blocks of the batch until none are left: first from the
+/// thread's own share, then from the others', then the candidates scored
+/// ahead that nobody has claimed yet. A counter that only its owner
 /// touches stays in that core's cache; one counter for all threads cost a
 /// cache-line transfer per block (measured: scoring ran about 4 % slower).
 fn claim<R: Replica>(
     shared: &Shared<R>,
     own: usize,
     state: &R,
-    candidates: &[R::Candidate],
+    batch: Batch<'_, R::Candidate>,
     scratch: &mut R::Scratch,
     out: &mut Indexed<R>,
 ) {
+    let candidates = batch.candidates;
     let shares = shared.next.len();
     for share in (own..shares).chain(0..own) {
         let end = shared.share(share, candidates.len()).end;
@@ -335,9 +392,18 @@ fn claim<R: Replica>(
             }
             let block = start..(start + BLOCK).min(end);
             for (i, &c) in block.clone().zip(&candidates[block]) {
-                out.push((i, state.score(c, scratch)));
+                if !batch.is_ahead[i] {
+                    out.push((i, state.score(c, scratch)));
+                }
             }
         }
+    }
+    loop {
+        let k = shared.ahead_next.fetch_add(1, Ordering::Relaxed);
+        let Some(&i) = batch.ahead.get(k) else {
+            break;
+        };
+        out.push((i, state.score(candidates[i], scratch)));
     }
 }
 
@@ -347,6 +413,12 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
     let (mut seen, mut applied, mut scored) = (0, 0, 0);
     let mut changes = Vec::new();
     let mut candidates = Vec::new();
+    let mut ahead = Vec::new();
+    let mut is_ahead = Vec::new();
+    // The first helper's copy of the last `prepare` result, and the scores
+    // (by position in it) of those it scored ahead of the batch.
+    let mut prepared = Vec::new();
+    let mut early: Indexed<R> = Vec::new();
     loop {
         let mut spins = Backoff::default();
         while shared.epoch.load(Ordering::Acquire) == seen {
@@ -363,6 +435,8 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
             if job.batch != scored {
                 candidates.clear();
                 candidates.extend_from_slice(&job.candidates);
+                ahead.clear();
+                ahead.extend_from_slice(&job.ahead);
             }
             job.batch
         };
@@ -374,16 +448,28 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
             // Prepared first: the caller may be waiting for it, and a
             // change's apply is the longer job.
             if index == 0 {
-                replica.prepare(
-                    &change,
-                    &mut shared
-                        .prepared
-                        .lock()
-                        .unwrap_or_else(PoisonError::into_inner),
-                );
+                let mut out = shared
+                    .prepared
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner);
+                replica.prepare(&change, &mut out);
+                prepared.clear();
+                prepared.extend_from_slice(out.as_ref());
+                drop(out);
                 shared.prepared_after.store(applied, Ordering::Release);
             }
             replica.apply(&change);
+            if index == 0 {
+                // Ahead of the batch, until it comes.
+                early.clear();
+                while shared.epoch.load(Ordering::Relaxed) == seen {
+                    let k = shared.ahead_next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&c) = prepared.get(k) else {
+                        break;
+                    };
+                    early.push((k, replica.score(c, &mut scratch)));
+                }
+            }
         }
         if batch != scored {
             scored = batch;
@@ -391,11 +477,22 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
                 .lock()
                 .unwrap_or_else(PoisonError::into_inner);
             result.clear();
+            // Scores made ahead count only if the batch holds them.
+            result.extend(
+                early
+                    .drain(..)
+                    .filter_map(|(k, score)| Some((*ahead.get(k)?, score))),
+            );
+            mark_ahead(&mut is_ahead, candidates.len(), &ahead);
             claim(
                 shared,
                 index + 1,
                 &replica,
-                &candidates,
+                Batch {
+                    candidates: &candidates,
+                    ahead: &ahead,
+                    is_ahead: &is_ahead,
+                },
                 &mut scratch,
                 &mut result,
             );
