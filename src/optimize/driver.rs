@@ -101,6 +101,7 @@ pub fn progressive(
     let mut state = Drawing {
         canvas: canvas.clone(),
         path: GrowingPath::new(canvas.width(), canvas.height()),
+        unmet_at_end: 0,
         params: ProgressiveParams {
             immigrants: if backbone.takes_immigrants() {
                 params.immigrants
@@ -186,69 +187,20 @@ fn generation<'a>(
         immigrants: params.immigrants,
     };
     let candidates = backbone.ask(&generation, rng);
-    let scored = team.score(state, &candidates, ahead);
-    // Borrowed again: scoring needed the state mutably (`Team::score`
-    // applies the last choice to it).
-    let params = &state.params;
-    let canvas = &state.canvas;
-    let unmet_here = anchor.map_or(0, |a| canvas.unmet_near(a));
-    let is_jump = |p: Point, placement: Placement| {
-        placement == Placement::Append
-            && anchor
-                .zip(params.max_jump)
-                .is_some_and(|(a, j)| a.distance(p) > j)
-    };
+    let summary = team.score(state, &candidates, ahead);
     // The pen lifts only when the line cannot improve where it is.
-    let stuck = !candidates
-        .iter()
-        .zip(&scored)
-        .any(|(&p, s)| s.delta.error < 0 && !is_jump(p, s.placement));
-    let fitness: Vec<Option<f64>> = candidates
-        .iter()
-        .zip(&scored)
-        .map(
-            |(
-                &p,
-                &Scored {
-                    delta,
-                    placement,
-                    unmet,
-                },
-            )| {
-                // A stroke over existing ink only changes nothing: taking it
-                // would let the drawing loiter on finished edges. A pen-up jump
-                // lays no ink either, but moves the pen: it is allowed when the
-                // line is stuck, and the lookahead must pay for it.
-                let useful = if is_jump(p, placement) {
-                    stuck
-                } else {
-                    delta.fresh > 0 || placement == Placement::Start
-                };
-                if !useful {
-                    return None;
-                }
-                // The lookahead values moving the path's end towards unmet
-                // demand; an insertion leaves the end where it is.
-                let moved_to = match placement {
-                    Placement::Insert { .. } => unmet_here,
-                    _ => unmet,
-                };
-                Some(params.lookahead * (moved_to - unmet_here) as f64 - delta.error as f64)
-            },
-        )
-        .collect();
-    let fitness = rank_useless_last(&fitness);
-    let best = best_index(&fitness);
-    let choice = best.map(|best| Choice {
+    let stuck = !summary.improves;
+    let best = summary.best(stuck);
+    let choice = best.map(|(best, scored)| Choice {
         point: candidates[best],
-        placement: scored[best].placement,
+        placement: scored.placement,
         immigrant_seed,
     });
-    let record = best.zip(choice).map(|(best, change)| {
+    let record = best.zip(choice).map(|((_, scored), change)| {
         // The error after the change is the error now plus the chosen
         // candidate's exact error change: the caller's replica applies
         // the change only later (`Team::changed`).
-        let error = state.canvas.error() + scored[best].delta.error;
+        let error = state.canvas.error() + scored.delta.error;
         team.changed(state, change);
         let mse = mse_from_error(error, state.canvas.width() * state.canvas.height());
         GenerationStats {
@@ -260,6 +212,14 @@ fn generation<'a>(
             y: change.point.y,
         }
     });
+    // Gathered after the choice is out: the helpers apply it meanwhile.
+    let fitness: Vec<Option<f64>> = team
+        .scores()
+        .iter()
+        .map(|s| s.counts(stuck).then_some(s.value))
+        .collect();
+    let fitness = rank_useless_last(&fitness);
+    debug_assert_eq!(best_index(&fitness), best.map(|(best, _)| best));
     backbone.tell(&fitness, &generation, rng);
     let ahead = match choice {
         Some(change) => backbone.immigrate(team.prepared(state, &change)),
@@ -316,6 +276,9 @@ struct Scratch {
 struct Drawing<'a> {
     canvas: InkCanvas,
     path: GrowingPath,
+    /// The error still to be won around the path's end
+    /// ([`InkCanvas::unmet_near`]), for the lookahead: kept by `apply`.
+    unmet_at_end: i64,
     params: ProgressiveParams,
     space: &'a SearchSpace,
 }
@@ -346,6 +309,7 @@ impl Replica for Drawing<'_> {
     type Score = Scored;
     type Scratch = Scratch;
     type Prepared = Vec<Point>;
+    type Summary = Summary;
 
     fn apply(&mut self, change: &Choice) {
         self.path.place(
@@ -354,6 +318,7 @@ impl Replica for Drawing<'_> {
             change.placement,
             &self.params,
         );
+        self.unmet_at_end = self.end().map_or(0, |end| self.canvas.unmet_near(end));
     }
 
     /// The next generation's immigrants, near where `change` leaves the
@@ -362,15 +327,54 @@ impl Replica for Drawing<'_> {
         self.immigrants(change.immigrant_seed, change.end(self.end()), out);
     }
 
-    /// The error change of the best way to add `p`, that way, and the
-    /// unmet demand around `p` (for the lookahead; computed here because it
-    /// is per candidate and this runs in parallel).
+    /// The error change of the best way to add `p`, that way, and what the
+    /// backbone's fitness needs (computed here because it is per candidate
+    /// and this runs in parallel).
     fn score(&self, p: Point, s: &mut Scratch) -> Scored {
         let (delta, placement) = self.best_placement(p, s);
+        let end = self.end();
+        let jump = placement == Placement::Append
+            && end
+                .zip(self.params.max_jump)
+                .is_some_and(|(a, j)| a.distance(p) > j);
+        // The lookahead values moving the path's end towards unmet demand;
+        // an insertion leaves the end where it is.
+        let moved = match placement {
+            Placement::Insert { .. } => 0,
+            _ => self.canvas.unmet_near(p) - self.unmet_at_end,
+        };
         Scored {
             delta,
             placement,
-            unmet: self.canvas.unmet_near(p),
+            jump,
+            value: self.params.lookahead * moved as f64 - delta.error as f64,
+        }
+    }
+
+    fn summarise(summary: &mut Summary, index: usize, score: &Scored) {
+        summary.improves |= score.delta.error < 0 && !score.jump;
+        let candidate = Some((index, *score));
+        if score.counts(false) && Summary::better(candidate, summary.best) {
+            summary.best = candidate;
+        }
+        if score.counts(true) && Summary::better(candidate, summary.best_if_stuck) {
+            summary.best_if_stuck = candidate;
+        }
+        if Summary::earlier(candidate, summary.first) {
+            summary.first = candidate;
+        }
+    }
+
+    fn merge(summary: &mut Summary, other: &Summary) {
+        summary.improves |= other.improves;
+        if Summary::better(other.best, summary.best) {
+            summary.best = other.best;
+        }
+        if Summary::better(other.best_if_stuck, summary.best_if_stuck) {
+            summary.best_if_stuck = other.best_if_stuck;
+        }
+        if Summary::earlier(other.first, summary.first) {
+            summary.first = other.first;
         }
     }
 }
@@ -380,7 +384,68 @@ impl Replica for Drawing<'_> {
 struct Scored {
     delta: Delta,
     placement: Placement,
-    unmet: i64,
+    /// A pen-up move (longer than `max_jump`): it lays no ink.
+    jump: bool,
+    /// The candidate's fitness, if it [counts](Self::counts): the
+    /// lookahead's value of moving the path's end minus the error change.
+    value: f64,
+}
+
+/// What the choice needs of a batch (a [`Replica::Summary`]).
+#[derive(Clone, Copy, Debug, Default)]
+struct Summary {
+    /// Some candidate improves the drawing without a pen-up jump (else the
+    /// line is stuck).
+    improves: bool,
+    /// The best candidate (index, score) that [counts](Scored::counts) when
+    /// the line is not stuck, and when it is; ties to the lower index.
+    best: Option<(usize, Scored)>,
+    best_if_stuck: Option<(usize, Scored)>,
+    /// The first candidate: the choice when none counts.
+    first: Option<(usize, Scored)>,
+}
+
+impl Summary {
+    /// The choice: the best candidate that counts, else the first (the
+    /// rule of [`best_index`] over [`rank_useless_last`]'s fitness).
+    fn best(&self, stuck: bool) -> Option<(usize, Scored)> {
+        if stuck { self.best_if_stuck } else { self.best }.or(self.first)
+    }
+
+    /// Whether `a` beats `b`: a higher fitness, or the same and a lower
+    /// index.
+    fn better(a: Option<(usize, Scored)>, b: Option<(usize, Scored)>) -> bool {
+        match (a, b) {
+            (Some((i, a)), Some((j, b))) => a.value > b.value || (a.value == b.value && i < j),
+            (Some(_), None) => true,
+            _ => false,
+        }
+    }
+
+    /// Whether `a` comes before `b` in the batch.
+    fn earlier(a: Option<(usize, Scored)>, b: Option<(usize, Scored)>) -> bool {
+        match (a, b) {
+            (Some((i, _)), Some((j, _))) => i < j,
+            (Some(_), None) => true,
+            _ => false,
+        }
+    }
+}
+
+impl Scored {
+    /// Whether the candidate may be drawn, when the line is `stuck` (no
+    /// candidate improves it without a jump) or not. A stroke over
+    /// existing ink only changes nothing: taking it would let the drawing
+    /// loiter on finished edges. A pen-up jump lays no ink either, but
+    /// moves the pen: it counts when the line is stuck, and the lookahead
+    /// must pay for it.
+    fn counts(&self, stuck: bool) -> bool {
+        if self.jump {
+            stuck
+        } else {
+            self.delta.fresh > 0 || self.placement == Placement::Start
+        }
+    }
 }
 
 impl Drawing<'_> {
@@ -639,6 +704,62 @@ mod tests {
     use crate::optimize::{BackboneParams, backbone};
     use crate::target::Target;
     use rand::SeedableRng;
+
+    /// The choice from summaries of any split of a batch, merged in any
+    /// order, is the best of the fitness the backbone is told (ties,
+    /// useless candidates, jumps and stuck lines included).
+    #[test]
+    fn merged_summaries_choose_what_the_fitness_ranks_best() {
+        let mut rng = Rng::seed_from_u64(9);
+        for round in 0..2000 {
+            let n = rng.random_range(1..40);
+            let scores: Vec<Scored> = (0..n)
+                .map(|_| {
+                    let jump = rng.random_bool(0.2);
+                    let fresh = if jump { 0 } else { rng.random_range(0..3) };
+                    let error = if fresh == 0 {
+                        0
+                    } else {
+                        rng.random_range(-3..3)
+                    };
+                    Scored {
+                        delta: Delta { error, fresh },
+                        placement: if round % 7 == 0 {
+                            Placement::Start
+                        } else {
+                            Placement::Append
+                        },
+                        jump,
+                        value: rng.random_range(-4..4) as f64,
+                    }
+                })
+                .collect();
+            let cuts = [rng.random_range(0..=n), rng.random_range(0..=n)];
+            let (a, b) = (cuts[0].min(cuts[1]), cuts[0].max(cuts[1]));
+            let mut parts = [0..a, a..b, b..n];
+            parts.rotate_left(round % 3);
+            let mut summary = Summary::default();
+            for part in parts {
+                let mut piece = Summary::default();
+                for i in part.rev() {
+                    Drawing::summarise(&mut piece, i, &scores[i]);
+                }
+                Drawing::merge(&mut summary, &piece);
+            }
+            let stuck = !scores.iter().any(|s| s.delta.error < 0 && !s.jump);
+            assert_eq!(summary.improves, !stuck);
+            let fitness: Vec<Option<f64>> = scores
+                .iter()
+                .map(|s| s.counts(stuck).then_some(s.value))
+                .collect();
+            let expected = best_index(&rank_useless_last(&fitness));
+            assert_eq!(
+                summary.best(stuck).map(|(i, _)| i),
+                expected,
+                "round {round}"
+            );
+        }
+    }
 
     /// A small run of `algo` on `threads` threads: its path, per-generation
     /// records and the final canvas error.

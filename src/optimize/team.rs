@@ -6,8 +6,10 @@
 //! single-threaded run went to futex wake-ups), and so does a
 //! `std::sync::Barrier`. Instead every helper thread keeps its own replica
 //! of the drawing state and spins briefly between hand-overs. The caller
-//! publishes each generation's choice as soon as it is made, so helpers
-//! apply it to their replicas while the caller runs the backbone; then it
+//! publishes each generation's choice as soon as it is made (from a
+//! summary of the scores each thread made, [`Replica::Summary`]; the scores
+//! themselves are gathered after), so helpers apply it to their replicas
+//! while the caller runs the backbone; then it
 //! publishes the next batch, applies the choice to its own replica, and
 //! every thread, the caller included, claims small blocks of candidates,
 //! first from its own share of the batch, then from the others' (a thread
@@ -39,6 +41,12 @@ pub trait Replica: Clone + Send {
     /// candidates that the next batch will hold.
     type Prepared: Default + Send + AsRef<[Self::Candidate]>;
 
+    /// What the caller needs of a batch's scores to make its choice: each
+    /// thread summarises the candidates it scores and the caller merges
+    /// the summaries, so that it can publish the choice before it gathers
+    /// the scores themselves ([`Team::scores`]).
+    type Summary: Default + Copy + Send;
+
     fn apply(&mut self, change: &Self::Change);
     /// Work that follows from `change` alone: done by a helper while the
     /// caller runs the backbone, before the helper applies `change` (the
@@ -46,6 +54,11 @@ pub trait Replica: Clone + Send {
     /// whether `change` has been applied.
     fn prepare(&self, change: &Self::Change, out: &mut Self::Prepared);
     fn score(&self, candidate: Self::Candidate, scratch: &mut Self::Scratch) -> Self::Score;
+    /// Adds the score of candidate `index` to `summary`.
+    fn summarise(summary: &mut Self::Summary, index: usize, score: &Self::Score);
+    /// Adds `other`, a summary of other candidates, to `summary`: the
+    /// result must not depend on which candidates each summary held.
+    fn merge(summary: &mut Self::Summary, other: &Self::Summary);
 }
 
 /// The calling thread's side of a running team.
@@ -68,6 +81,10 @@ pub struct Team<'a, R: Replica> {
     /// allocator's per-thread caches).
     mine: Indexed<R>,
     merged: Vec<Option<R::Score>>,
+    /// The last batch's size, and its scores in order once
+    /// [`scores`](Self::scores) gathered them.
+    batch_len: usize,
+    scores: Vec<R::Score>,
     /// Which candidates of the batch are scored ahead.
     is_ahead: Vec<bool>,
 }
@@ -105,6 +122,21 @@ impl<T> std::ops::Deref for Padded<T> {
 /// Scores with the indices of their candidates.
 type Indexed<R> = Vec<(usize, <R as Replica>::Score)>;
 
+/// A thread's scores of a batch, and their summary.
+struct Results<R: Replica> {
+    scores: Indexed<R>,
+    summary: R::Summary,
+}
+
+impl<R: Replica> Default for Results<R> {
+    fn default() -> Self {
+        Self {
+            scores: Vec::new(),
+            summary: R::Summary::default(),
+        }
+    }
+}
+
 struct Shared<R: Replica> {
     job: Mutex<Job<R>>,
     /// Bumped by the caller after each publication.
@@ -125,7 +157,7 @@ struct Shared<R: Replica> {
     /// Set when a helper panics, so the caller stops waiting.
     failed: AtomicBool,
     /// Each helper's scores of the current batch.
-    results: Vec<Mutex<Indexed<R>>>,
+    results: Vec<Mutex<Results<R>>>,
 }
 
 /// Runs `body` with a team of the caller and one helper thread per replica
@@ -151,7 +183,7 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
         prepared: Mutex::new(R::Prepared::default()),
         prepared_after: Padded(AtomicUsize::new(0)),
         failed: AtomicBool::new(false),
-        results: (0..helpers).map(|_| Mutex::new(Vec::new())).collect(),
+        results: (0..helpers).map(|_| Mutex::default()).collect(),
     });
     std::thread::scope(|scope| {
         for (index, replica) in replicas.into_iter().enumerate() {
@@ -170,6 +202,8 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
             prepared: R::Prepared::default(),
             mine: Vec::new(),
             merged: Vec::new(),
+            batch_len: 0,
+            scores: Vec::new(),
             is_ahead: Vec::new(),
         })
     })
@@ -212,8 +246,9 @@ impl<R: Replica> Shared<R> {
 impl<R: Replica> Team<'_, R> {
     /// Scores `candidates` against `state` (the caller's replica, with
     /// every change so far [published](Self::changed)) and returns the
-    /// scores in candidate order. `ahead[k]` is where `candidates` holds
-    /// the `k`-th candidate [prepared](Self::prepared) for the last change,
+    /// summary of all their scores; [`scores`](Self::scores) then gives
+    /// the scores themselves. `ahead[k]` is where `candidates` holds the
+    /// `k`-th candidate [prepared](Self::prepared) for the last change,
     /// which the first helper may have scored already (empty: the batch
     /// holds none of them, or they were not prepared by a helper).
     pub fn score(
@@ -221,12 +256,17 @@ impl<R: Replica> Team<'_, R> {
         state: &mut R,
         candidates: &[R::Candidate],
         ahead: &[usize],
-    ) -> Vec<R::Score> {
+    ) -> R::Summary {
+        let mut summary = R::Summary::default();
+        self.batch_len = candidates.len();
         if self.helpers == 0 {
-            return candidates
-                .iter()
-                .map(|&c| state.score(c, &mut self.scratch))
-                .collect();
+            self.scores.clear();
+            for (i, &c) in candidates.iter().enumerate() {
+                let score = state.score(c, &mut self.scratch);
+                R::summarise(&mut summary, i, &score);
+                self.scores.push(score);
+            }
+            return summary;
         }
         let shared = self.shared;
         {
@@ -261,23 +301,42 @@ impl<R: Replica> Team<'_, R> {
             },
             &mut self.scratch,
             &mut self.mine,
+            &mut summary,
         );
-        let scores = &mut self.merged;
-        scores.clear();
-        scores.resize(candidates.len(), None);
-        for &(i, score) in &self.mine {
-            scores[i] = Some(score);
-        }
         shared.wait_for(&shared.done, self.helpers);
         for result in &shared.results {
-            for &(i, score) in result.lock().unwrap_or_else(PoisonError::into_inner).iter() {
-                scores[i] = Some(score);
-            }
+            let result = result.lock().unwrap_or_else(PoisonError::into_inner);
+            R::merge(&mut summary, &result.summary);
         }
-        scores
-            .iter()
-            .map(|s| s.expect("every candidate is claimed once"))
-            .collect()
+        self.scores.clear();
+        summary
+    }
+
+    /// The scores of the last batch, in candidate order: gathered from the
+    /// helpers on the first call after [`score`](Self::score) (which may
+    /// come after the choice is [published](Self::changed): the helpers
+    /// leave their scores alone until the next batch).
+    pub fn scores(&mut self) -> &[R::Score] {
+        if self.scores.len() < self.batch_len {
+            let merged = &mut self.merged;
+            merged.clear();
+            merged.resize(self.batch_len, None);
+            for &(i, score) in &self.mine {
+                merged[i] = Some(score);
+            }
+            for result in &self.shared.results {
+                let result = result.lock().unwrap_or_else(PoisonError::into_inner);
+                for &(i, score) in &result.scores {
+                    merged[i] = Some(score);
+                }
+            }
+            self.scores.extend(
+                merged
+                    .iter()
+                    .map(|s| s.expect("every candidate is claimed once")),
+            );
+        }
+        &self.scores
     }
 
     /// Publishes the generation's choice for the helpers to apply before
@@ -380,6 +439,7 @@ fn claim<R: Replica>(
     batch: Batch<'_, R::Candidate>,
     scratch: &mut R::Scratch,
     out: &mut Indexed<R>,
+    summary: &mut R::Summary,
 ) {
     let candidates = batch.candidates;
     let shares = shared.next.len();
@@ -393,7 +453,9 @@ fn claim<R: Replica>(
             let block = start..(start + BLOCK).min(end);
             for (i, &c) in block.clone().zip(&candidates[block]) {
                 if !batch.is_ahead[i] {
-                    out.push((i, state.score(c, scratch)));
+                    let score = state.score(c, scratch);
+                    R::summarise(summary, i, &score);
+                    out.push((i, score));
                 }
             }
         }
@@ -403,7 +465,9 @@ fn claim<R: Replica>(
         let Some(&i) = batch.ahead.get(k) else {
             break;
         };
-        out.push((i, state.score(candidates[i], scratch)));
+        let score = state.score(candidates[i], scratch);
+        R::summarise(summary, i, &score);
+        out.push((i, score));
     }
 }
 
@@ -473,16 +537,19 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
         }
         if batch != scored {
             scored = batch;
-            let mut result = shared.results[index]
+            let mut guard = shared.results[index]
                 .lock()
                 .unwrap_or_else(PoisonError::into_inner);
-            result.clear();
+            let result = &mut *guard;
+            result.scores.clear();
+            result.summary = R::Summary::default();
             // Scores made ahead count only if the batch holds them.
-            result.extend(
-                early
-                    .drain(..)
-                    .filter_map(|(k, score)| Some((*ahead.get(k)?, score))),
-            );
+            for (k, score) in early.drain(..) {
+                if let Some(&i) = ahead.get(k) {
+                    R::summarise(&mut result.summary, i, &score);
+                    result.scores.push((i, score));
+                }
+            }
             mark_ahead(&mut is_ahead, candidates.len(), &ahead);
             claim(
                 shared,
@@ -494,9 +561,10 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
                     is_ahead: &is_ahead,
                 },
                 &mut scratch,
-                &mut result,
+                &mut result.scores,
+                &mut result.summary,
             );
-            drop(result);
+            drop(guard);
             shared.done.fetch_add(1, Ordering::Release);
         }
     }
