@@ -100,7 +100,7 @@ pub fn progressive(
 ) -> RunResult {
     let mut state = Drawing {
         canvas: canvas.clone(),
-        path: GrowingPath::new(canvas.width(), canvas.height()),
+        path: GrowingPath::new(canvas.width(), canvas.height(), params.grow == Grow::Insert),
         unmet_at_end: 0,
         params: ProgressiveParams {
             immigrants: if backbone.takes_immigrants() {
@@ -527,6 +527,10 @@ struct GrowingPath {
     points: Vec<Point>,
     next: Vec<u32>,
     prev: Vec<u32>,
+    /// Whether segments can be split ([`Grow::Insert`]): only then are their
+    /// stamps and the point grid kept (appending only ever adds ink, and
+    /// every thread applies every choice).
+    insertable: bool,
     /// `stamps[i]`: the ink of the segment from point `i` to its successor.
     stamps: Vec<Stamp>,
     /// Where each new stamp is built before it is stored at its exact
@@ -539,8 +543,9 @@ struct GrowingPath {
 }
 
 impl GrowingPath {
-    fn new(width: usize, height: usize) -> Self {
+    fn new(width: usize, height: usize, insertable: bool) -> Self {
         Self {
+            insertable,
             points: Vec::new(),
             next: Vec::new(),
             prev: Vec::new(),
@@ -587,8 +592,10 @@ impl GrowingPath {
         self.points.push(p);
         self.next.push(NONE);
         self.prev.push(NONE);
-        self.stamps.push(Stamp::new());
-        self.grid.insert(p, id);
+        if self.insertable {
+            self.stamps.push(Stamp::new());
+            self.grid.insert(p, id);
+        }
         id
     }
 
@@ -612,7 +619,9 @@ impl GrowingPath {
                 let tail = self.tail as usize;
                 stroke(canvas, self.points[tail], p, params, &mut self.building);
                 canvas.commit(&self.building);
-                self.stamps[tail] = self.building.clone();
+                if self.insertable {
+                    self.stamps[tail] = self.building.clone();
+                }
                 self.next[tail] = id;
                 self.prev[id as usize] = tail as u32;
                 self.tail = id;
