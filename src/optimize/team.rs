@@ -427,9 +427,9 @@ fn mark_ahead(is_ahead: &mut Vec<bool>, len: usize, ahead: &[usize]) {
     }
 }
 
-/// Scores blocks of the batch until none are left: first from the
-/// thread's own share, then from the others', then the candidates scored
-/// ahead that nobody has claimed yet. A counter that only its owner
+/// Scores the batch until nothing is left: first the prepared candidates
+/// that nobody has scored ahead yet, one at a time, then blocks of the
+/// thread's own share, then of the others'. A counter that only its owner
 /// touches stays in that core's cache; one counter for all threads cost a
 /// cache-line transfer per block (measured: scoring ran about 4 % slower).
 fn claim<R: Replica>(
@@ -442,6 +442,21 @@ fn claim<R: Replica>(
     summary: &mut R::Summary,
 ) {
     let candidates = batch.candidates;
+    let mut score = |i: usize, out: &mut Indexed<R>| {
+        let score = state.score(candidates[i], scratch);
+        R::summarise(summary, i, &score);
+        out.push((i, score));
+    };
+    // The prepared candidates first: they are long strokes (immigrants,
+    // half of them anywhere on the page), and a batch that ends on short
+    // ones leaves the threads less apart at its end.
+    loop {
+        let k = shared.ahead_next.fetch_add(1, Ordering::Relaxed);
+        let Some(&i) = batch.ahead.get(k) else {
+            break;
+        };
+        score(i, out);
+    }
     let shares = shared.next.len();
     for share in (own..shares).chain(0..own) {
         let end = shared.share(share, candidates.len()).end;
@@ -450,24 +465,12 @@ fn claim<R: Replica>(
             if start >= end {
                 break;
             }
-            let block = start..(start + BLOCK).min(end);
-            for (i, &c) in block.clone().zip(&candidates[block]) {
+            for i in start..(start + BLOCK).min(end) {
                 if !batch.is_ahead[i] {
-                    let score = state.score(c, scratch);
-                    R::summarise(summary, i, &score);
-                    out.push((i, score));
+                    score(i, out);
                 }
             }
         }
-    }
-    loop {
-        let k = shared.ahead_next.fetch_add(1, Ordering::Relaxed);
-        let Some(&i) = batch.ahead.get(k) else {
-            break;
-        };
-        let score = state.score(candidates[i], scratch);
-        R::summarise(summary, i, &score);
-        out.push((i, score));
     }
 }
 
