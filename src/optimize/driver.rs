@@ -175,7 +175,7 @@ fn generation<'a>(
     let immigrant_seed = rng.random();
     let params = &state.params;
     // Where the path ends after the last choice, which the caller's own
-    // replica may not have applied yet (`Team::changed`): an insertion
+    // replica may not have applied yet (`Team::score`): an insertion
     // leaves the end where it was.
     let tail = state.end();
     let anchor = team.pending().map_or(tail, |change| change.end(tail));
@@ -187,21 +187,15 @@ fn generation<'a>(
         immigrants: params.immigrants,
     };
     let candidates = backbone.ask(&generation, rng);
-    let summary = team.score(state, &candidates, ahead);
+    let (summary, choice) = team.score(state, &candidates, ahead, immigrant_seed);
     // The pen lifts only when the line cannot improve where it is.
     let stuck = !summary.improves;
     let best = summary.best(stuck);
-    let choice = best.map(|(best, scored)| Choice {
-        point: candidates[best],
-        placement: scored.placement,
-        immigrant_seed,
-    });
-    let record = best.zip(choice).map(|((_, scored), change)| {
+    let record = best.zip(choice).map(|(best, change)| {
         // The error after the change is the error now plus the chosen
         // candidate's exact error change: the caller's replica applies
-        // the change only later (`Team::changed`).
-        let error = state.canvas.error() + scored.delta.error;
-        team.changed(state, change);
+        // the change only later (`Team::score`).
+        let error = state.canvas.error() + best.score.delta.error;
         let mse = mse_from_error(error, state.canvas.width() * state.canvas.height());
         GenerationStats {
             generation: index,
@@ -212,14 +206,14 @@ fn generation<'a>(
             y: change.point.y,
         }
     });
-    // Gathered after the choice is out: the helpers apply it meanwhile.
+    // Gathered after the choice: the helpers apply it meanwhile.
     let fitness: Vec<Option<f64>> = team
         .scores()
         .iter()
         .map(|s| s.counts(stuck).then_some(s.value))
         .collect();
     let fitness = rank_useless_last(&fitness);
-    debug_assert_eq!(best_index(&fitness), best.map(|(best, _)| best));
+    debug_assert_eq!(best_index(&fitness), best.map(|best| best.index));
     backbone.tell(&fitness, &generation, rng);
     let ahead = match choice {
         Some(change) => backbone.immigrate(team.prepared(state, &change)),
@@ -310,6 +304,8 @@ impl Replica for Drawing<'_> {
     type Scratch = Scratch;
     type Prepared = Vec<Point>;
     type Summary = Summary;
+    /// The seed of the next immigrants' stream.
+    type Context = u64;
 
     fn apply(&mut self, change: &Choice) {
         self.path.place(
@@ -351,9 +347,13 @@ impl Replica for Drawing<'_> {
         }
     }
 
-    fn summarise(summary: &mut Summary, index: usize, score: &Scored) {
+    fn summarise(summary: &mut Summary, index: usize, point: Point, score: &Scored) {
         summary.improves |= score.delta.error < 0 && !score.jump;
-        let candidate = Some((index, *score));
+        let candidate = Some(Pick {
+            index,
+            point,
+            score: *score,
+        });
         if score.counts(false) && Summary::better(candidate, summary.best) {
             summary.best = candidate;
         }
@@ -377,6 +377,16 @@ impl Replica for Drawing<'_> {
             summary.first = other.first;
         }
     }
+
+    /// The best candidate that counts (see [`Summary::best`]), joined to
+    /// the path the way it scored.
+    fn decide(summary: &Summary, immigrant_seed: &u64) -> Option<Choice> {
+        summary.best(!summary.improves).map(|best| Choice {
+            point: best.point,
+            placement: best.score.placement,
+            immigrant_seed: *immigrant_seed,
+        })
+    }
 }
 
 /// A candidate's score: see [`Drawing::score`].
@@ -397,35 +407,46 @@ struct Summary {
     /// Some candidate improves the drawing without a pen-up jump (else the
     /// line is stuck).
     improves: bool,
-    /// The best candidate (index, score) that [counts](Scored::counts) when
-    /// the line is not stuck, and when it is; ties to the lower index.
-    best: Option<(usize, Scored)>,
-    best_if_stuck: Option<(usize, Scored)>,
+    /// The best candidate that [counts](Scored::counts) when the line is
+    /// not stuck, and when it is; ties to the lower index.
+    best: Option<Pick>,
+    best_if_stuck: Option<Pick>,
     /// The first candidate: the choice when none counts.
-    first: Option<(usize, Scored)>,
+    first: Option<Pick>,
+}
+
+/// A candidate of a batch, with its score.
+#[derive(Clone, Copy, Debug)]
+struct Pick {
+    index: usize,
+    point: Point,
+    score: Scored,
 }
 
 impl Summary {
     /// The choice: the best candidate that counts, else the first (the
     /// rule of [`best_index`] over [`rank_useless_last`]'s fitness).
-    fn best(&self, stuck: bool) -> Option<(usize, Scored)> {
+    fn best(&self, stuck: bool) -> Option<Pick> {
         if stuck { self.best_if_stuck } else { self.best }.or(self.first)
     }
 
     /// Whether `a` beats `b`: a higher fitness, or the same and a lower
     /// index.
-    fn better(a: Option<(usize, Scored)>, b: Option<(usize, Scored)>) -> bool {
+    fn better(a: Option<Pick>, b: Option<Pick>) -> bool {
         match (a, b) {
-            (Some((i, a)), Some((j, b))) => a.value > b.value || (a.value == b.value && i < j),
+            (Some(a), Some(b)) => {
+                let (va, vb) = (a.score.value, b.score.value);
+                va > vb || (va == vb && a.index < b.index)
+            }
             (Some(_), None) => true,
             _ => false,
         }
     }
 
     /// Whether `a` comes before `b` in the batch.
-    fn earlier(a: Option<(usize, Scored)>, b: Option<(usize, Scored)>) -> bool {
+    fn earlier(a: Option<Pick>, b: Option<Pick>) -> bool {
         match (a, b) {
-            (Some((i, _)), Some((j, _))) => i < j,
+            (Some(a), Some(b)) => a.index < b.index,
             (Some(_), None) => true,
             _ => false,
         }
@@ -751,7 +772,7 @@ mod tests {
             for part in parts {
                 let mut piece = Summary::default();
                 for i in part.rev() {
-                    Drawing::summarise(&mut piece, i, &scores[i]);
+                    Drawing::summarise(&mut piece, i, Point::new(i as f64, 0.0), &scores[i]);
                 }
                 Drawing::merge(&mut summary, &piece);
             }
@@ -762,11 +783,10 @@ mod tests {
                 .map(|s| s.counts(stuck).then_some(s.value))
                 .collect();
             let expected = best_index(&rank_useless_last(&fitness));
-            assert_eq!(
-                summary.best(stuck).map(|(i, _)| i),
-                expected,
-                "round {round}"
-            );
+            let best = summary.best(stuck);
+            assert_eq!(best.map(|b| b.index), expected, "round {round}");
+            // The pick carries its own candidate.
+            assert!(best.is_none_or(|b| b.point.x == b.index as f64));
         }
     }
 

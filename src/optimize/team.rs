@@ -5,15 +5,17 @@
 //! a sleeping worker through the kernel (measured: a fifth of a
 //! single-threaded run went to futex wake-ups), and so does a
 //! `std::sync::Barrier`. Instead every helper thread keeps its own replica
-//! of the drawing state and spins briefly between hand-overs. The caller
-//! publishes each generation's choice as soon as it is made (from a
-//! summary of the scores each thread made, [`Replica::Summary`]; the scores
-//! themselves are gathered after), so helpers apply it to their replicas
-//! while the caller runs the backbone; then it
-//! publishes the next batch, applies the choice to its own replica, and
-//! every thread, the caller included, claims small blocks of candidates,
-//! first from its own share of the batch, then from the others' (a thread
-//! that started late simply scores fewer). Every score is a pure function
+//! of the drawing state and spins briefly between hand-overs. Each thread
+//! summarises the scores it made ([`Replica::Summary`]), and every thread
+//! merges the summaries and decides the generation's change for itself
+//! ([`Replica::decide`]), so that no thread waits for another's decision:
+//! the helpers apply it to their replicas while the caller gathers the
+//! scores and runs the backbone; then the caller
+//! publishes the next batch, applies the change to its own replica, and
+//! every thread, the caller included, claims the candidates of the batch:
+//! those prepared ahead that are still unscored, then small blocks from
+//! its own share, then from the others' (a thread that started late
+//! simply scores fewer). Every score is a pure function
 //! of the (identical) state, so the results do not depend on the thread
 //! count or on who scored what.
 //!
@@ -41,11 +43,14 @@ pub trait Replica: Clone + Send {
     /// candidates that the next batch will hold.
     type Prepared: Default + Send + AsRef<[Self::Candidate]>;
 
-    /// What the caller needs of a batch's scores to make its choice: each
-    /// thread summarises the candidates it scores and the caller merges
-    /// the summaries, so that it can publish the choice before it gathers
-    /// the scores themselves ([`Team::scores`]).
+    /// What a batch's change needs of its scores: each thread summarises
+    /// the candidates it scores, and each merges all the summaries and
+    /// decides the change ([`decide`](Self::decide)) before the scores
+    /// themselves are gathered ([`Team::scores`]).
     type Summary: Default + Copy + Send;
+    /// What a batch's change needs besides its scores, published with the
+    /// batch.
+    type Context: Copy + Default + Send;
 
     fn apply(&mut self, change: &Self::Change);
     /// Work that follows from `change` alone: done by a helper while the
@@ -54,20 +59,28 @@ pub trait Replica: Clone + Send {
     /// whether `change` has been applied.
     fn prepare(&self, change: &Self::Change, out: &mut Self::Prepared);
     fn score(&self, candidate: Self::Candidate, scratch: &mut Self::Scratch) -> Self::Score;
-    /// Adds the score of candidate `index` to `summary`.
-    fn summarise(summary: &mut Self::Summary, index: usize, score: &Self::Score);
+    /// Adds `candidate`, number `index` of its batch, and its score to
+    /// `summary`.
+    fn summarise(
+        summary: &mut Self::Summary,
+        index: usize,
+        candidate: Self::Candidate,
+        score: &Self::Score,
+    );
     /// Adds `other`, a summary of other candidates, to `summary`: the
     /// result must not depend on which candidates each summary held.
     fn merge(summary: &mut Self::Summary, other: &Self::Summary);
+    /// The change a batch calls for, from the summary of all its scores.
+    fn decide(summary: &Self::Summary, context: &Self::Context) -> Option<Self::Change>;
 }
 
 /// The calling thread's side of a running team.
 pub struct Team<'a, R: Replica> {
     shared: &'a Shared<R>,
     helpers: usize,
-    /// Changes published so far.
-    published: usize,
-    /// The last change, published but not yet applied to the caller's own
+    /// Changes decided so far.
+    decided: usize,
+    /// The last change, decided but not yet applied to the caller's own
     /// replica: [`score`](Self::score) applies it once the next batch is
     /// out, so that the helpers start scoring while the caller catches up
     /// (the caller's apply is off the path to the batch).
@@ -91,14 +104,13 @@ pub struct Team<'a, R: Replica> {
 
 /// What the caller has published.
 struct Job<R: Replica> {
-    /// Every change so far, in order (helpers keep their place in it).
-    changes: Vec<R::Change>,
     /// The current batch and its number (0: none yet).
     candidates: Vec<R::Candidate>,
     /// Where the batch holds the last [`Replica::prepare`] result's
     /// candidates, in their order (empty: it holds none).
     ahead: Vec<usize>,
-    batch: u64,
+    context: R::Context,
+    batch: usize,
     stop: bool,
 }
 
@@ -122,19 +134,34 @@ impl<T> std::ops::Deref for Padded<T> {
 /// Scores with the indices of their candidates.
 type Indexed<R> = Vec<(usize, <R as Replica>::Score)>;
 
-/// A thread's scores of a batch, and their summary.
-struct Results<R: Replica> {
-    scores: Indexed<R>,
-    summary: R::Summary,
+/// A thread's summary of its scores of batch `n`, in
+/// `summaries[n % 2]`, and the last batch it has summarised. Two, because
+/// a thread may summarise the next batch while a slower one still reads
+/// this one's (never two ahead: a batch is published only after every
+/// thread has finished the one before).
+#[repr(align(128))]
+struct Summaries<R: Replica> {
+    done: AtomicUsize,
+    summaries: [Mutex<R::Summary>; 2],
 }
 
-impl<R: Replica> Default for Results<R> {
-    fn default() -> Self {
+impl<R: Replica> Summaries<R> {
+    fn new() -> Self {
         Self {
-            scores: Vec::new(),
-            summary: R::Summary::default(),
+            done: AtomicUsize::new(0),
+            summaries: Default::default(),
         }
     }
+
+    /// Publishes `summary` as that of batch `batch`.
+    fn publish(&self, batch: usize, summary: R::Summary) {
+        *lock(&self.summaries[batch % 2]) = summary;
+        self.done.store(batch, Ordering::Release);
+    }
+}
+
+fn lock<T>(mutex: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    mutex.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 struct Shared<R: Replica> {
@@ -144,11 +171,11 @@ struct Shared<R: Replica> {
     /// The next unclaimed candidate of each thread's share of the current
     /// batch (the caller's first, then each helper's).
     next: Vec<Padded<AtomicUsize>>,
-    /// Helpers done with the current batch.
-    done: Padded<AtomicUsize>,
+    /// Each thread's summaries (the caller's first, then each helper's).
+    summaries: Vec<Summaries<R>>,
     /// The next unclaimed candidate of the last `prepare` result: reset
     /// with each change, claimed by the first helper ahead of the batch,
-    /// then by every thread as the batch's last share.
+    /// then by every thread as the batch's first share.
     ahead_next: Padded<AtomicUsize>,
     /// The first helper's [`Replica::prepare`] result.
     prepared: Mutex<R::Prepared>,
@@ -156,8 +183,10 @@ struct Shared<R: Replica> {
     prepared_after: Padded<AtomicUsize>,
     /// Set when a helper panics, so the caller stops waiting.
     failed: AtomicBool,
+    /// Set when the team is dismissed, so helpers stop waiting.
+    dismissed: AtomicBool,
     /// Each helper's scores of the current batch.
-    results: Vec<Mutex<Results<R>>>,
+    results: Vec<Mutex<Indexed<R>>>,
 }
 
 /// Runs `body` with a team of the caller and one helper thread per replica
@@ -170,20 +199,21 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
     // that spinning never shares a cache line with the caller's stack.
     let shared = Box::new(Shared::<R> {
         job: Mutex::new(Job {
-            changes: Vec::new(),
             candidates: Vec::new(),
             ahead: Vec::new(),
+            context: R::Context::default(),
             batch: 0,
             stop: false,
         }),
         epoch: Padded(AtomicU64::new(0)),
         next: (0..=helpers).map(|_| Padded(AtomicUsize::new(0))).collect(),
-        done: Padded(AtomicUsize::new(0)),
+        summaries: (0..=helpers).map(|_| Summaries::new()).collect(),
         ahead_next: Padded(AtomicUsize::new(0)),
         prepared: Mutex::new(R::Prepared::default()),
         prepared_after: Padded(AtomicUsize::new(0)),
         failed: AtomicBool::new(false),
-        results: (0..helpers).map(|_| Mutex::default()).collect(),
+        dismissed: AtomicBool::new(false),
+        results: (0..helpers).map(|_| Mutex::new(Vec::new())).collect(),
     });
     std::thread::scope(|scope| {
         for (index, replica) in replicas.into_iter().enumerate() {
@@ -196,7 +226,7 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
         body(&mut Team {
             shared: &shared,
             helpers,
-            published: 0,
+            decided: 0,
             pending: None,
             scratch: R::Scratch::default(),
             prepared: R::Prepared::default(),
@@ -214,6 +244,7 @@ struct Dismiss<'a, R: Replica>(&'a Shared<R>);
 impl<R: Replica> Drop for Dismiss<'_, R> {
     fn drop(&mut self) {
         self.0.lock_job().stop = true;
+        self.0.dismissed.store(true, Ordering::Release);
         self.0.epoch.fetch_add(1, Ordering::Release);
     }
 }
@@ -232,6 +263,19 @@ impl<R: Replica> Shared<R> {
         }
     }
 
+    /// [`wait_for`](Self::wait_for) on a helper: false when the team is
+    /// dismissed first.
+    fn helper_wait_for(&self, counter: &AtomicUsize, target: usize) -> bool {
+        let mut spins = Backoff::default();
+        while counter.load(Ordering::Acquire) < target {
+            if self.failed.load(Ordering::Relaxed) || self.dismissed.load(Ordering::Acquire) {
+                return false;
+            }
+            spins.wait();
+        }
+        true
+    }
+
     /// The candidates of `share` (0: the caller's) in a batch of `len`.
     fn share(&self, share: usize, len: usize) -> std::ops::Range<usize> {
         let shares = self.next.len();
@@ -239,37 +283,55 @@ impl<R: Replica> Shared<R> {
     }
 
     fn lock_job(&self) -> std::sync::MutexGuard<'_, Job<R>> {
-        self.job.lock().unwrap_or_else(PoisonError::into_inner)
+        lock(&self.job)
+    }
+
+    /// The summary of batch `batch` and its change, from every thread's
+    /// summary (all published): each thread decides it for itself.
+    fn decide(&self, batch: usize, context: &R::Context) -> (R::Summary, Option<R::Change>) {
+        let mut summary = R::Summary::default();
+        for thread in &self.summaries {
+            R::merge(&mut summary, &lock(&thread.summaries[batch % 2]));
+        }
+        let change = R::decide(&summary, context);
+        (summary, change)
     }
 }
 
 impl<R: Replica> Team<'_, R> {
     /// Scores `candidates` against `state` (the caller's replica, with
-    /// every change so far [published](Self::changed)) and returns the
-    /// summary of all their scores; [`scores`](Self::scores) then gives
-    /// the scores themselves. `ahead[k]` is where `candidates` holds the
-    /// `k`-th candidate [prepared](Self::prepared) for the last change,
-    /// which the first helper may have scored already (empty: the batch
-    /// holds none of them, or they were not prepared by a helper).
+    /// every change so far) and returns the summary of all their scores
+    /// and the change it calls for ([`Replica::decide`] with `context`),
+    /// which every replica applies before the next batch (`state` once
+    /// that batch is out: see [`pending`](Self::pending)).
+    /// [`scores`](Self::scores) then gives the scores themselves.
+    /// `ahead[k]` is where `candidates` holds the `k`-th candidate
+    /// [prepared](Self::prepared) for the last change, which the first
+    /// helper may have scored already (empty: the batch holds none of
+    /// them, or they were not prepared by a helper).
     pub fn score(
         &mut self,
         state: &mut R,
         candidates: &[R::Candidate],
         ahead: &[usize],
-    ) -> R::Summary {
+        context: R::Context,
+    ) -> (R::Summary, Option<R::Change>) {
         let mut summary = R::Summary::default();
         self.batch_len = candidates.len();
         if self.helpers == 0 {
+            self.catch_up(state);
             self.scores.clear();
             for (i, &c) in candidates.iter().enumerate() {
                 let score = state.score(c, &mut self.scratch);
-                R::summarise(&mut summary, i, &score);
+                R::summarise(&mut summary, i, c, &score);
                 self.scores.push(score);
             }
-            return summary;
+            let change = R::decide(&summary, &context);
+            self.decided(&change);
+            return (summary, change);
         }
         let shared = self.shared;
-        {
+        let batch = {
             // The counters are reset under the lock, so a helper that sees
             // the new batch also sees them fresh.
             let mut job = shared.lock_job();
@@ -279,13 +341,14 @@ impl<R: Replica> Team<'_, R> {
                     Ordering::Relaxed,
                 );
             }
-            shared.done.store(0, Ordering::Relaxed);
             job.candidates.clear();
             job.candidates.extend_from_slice(candidates);
             job.ahead.clear();
             job.ahead.extend_from_slice(ahead);
+            job.context = context;
             job.batch += 1;
-        }
+            job.batch
+        };
         shared.epoch.fetch_add(1, Ordering::Release);
         self.catch_up(state);
         self.mine.clear();
@@ -303,18 +366,26 @@ impl<R: Replica> Team<'_, R> {
             &mut self.mine,
             &mut summary,
         );
-        shared.wait_for(&shared.done, self.helpers);
-        for result in &shared.results {
-            let result = result.lock().unwrap_or_else(PoisonError::into_inner);
-            R::merge(&mut summary, &result.summary);
+        shared.summaries[0].publish(batch, summary);
+        for thread in &shared.summaries[1..] {
+            shared.wait_for(&thread.done, batch);
         }
+        let (summary, change) = shared.decide(batch, &context);
+        self.decided(&change);
         self.scores.clear();
-        summary
+        (summary, change)
+    }
+
+    /// Notes `change` as pending for the caller's replica.
+    fn decided(&mut self, change: &Option<R::Change>) {
+        if let Some(change) = change {
+            self.decided += 1;
+            self.pending = Some(change.clone());
+        }
     }
 
     /// The scores of the last batch, in candidate order: gathered from the
-    /// helpers on the first call after [`score`](Self::score) (which may
-    /// come after the choice is [published](Self::changed): the helpers
+    /// helpers on the first call after [`score`](Self::score) (the helpers
     /// leave their scores alone until the next batch).
     pub fn scores(&mut self) -> &[R::Score] {
         if self.scores.len() < self.batch_len {
@@ -325,8 +396,7 @@ impl<R: Replica> Team<'_, R> {
                 merged[i] = Some(score);
             }
             for result in &self.shared.results {
-                let result = result.lock().unwrap_or_else(PoisonError::into_inner);
-                for &(i, score) in &result.scores {
+                for &(i, score) in lock(result).iter() {
                     merged[i] = Some(score);
                 }
             }
@@ -337,28 +407,6 @@ impl<R: Replica> Team<'_, R> {
             );
         }
         &self.scores
-    }
-
-    /// Publishes the generation's choice for the helpers to apply before
-    /// the next batch. `state`, the caller's replica, gets it at once when
-    /// there are no helpers, else once the next batch is published (see
-    /// [`pending`](Self::pending); [`catch_up`](Self::catch_up) applies it
-    /// at the end).
-    pub fn changed(&mut self, state: &mut R, change: R::Change) {
-        if self.helpers == 0 {
-            state.apply(&change);
-            return;
-        }
-        {
-            let mut job = self.shared.lock_job();
-            job.changes.push(change.clone());
-            // Under the lock: a helper that sees the change sees this too.
-            self.shared.ahead_next.store(0, Ordering::Relaxed);
-        }
-        self.published += 1;
-        self.shared.epoch.fetch_add(1, Ordering::Release);
-        self.catch_up(state);
-        self.pending = Some(change);
     }
 
     /// The last change, if the caller's replica has yet to apply it.
@@ -373,15 +421,15 @@ impl<R: Replica> Team<'_, R> {
         }
     }
 
-    /// [`Replica::prepare`] for `change`, the last change published (and
-    /// applied to `state`): from the first helper, which started on it when
-    /// the change was published, or made here when there are no helpers.
+    /// [`Replica::prepare`] for `change`, the last change decided: from the
+    /// first helper, which started on it when it had decided it, or made
+    /// here when there are no helpers.
     pub fn prepared(&mut self, state: &R, change: &R::Change) -> &R::Prepared {
         if self.helpers == 0 {
             state.prepare(change, &mut self.prepared);
         } else {
             let shared = self.shared;
-            shared.wait_for(&shared.prepared_after, self.published);
+            shared.wait_for(&shared.prepared_after, self.decided);
             // A swap, not a move: each buffer is allocated once and freed
             // by the thread that made it. (Freeing another thread's memory
             // took glibc's arena locks, and now and then a futex call.)
@@ -444,7 +492,7 @@ fn claim<R: Replica>(
     let candidates = batch.candidates;
     let mut score = |i: usize, out: &mut Indexed<R>| {
         let score = state.score(candidates[i], scratch);
-        R::summarise(summary, i, &score);
+        R::summarise(summary, i, candidates[i], &score);
         out.push((i, score));
     };
     // The prepared candidates first: they are long strokes (immigrants,
@@ -477,8 +525,7 @@ fn claim<R: Replica>(
 fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
     let _flag = PanicFlag(&shared.failed);
     let mut scratch = R::Scratch::default();
-    let (mut seen, mut applied, mut scored) = (0, 0, 0);
-    let mut changes = Vec::new();
+    let (mut seen, mut scored, mut applied) = (0, 0, 0);
     let mut candidates = Vec::new();
     let mut ahead = Vec::new();
     let mut is_ahead = Vec::new();
@@ -486,71 +533,37 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
     // (by position in it) of those it scored ahead of the batch.
     let mut prepared = Vec::new();
     let mut early: Indexed<R> = Vec::new();
+    let own = &shared.summaries[index + 1];
     loop {
         let mut spins = Backoff::default();
         while shared.epoch.load(Ordering::Acquire) == seen {
             spins.wait();
         }
         seen = shared.epoch.load(Ordering::Acquire);
-        let batch = {
+        let (batch, context) = {
             let job = shared.lock_job();
             if job.stop {
                 return;
             }
-            changes.extend_from_slice(&job.changes[applied..]);
-            applied = job.changes.len();
-            if job.batch != scored {
-                candidates.clear();
-                candidates.extend_from_slice(&job.candidates);
-                ahead.clear();
-                ahead.extend_from_slice(&job.ahead);
+            if job.batch == scored {
+                continue;
             }
-            job.batch
+            candidates.clear();
+            candidates.extend_from_slice(&job.candidates);
+            ahead.clear();
+            ahead.extend_from_slice(&job.ahead);
+            (job.batch, job.context)
         };
-        let last = changes.pop();
-        for change in changes.drain(..) {
-            replica.apply(&change);
-        }
-        if let Some(change) = last {
-            // Prepared first: the caller may be waiting for it, and a
-            // change's apply is the longer job.
-            if index == 0 {
-                let mut out = shared
-                    .prepared
-                    .lock()
-                    .unwrap_or_else(PoisonError::into_inner);
-                replica.prepare(&change, &mut out);
-                prepared.clear();
-                prepared.extend_from_slice(out.as_ref());
-                drop(out);
-                shared.prepared_after.store(applied, Ordering::Release);
-            }
-            replica.apply(&change);
-            if index == 0 {
-                // Ahead of the batch, until it comes.
-                early.clear();
-                while shared.epoch.load(Ordering::Relaxed) == seen {
-                    let k = shared.ahead_next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&c) = prepared.get(k) else {
-                        break;
-                    };
-                    early.push((k, replica.score(c, &mut scratch)));
-                }
-            }
-        }
-        if batch != scored {
-            scored = batch;
-            let mut guard = shared.results[index]
-                .lock()
-                .unwrap_or_else(PoisonError::into_inner);
-            let result = &mut *guard;
-            result.scores.clear();
-            result.summary = R::Summary::default();
+        scored = batch;
+        let mut summary = R::Summary::default();
+        {
+            let mut result = lock(&shared.results[index]);
+            result.clear();
             // Scores made ahead count only if the batch holds them.
             for (k, score) in early.drain(..) {
                 if let Some(&i) = ahead.get(k) {
-                    R::summarise(&mut result.summary, i, &score);
-                    result.scores.push((i, score));
+                    R::summarise(&mut summary, i, candidates[i], &score);
+                    result.push((i, score));
                 }
             }
             mark_ahead(&mut is_ahead, candidates.len(), &ahead);
@@ -564,11 +577,44 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
                     is_ahead: &is_ahead,
                 },
                 &mut scratch,
-                &mut result.scores,
-                &mut result.summary,
+                &mut result,
+                &mut summary,
             );
-            drop(guard);
-            shared.done.fetch_add(1, Ordering::Release);
+        }
+        own.publish(batch, summary);
+        // Every thread decides the change for itself.
+        for thread in &shared.summaries {
+            if !shared.helper_wait_for(&thread.done, batch) {
+                return;
+            }
+        }
+        let Some(change) = shared.decide(batch, &context).1 else {
+            continue;
+        };
+        applied += 1;
+        if index == 0 {
+            // Prepared first: the caller may be waiting for it, and a
+            // change's apply is the longer job.
+            let mut out = lock(&shared.prepared);
+            replica.prepare(&change, &mut out);
+            prepared.clear();
+            prepared.extend_from_slice(out.as_ref());
+            drop(out);
+            // Every thread is done with the batch's claims (each published
+            // its summary after them).
+            shared.ahead_next.store(0, Ordering::Relaxed);
+            shared.prepared_after.store(applied, Ordering::Release);
+        }
+        replica.apply(&change);
+        if index == 0 {
+            // Ahead of the next batch, until it comes.
+            while shared.epoch.load(Ordering::Relaxed) == seen {
+                let k = shared.ahead_next.fetch_add(1, Ordering::Relaxed);
+                let Some(&c) = prepared.get(k) else {
+                    break;
+                };
+                early.push((k, replica.score(c, &mut scratch)));
+            }
         }
     }
 }
@@ -587,6 +633,118 @@ impl Backoff {
             std::hint::spin_loop();
         } else {
             std::thread::yield_now();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A toy drawing: a running total, and candidates scored against it.
+    #[derive(Clone, Default)]
+    struct Total(i64);
+
+    /// The largest score, ties to the lower index: (score, index, candidate).
+    #[derive(Clone, Copy, Default)]
+    struct Best(Option<(i64, usize, i64)>);
+
+    impl Best {
+        fn add(&mut self, other: (i64, usize, i64)) {
+            if self
+                .0
+                .is_none_or(|(s, i, _)| other.0 > s || (other.0 == s && other.1 < i))
+            {
+                self.0 = Some(other);
+            }
+        }
+    }
+
+    impl Replica for Total {
+        type Change = i64;
+        type Candidate = i64;
+        type Score = i64;
+        type Scratch = ();
+        type Prepared = Vec<i64>;
+        type Summary = Best;
+        type Context = i64;
+
+        fn apply(&mut self, change: &i64) {
+            self.0 += change;
+        }
+        fn prepare(&self, change: &i64, out: &mut Vec<i64>) {
+            out.clear();
+            out.extend((1..=5).map(|k| (change * 7 + k * 13) % 101));
+        }
+        fn score(&self, c: i64, _: &mut ()) -> i64 {
+            assert_ne!(c, -1, "the poisoned candidate");
+            (c * 31 + self.0 * 17) % 1009
+        }
+        fn summarise(summary: &mut Best, index: usize, c: i64, score: &i64) {
+            summary.add((*score, index, c));
+        }
+        fn merge(summary: &mut Best, other: &Best) {
+            if let Some(o) = other.0 {
+                summary.add(o);
+            }
+        }
+        fn decide(summary: &Best, context: &i64) -> Option<i64> {
+            summary.0.map(|(_, _, c)| c + context)
+        }
+    }
+
+    /// Runs 200 generations on `helpers` helpers: the changes decided and
+    /// every batch's scores.
+    fn run(helpers: usize) -> (Vec<i64>, Vec<Vec<i64>>) {
+        with_team(vec![Total(0); helpers], |team| {
+            let mut state = Total(0);
+            let (mut changes, mut scores) = (Vec::new(), Vec::new());
+            let mut prepared: Vec<i64> = Vec::new();
+            for g in 0..200i64 {
+                // Some batches hold the last change's prepared candidates
+                // (after their own), some do not; sizes vary.
+                let mut candidates: Vec<i64> =
+                    (0..(g % 23 + 1)).map(|i| (g * 5 + i * 3) % 97).collect();
+                let ahead: Vec<usize> = (candidates.len()..).take(prepared.len()).collect();
+                candidates.extend(&prepared);
+                let (_, change) = team.score(&mut state, &candidates, &ahead, g % 3);
+                scores.push(team.scores().to_vec());
+                prepared.clear();
+                if let Some(change) = change {
+                    changes.push(change);
+                    if g % 4 != 0 {
+                        prepared = team.prepared(&state, &change).clone();
+                    }
+                }
+            }
+            team.catch_up(&mut state);
+            (changes, scores)
+        })
+    }
+
+    #[test]
+    fn any_number_of_helpers_decides_and_scores_alike() {
+        let alone = run(0);
+        assert_eq!(alone.0.len(), 200);
+        for helpers in 1..=3 {
+            assert!(run(helpers) == alone, "{helpers} helpers");
+        }
+    }
+
+    #[test]
+    fn a_panic_while_scoring_ends_the_run_instead_of_hanging() {
+        for helpers in [1, 2] {
+            let outcome = std::panic::catch_unwind(|| {
+                with_team(vec![Total(0); helpers], |team| {
+                    let mut state = Total(0);
+                    for _ in 0..5 {
+                        let candidates: Vec<i64> =
+                            (0..40).map(|i| if i == 39 { -1 } else { i }).collect();
+                        team.score(&mut state, &candidates, &[], 0);
+                    }
+                })
+            });
+            assert!(outcome.is_err(), "{helpers} helpers");
         }
     }
 }
