@@ -102,16 +102,15 @@ pub struct Team<'a, R: Replica> {
     is_ahead: Vec<bool>,
 }
 
-/// What the caller has published.
+/// The batch the caller has published.
 struct Job<R: Replica> {
-    /// The current batch and its number (0: none yet).
     candidates: Vec<R::Candidate>,
     /// Where the batch holds the last [`Replica::prepare`] result's
     /// candidates, in their order (empty: it holds none).
     ahead: Vec<usize>,
     context: R::Context,
+    /// The batch's number (0: none yet).
     batch: usize,
-    stop: bool,
 }
 
 /// Candidates claimed at a time: small, so that the last block a helper
@@ -181,9 +180,9 @@ struct Shared<R: Replica> {
     prepared: Mutex<R::Prepared>,
     /// The number of changes the latest `prepared` followed.
     prepared_after: Padded<AtomicUsize>,
-    /// Set when a helper panics, so the caller stops waiting.
+    /// Set when a helper panics, so no thread waits for it forever.
     failed: AtomicBool,
-    /// Set when the team is dismissed, so helpers stop waiting.
+    /// Set when the team is dismissed, so helpers stop (waiting or not).
     dismissed: AtomicBool,
     /// Each helper's scores of the current batch.
     results: Vec<Mutex<Indexed<R>>>,
@@ -203,7 +202,6 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
             ahead: Vec::new(),
             context: R::Context::default(),
             batch: 0,
-            stop: false,
         }),
         epoch: Padded(AtomicU64::new(0)),
         next: (0..=helpers).map(|_| Padded(AtomicUsize::new(0))).collect(),
@@ -243,29 +241,15 @@ struct Dismiss<'a, R: Replica>(&'a Shared<R>);
 
 impl<R: Replica> Drop for Dismiss<'_, R> {
     fn drop(&mut self) {
-        self.0.lock_job().stop = true;
         self.0.dismissed.store(true, Ordering::Release);
         self.0.epoch.fetch_add(1, Ordering::Release);
     }
 }
 
 impl<R: Replica> Shared<R> {
-    /// Spins until `counter` reaches `target` (a helper's signal), or
-    /// panics when a helper has.
-    fn wait_for(&self, counter: &AtomicUsize, target: usize) {
-        let mut spins = Backoff::default();
-        while counter.load(Ordering::Acquire) < target {
-            assert!(
-                !self.failed.load(Ordering::Relaxed),
-                "a scoring thread panicked"
-            );
-            spins.wait();
-        }
-    }
-
-    /// [`wait_for`](Self::wait_for) on a helper: false when the team is
-    /// dismissed first.
-    fn helper_wait_for(&self, counter: &AtomicUsize, target: usize) -> bool {
+    /// Spins until `counter` reaches `target` (another thread's signal):
+    /// false when a thread has panicked or the team is dismissed first.
+    fn wait_for(&self, counter: &AtomicUsize, target: usize) -> bool {
         let mut spins = Backoff::default();
         while counter.load(Ordering::Acquire) < target {
             if self.failed.load(Ordering::Relaxed) || self.dismissed.load(Ordering::Acquire) {
@@ -274,6 +258,12 @@ impl<R: Replica> Shared<R> {
             spins.wait();
         }
         true
+    }
+
+    /// [`wait_for`](Self::wait_for) on the caller, for a helper's signal
+    /// (the caller dismisses the team itself, so only a panic ends it).
+    fn wait_for_helper(&self, counter: &AtomicUsize, target: usize) {
+        assert!(self.wait_for(counter, target), "a scoring thread panicked");
     }
 
     /// The candidates of `share` (0: the caller's) in a batch of `len`.
@@ -368,7 +358,7 @@ impl<R: Replica> Team<'_, R> {
         );
         shared.summaries[0].publish(batch, summary);
         for thread in &shared.summaries[1..] {
-            shared.wait_for(&thread.done, batch);
+            shared.wait_for_helper(&thread.done, batch);
         }
         let (summary, change) = shared.decide(batch, &context);
         self.decided(&change);
@@ -429,7 +419,7 @@ impl<R: Replica> Team<'_, R> {
             state.prepare(change, &mut self.prepared);
         } else {
             let shared = self.shared;
-            shared.wait_for(&shared.prepared_after, self.decided);
+            shared.wait_for_helper(&shared.prepared_after, self.decided);
             // A swap, not a move: each buffer is allocated once and freed
             // by the thread that made it. (Freeing another thread's memory
             // took glibc's arena locks, and now and then a futex call.)
@@ -540,11 +530,11 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
             spins.wait();
         }
         seen = shared.epoch.load(Ordering::Acquire);
+        if shared.dismissed.load(Ordering::Acquire) {
+            return;
+        }
         let (batch, context) = {
             let job = shared.lock_job();
-            if job.stop {
-                return;
-            }
             if job.batch == scored {
                 continue;
             }
@@ -584,7 +574,7 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
         own.publish(batch, summary);
         // Every thread decides the change for itself.
         for thread in &shared.summaries {
-            if !shared.helper_wait_for(&thread.done, batch) {
+            if !shared.wait_for(&thread.done, batch) {
                 return;
             }
         }
