@@ -12,10 +12,9 @@
 //! the helpers apply it to their replicas while the caller gathers the
 //! scores and runs the backbone; then the caller
 //! publishes the next batch, applies the change to its own replica, and
-//! every thread, the caller included, claims the candidates of the batch:
-//! those prepared ahead that are still unscored, then small blocks from
-//! its own share, then from the others' (a thread that started late
-//! simply scores fewer). Every score is a pure function
+//! every thread, the caller included, claims the candidates of the batch
+//! in small blocks, from its own share, then from the others' (a thread
+//! that started late simply scores fewer). Every score is a pure function
 //! of the (identical) state, so the results do not depend on the thread
 //! count or on who scored what.
 //!
@@ -24,7 +23,8 @@
 //! result over ([`Team::prepared`]). Those are candidates of the next batch
 //! (random immigrants), so then, until the batch comes, it scores them
 //! ahead: a backbone update that takes longer than the helper's own work
-//! no longer leaves the helper idle.
+//! no longer leaves the helper idle. Publishing the batch closes those
+//! claims in one step; the shares skip what they took.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
@@ -98,15 +98,16 @@ pub struct Team<'a, R: Replica> {
     /// [`scores`](Self::scores) gathered them.
     batch_len: usize,
     scores: Vec<R::Score>,
-    /// Which candidates of the batch are scored ahead.
+    /// Which candidates of the current batch were scored ahead of it.
     is_ahead: Vec<bool>,
 }
 
 /// The batch the caller has published.
 struct Job<R: Replica> {
     candidates: Vec<R::Candidate>,
-    /// Where the batch holds the last [`Replica::prepare`] result's
-    /// candidates, in their order (empty: it holds none).
+    /// Where the batch holds those of the last [`Replica::prepare`]
+    /// result's candidates that the first helper scored ahead of it, in
+    /// their order.
     ahead: Vec<usize>,
     context: R::Context,
     /// The batch's number (0: none yet).
@@ -116,6 +117,9 @@ struct Job<R: Replica> {
 /// Candidates claimed at a time: small, so that the last block a helper
 /// takes ends soon after the caller's.
 const BLOCK: usize = 4;
+
+/// `Shared::ahead_next` once a batch is out: every claim ahead fails.
+const CLOSED: usize = usize::MAX / 2;
 
 /// A value alone on its cache lines (two, for the adjacent-line
 /// prefetcher): the claim counter, which both threads update while scoring,
@@ -174,7 +178,9 @@ struct Shared<R: Replica> {
     summaries: Vec<Summaries<R>>,
     /// The next unclaimed candidate of the last `prepare` result: reset
     /// with each change, claimed by the first helper ahead of the batch,
-    /// then by every thread as the batch's first share.
+    /// and [closed](CLOSED) when the batch is published. (Claimed by every
+    /// thread as part of the batch instead, one at a time, it cost a
+    /// contended cache-line transfer per candidate: 4 % of the run.)
     ahead_next: Padded<AtomicUsize>,
     /// The first helper's [`Replica::prepare`] result.
     prepared: Mutex<R::Prepared>,
@@ -333,23 +339,27 @@ impl<R: Replica> Team<'_, R> {
             }
             job.candidates.clear();
             job.candidates.extend_from_slice(candidates);
+            // Closes the prepared candidates to the first helper's claims
+            // ahead: those it claimed are its to summarise, the rest the
+            // batch's shares hold.
+            let prescored = shared.ahead_next.swap(CLOSED, Ordering::AcqRel);
+            let prescored = &ahead[..prescored.min(ahead.len())];
             job.ahead.clear();
-            job.ahead.extend_from_slice(ahead);
+            job.ahead.extend_from_slice(prescored);
             job.context = context;
             job.batch += 1;
+            mark_ahead(&mut self.is_ahead, candidates.len(), prescored);
             job.batch
         };
         shared.epoch.fetch_add(1, Ordering::Release);
         self.catch_up(state);
         self.mine.clear();
-        mark_ahead(&mut self.is_ahead, candidates.len(), ahead);
         claim(
             shared,
             0,
             state,
             Batch {
                 candidates,
-                ahead,
                 is_ahead: &self.is_ahead,
             },
             &mut self.scratch,
@@ -450,9 +460,7 @@ impl Drop for PanicFlag<'_> {
 #[derive(Clone, Copy)]
 struct Batch<'a, C> {
     candidates: &'a [C],
-    /// See [`Team::score`].
-    ahead: &'a [usize],
-    /// `is_ahead[i]`: `i` is in `ahead`.
+    /// `is_ahead[i]`: candidate `i` was scored ahead of the batch.
     is_ahead: &'a [bool],
 }
 
@@ -465,9 +473,8 @@ fn mark_ahead(is_ahead: &mut Vec<bool>, len: usize, ahead: &[usize]) {
     }
 }
 
-/// Scores the batch until nothing is left: first the prepared candidates
-/// that nobody has scored ahead yet, one at a time, then blocks of the
-/// thread's own share, then of the others'. A counter that only its owner
+/// Scores the batch until nothing is left: blocks of the thread's own
+/// share, then of the others', less those scored ahead. A counter that only its owner
 /// touches stays in that core's cache; one counter for all threads cost a
 /// cache-line transfer per block (measured: scoring ran about 4 % slower).
 fn claim<R: Replica>(
@@ -485,16 +492,6 @@ fn claim<R: Replica>(
         R::summarise(summary, i, candidates[i], &score);
         out.push((i, score));
     };
-    // The prepared candidates first: they are long strokes (immigrants,
-    // half of them anywhere on the page), and a batch that ends on short
-    // ones leaves the threads less apart at its end.
-    loop {
-        let k = shared.ahead_next.fetch_add(1, Ordering::Relaxed);
-        let Some(&i) = batch.ahead.get(k) else {
-            break;
-        };
-        score(i, out);
-    }
     let shares = shared.next.len();
     for share in (own..shares).chain(0..own) {
         let end = shared.share(share, candidates.len()).end;
@@ -563,7 +560,6 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
                 &replica,
                 Batch {
                     candidates: &candidates,
-                    ahead: &ahead,
                     is_ahead: &is_ahead,
                 },
                 &mut scratch,
@@ -704,6 +700,14 @@ mod tests {
                     changes.push(change);
                     if g % 4 != 0 {
                         prepared = team.prepared(&state, &change).clone();
+                    }
+                }
+                // A slow backbone now and then, so that the first helper
+                // scores some prepared candidates ahead of the batch.
+                if g % 3 == 0 {
+                    let start = std::time::Instant::now();
+                    while start.elapsed() < std::time::Duration::from_micros(50) {
+                        std::hint::spin_loop();
                     }
                 }
             }
