@@ -210,7 +210,7 @@ fn generation<'a>(
     let fitness: Vec<Option<f64>> = team
         .scores()
         .iter()
-        .map(|s| s.counts(stuck).then_some(s.value))
+        .map(|s| s.counts[usize::from(stuck)].then_some(s.value))
         .collect();
     let fitness = rank_useless_last(&fitness);
     debug_assert_eq!(best_index(&fitness), best.map(|best| best.index));
@@ -301,6 +301,7 @@ impl Replica for Drawing<'_> {
     type Change = Choice;
     type Candidate = Point;
     type Score = Scored;
+    type Kept = Fitness;
     type Scratch = Scratch;
     type Prepared = Vec<Point>;
     type Summary = Summary;
@@ -344,6 +345,13 @@ impl Replica for Drawing<'_> {
             placement,
             jump,
             value: self.params.lookahead * moved as f64 - delta.error as f64,
+        }
+    }
+
+    fn keep(score: &Scored) -> Fitness {
+        Fitness {
+            value: score.value,
+            counts: [score.counts(false), score.counts(true)],
         }
     }
 
@@ -399,6 +407,16 @@ struct Scored {
     /// The candidate's fitness, if it [counts](Self::counts): the
     /// lookahead's value of moving the path's end minus the error change.
     value: f64,
+}
+
+/// What the backbone's fitness needs of a [`Scored`] (16 bytes of its 40:
+/// the helpers' part of a batch's scores crosses between the cores).
+#[derive(Clone, Copy, Debug)]
+struct Fitness {
+    value: f64,
+    /// Whether the candidate [counts](Scored::counts) when the line is
+    /// not stuck, and when it is.
+    counts: [bool; 2],
 }
 
 /// What the choice needs of a batch (a [`Replica::Summary`]).

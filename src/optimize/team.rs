@@ -36,6 +36,10 @@ pub trait Replica: Clone + Send {
     /// A candidate and its score.
     type Candidate: Copy + Send + Sync;
     type Score: Copy + Send;
+    /// What [`Team::scores`] gathers of a score ([`keep`](Self::keep)):
+    /// only what the caller needs, since the helpers' part crosses between
+    /// the cores.
+    type Kept: Copy + Send;
     /// Per-thread scratch space for scoring.
     type Scratch: Default;
 
@@ -59,6 +63,8 @@ pub trait Replica: Clone + Send {
     /// whether `change` has been applied.
     fn prepare(&self, change: &Self::Change, out: &mut Self::Prepared);
     fn score(&self, candidate: Self::Candidate, scratch: &mut Self::Scratch) -> Self::Score;
+    /// What the caller needs of `score` once the change is decided.
+    fn keep(score: &Self::Score) -> Self::Kept;
     /// Adds `candidate`, number `index` of its batch, and its score to
     /// `summary`.
     fn summarise(
@@ -93,11 +99,11 @@ pub struct Team<'a, R: Replica> {
     /// (reused: a batch's buffers are a few kilobytes, past the
     /// allocator's per-thread caches).
     mine: Indexed<R>,
-    merged: Vec<Option<R::Score>>,
+    merged: Vec<Option<R::Kept>>,
     /// The last batch's size, and its scores in order once
     /// [`scores`](Self::scores) gathered them.
     batch_len: usize,
-    scores: Vec<R::Score>,
+    scores: Vec<R::Kept>,
     /// Which candidates of the current batch were scored ahead of it.
     is_ahead: Vec<bool>,
 }
@@ -134,8 +140,8 @@ impl<T> std::ops::Deref for Padded<T> {
     }
 }
 
-/// Scores with the indices of their candidates.
-type Indexed<R> = Vec<(usize, <R as Replica>::Score)>;
+/// What is kept of scores, with the indices of their candidates.
+type Indexed<R> = Vec<(usize, <R as Replica>::Kept)>;
 
 /// A thread's summary of its scores of batch `n`, in
 /// `summaries[n % 2]`, and the last batch it has summarised. Two, because
@@ -320,7 +326,7 @@ impl<R: Replica> Team<'_, R> {
             for (i, &c) in candidates.iter().enumerate() {
                 let score = state.score(c, &mut self.scratch);
                 R::summarise(&mut summary, i, c, &score);
-                self.scores.push(score);
+                self.scores.push(R::keep(&score));
             }
             let change = R::decide(&summary, &context);
             self.decided(&change);
@@ -384,10 +390,10 @@ impl<R: Replica> Team<'_, R> {
         }
     }
 
-    /// The scores of the last batch, in candidate order: gathered from the
-    /// helpers on the first call after [`score`](Self::score) (the helpers
+    /// What is kept of the last batch's scores ([`Replica::keep`]), in
+    /// candidate order: gathered from the helpers on the first call after [`score`](Self::score) (the helpers
     /// leave their scores alone until the next batch).
-    pub fn scores(&mut self) -> &[R::Score] {
+    pub fn scores(&mut self) -> &[R::Kept] {
         if self.scores.len() < self.batch_len {
             let merged = &mut self.merged;
             merged.clear();
@@ -474,9 +480,10 @@ fn mark_ahead(is_ahead: &mut Vec<bool>, len: usize, ahead: &[usize]) {
 }
 
 /// Scores the batch until nothing is left: blocks of the thread's own
-/// share, then of the others', less those scored ahead. A counter that only its owner
-/// touches stays in that core's cache; one counter for all threads cost a
-/// cache-line transfer per block (measured: scoring ran about 4 % slower).
+/// share, then of the others', less those scored ahead. A counter that
+/// only its owner touches stays in that core's cache; one counter for all
+/// threads cost a cache-line transfer per block (measured: scoring ran
+/// about 4 % slower).
 fn claim<R: Replica>(
     shared: &Shared<R>,
     own: usize,
@@ -490,7 +497,7 @@ fn claim<R: Replica>(
     let mut score = |i: usize, out: &mut Indexed<R>| {
         let score = state.score(candidates[i], scratch);
         R::summarise(summary, i, candidates[i], &score);
-        out.push((i, score));
+        out.push((i, R::keep(&score)));
     };
     let shares = shared.next.len();
     for share in (own..shares).chain(0..own) {
@@ -519,7 +526,7 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
     // The first helper's copy of the last `prepare` result, and the scores
     // (by position in it) of those it scored ahead of the batch.
     let mut prepared = Vec::new();
-    let mut early: Indexed<R> = Vec::new();
+    let mut early: Vec<(usize, R::Score)> = Vec::new();
     let own = &shared.summaries[index + 1];
     loop {
         let mut spins = Backoff::default();
@@ -550,7 +557,7 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R, index: usize) {
             for (k, score) in early.drain(..) {
                 if let Some(&i) = ahead.get(k) {
                     R::summarise(&mut summary, i, candidates[i], &score);
-                    result.push((i, score));
+                    result.push((i, R::keep(&score)));
                 }
             }
             mark_ahead(&mut is_ahead, candidates.len(), &ahead);
@@ -650,6 +657,7 @@ mod tests {
         type Change = i64;
         type Candidate = i64;
         type Score = i64;
+        type Kept = i64;
         type Scratch = ();
         type Prepared = Vec<i64>;
         type Summary = Best;
@@ -665,6 +673,9 @@ mod tests {
         fn score(&self, c: i64, _: &mut ()) -> i64 {
             assert_ne!(c, -1, "the poisoned candidate");
             (c * 31 + self.0 * 17) % 1009
+        }
+        fn keep(score: &i64) -> i64 {
+            *score
         }
         fn summarise(summary: &mut Best, index: usize, c: i64, score: &i64) {
             summary.add((*score, index, c));
