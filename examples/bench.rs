@@ -6,7 +6,9 @@
 //!    optimisation alone, for every backbone and both growth modes of
 //!    ScribGA, on 1 thread and on all cores: median of 15 runs after one
 //!    untimed warm-up run each, jobs and thread counts taking turns so that
-//!    a slow spell of the machine hits them all.
+//!    a slow spell of the machine hits them all. The speed-up is given as
+//!    the ratio of the medians and as the median of each round's ratio
+//!    (the two runs of a round are back to back).
 //! 2. The scoring kernel side by side with the full-frame reference
 //!    evaluator (the oracle the tests use): the same 100 candidate strokes
 //!    (half near the line's end, half anywhere, as the driver's immigrants)
@@ -72,8 +74,8 @@ fn main() {
         target.height()
     );
 
-    println!("| job | 1 thread (ms) | {cores} threads (ms) | speed-up |");
-    println!("|---|---|---|---|");
+    println!("| job | 1 thread (ms) | {cores} threads (ms) | speed-up | speed-up, paired |");
+    println!("|---|---|---|---|---|");
     let jobs: Vec<(String, &str, Grow)> = ["ga", "de", "pso", "gsa", "hho", "random"]
         .iter()
         .map(|&a| (format!("{a}, append"), a, Grow::Append))
@@ -99,11 +101,19 @@ fn main() {
     }
     let mut ga_job = (0.0, 0.0);
     for ((label, ..), job_times) in jobs.iter().zip(times) {
+        // Each round times a job on 1 thread and then on all cores, back
+        // to back: the median of those pairs' ratios is the speed-up least
+        // moved by a slow spell that hits some rounds and not others.
+        let [ones, alls] = &job_times;
+        let paired = median(ones.iter().zip(alls).map(|(one, all)| one / all).collect());
         let [one, all] = job_times.map(|t| median(t) * 1e3);
         if label == "ga, append" {
             ga_job = (one, all);
         }
-        println!("| {label} | {one:.1} | {all:.1} | {:.2}× |", one / all);
+        println!(
+            "| {label} | {one:.1} | {all:.1} | {:.2}× | {paired:.2}× |",
+            one / all
+        );
     }
 
     // Kernel side by side: incremental ΔE vs a full-frame recompute.
