@@ -95,13 +95,17 @@ pub struct Team<'a, R: Replica> {
     /// The last [`Replica::prepare`] result handed over; its buffer goes
     /// back to the helper with the next hand-over.
     prepared: R::Prepared,
+    /// The changes decided when `prepared` was handed over: a batch may
+    /// hold its candidates only if that is all of them (the first helper's
+    /// claims ahead are reset with each change).
+    prepared_after: usize,
     /// The caller's own scores of a batch, then all of them in order
     /// (reused: a batch's buffers are a few kilobytes, past the
     /// allocator's per-thread caches).
     mine: Indexed<R>,
     merged: Vec<Option<R::Kept>>,
-    /// The last batch's size, and its scores in order once
-    /// [`scores`](Self::scores) gathered them.
+    /// The last batch's size, and what is kept of its scores, in order,
+    /// once [`scores`](Self::scores) gathered them.
     batch_len: usize,
     scores: Vec<R::Kept>,
     /// Which candidates of the current batch were scored ahead of it.
@@ -240,6 +244,7 @@ pub fn with_team<R: Replica, T>(replicas: Vec<R>, body: impl FnOnce(&mut Team<'_
             pending: None,
             scratch: R::Scratch::default(),
             prepared: R::Prepared::default(),
+            prepared_after: 0,
             mine: Vec::new(),
             merged: Vec::new(),
             batch_len: 0,
@@ -318,6 +323,10 @@ impl<R: Replica> Team<'_, R> {
         ahead: &[usize],
         context: R::Context,
     ) -> (R::Summary, Option<R::Change>) {
+        debug_assert!(
+            ahead.is_empty() || self.prepared_after == self.decided,
+            "a batch holds prepared candidates of an earlier change"
+        );
         let mut summary = R::Summary::default();
         self.batch_len = candidates.len();
         if self.helpers == 0 {
@@ -391,8 +400,9 @@ impl<R: Replica> Team<'_, R> {
     }
 
     /// What is kept of the last batch's scores ([`Replica::keep`]), in
-    /// candidate order: gathered from the helpers on the first call after [`score`](Self::score) (the helpers
-    /// leave their scores alone until the next batch).
+    /// candidate order: gathered from the helpers on the first call after
+    /// [`score`](Self::score) (the helpers leave their scores alone until
+    /// the next batch).
     pub fn scores(&mut self) -> &[R::Kept] {
         if self.scores.len() < self.batch_len {
             let merged = &mut self.merged;
@@ -431,6 +441,7 @@ impl<R: Replica> Team<'_, R> {
     /// first helper, which started on it when it had decided it, or made
     /// here when there are no helpers.
     pub fn prepared(&mut self, state: &R, change: &R::Change) -> &R::Prepared {
+        self.prepared_after = self.decided;
         if self.helpers == 0 {
             state.prepare(change, &mut self.prepared);
         } else {
