@@ -355,22 +355,21 @@ impl Replica for Drawing<'_> {
         }
     }
 
+    /// Merges the summary of `point` alone: the one rule of
+    /// [`merge`](Self::merge) serves both.
     fn summarise(summary: &mut Summary, index: usize, point: Point, score: &Scored) {
-        summary.improves |= score.delta.error < 0 && !score.jump;
-        let candidate = Some(Pick {
+        let pick = Some(Pick {
             index,
             point,
             score: *score,
         });
-        if score.counts(false) && Summary::better(candidate, summary.best) {
-            summary.best = candidate;
-        }
-        if score.counts(true) && Summary::better(candidate, summary.best_if_stuck) {
-            summary.best_if_stuck = candidate;
-        }
-        if Summary::earlier(candidate, summary.first) {
-            summary.first = candidate;
-        }
+        let alone = Summary {
+            improves: score.delta.error < 0 && !score.jump,
+            best: pick.filter(|_| score.counts(false)),
+            best_if_stuck: pick.filter(|_| score.counts(true)),
+            first: pick,
+        };
+        Self::merge(summary, &alone);
     }
 
     fn merge(summary: &mut Summary, other: &Summary) {
