@@ -45,6 +45,7 @@ fn run_once(target: &Target, algo: &str, grow: Grow, threads: usize) -> (f64, Ve
         max_jump: None,
         lookahead: config.lookahead,
         immigrants: (config.immigrants * config.backbone.population as f64).round() as usize,
+        fresh_ink: true,
         threads,
     };
     let t = Instant::now();

@@ -39,17 +39,19 @@ pub fn compare(
         .collect()
 }
 
-/// The per-backbone figures of `summary.json`.
+/// The per-backbone figures of `summary.json`: the measures that follow
+/// the eye (DESIGN.md, "Quality measures"), then the classic ones.
 #[derive(Clone, Debug, Serialize)]
 pub struct SummaryRow {
     pub algo: String,
+    pub coverage: f64,
+    pub precision: f64,
+    pub knots: f64,
+    pub long_strokes: Option<f64>,
+    pub ink: f64,
     pub psnr: f64,
     pub ssim: f64,
-    pub edge_precision: f64,
-    pub edge_recall: f64,
     pub edge_f1: f64,
-    pub edge_f1_r2: f64,
-    pub ink: f64,
     pub evaluations: u64,
     pub seconds: f64,
 }
@@ -59,13 +61,14 @@ impl From<&Entry> for SummaryRow {
         let q = &e.drawing.quality;
         Self {
             algo: e.algo.clone(),
+            coverage: q.coverage,
+            precision: q.precision,
+            knots: q.knots,
+            long_strokes: q.long_strokes,
+            ink: q.ink,
             psnr: q.psnr,
             ssim: q.ssim,
-            edge_precision: q.edge_r1.precision,
-            edge_recall: q.edge_r1.recall,
             edge_f1: q.edge_r1.f1,
-            edge_f1_r2: q.edge_r2.f1,
-            ink: q.ink,
             evaluations: e.drawing.evaluations(),
             seconds: e.seconds,
         }
@@ -81,36 +84,27 @@ pub fn summary_json(config: &Config, entries: &[Entry]) -> String {
     out
 }
 
-/// The summary as a Markdown table, best edge F1 marked.
+/// The summary as a Markdown table.
 pub fn summary_markdown(input: &str, config: &Config, entries: &[Entry]) -> String {
     let rows: Vec<SummaryRow> = entries.iter().map(SummaryRow::from).collect();
-    let best = rows
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.edge_f1.total_cmp(&b.1.edge_f1).then(b.0.cmp(&a.0)))
-        .map(|(i, _)| i);
     let mut out = format!(
-        "# Backbone comparison: {input}\n\n{} points, population {}, seed {}, pen {} px, {} px working raster.\n\n",
-        config.points,
-        config.backbone.population,
-        config.seed,
-        config.pen_width_px,
-        config.target.resolution
+        "# Backbone comparison: {input}\n\n{} points, population {}, seed {}, {} px working raster.\n\n",
+        config.points, config.backbone.population, config.seed, config.target.resolution
     );
-    out.push_str("| backbone | PSNR (dB) | SSIM | edge P | edge R | edge F1 (r=1) | edge F1 (r=2) | ink | evaluations | seconds |\n");
-    out.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
-    for (i, r) in rows.iter().enumerate() {
-        let mark = if Some(i) == best { " **best**" } else { "" };
+    out.push_str("| backbone | coverage | precision | knots | long strokes | ink | PSNR (dB) | SSIM | edge F1 (r=1) | evaluations | seconds |\n");
+    out.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in &rows {
         out.push_str(&format!(
-            "| {}{mark} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {} | {:.2} |\n",
+            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {:.2} | {:.3} | {:.3} | {} | {:.2} |\n",
             r.algo,
+            r.coverage,
+            r.precision,
+            r.knots,
+            r.long_strokes.unwrap_or(0.0),
+            r.ink,
             r.psnr,
             r.ssim,
-            r.edge_precision,
-            r.edge_recall,
             r.edge_f1,
-            r.edge_f1_r2,
-            r.ink,
             r.evaluations,
             r.seconds
         ));

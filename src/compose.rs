@@ -42,6 +42,8 @@ pub struct Common {
     pub immigrants: usize,
     /// Pen-up jumps longer than this, working pixels.
     pub max_jump: Option<f64>,
+    /// The fresh-ink rule ([`ProgressiveParams::fresh_ink`]).
+    pub fresh_ink: bool,
 }
 
 /// The runs' results and the ink of all of them together.
@@ -92,6 +94,7 @@ pub fn compose(
             max_jump: common.max_jump,
             lookahead: common.lookahead,
             immigrants: common.immigrants,
+            fresh_ink: common.fresh_ink,
             threads: crate::optimize::scoring_threads(),
         };
         let mut own;

@@ -96,7 +96,7 @@ pub fn evaluate_svg(
         crate::raster::svg_darkness(text, target.width() as u32, target.height() as u32, frame)?;
     let doc = svg_reader::document(text)?;
     Ok(with_document(
-        crate::metrics::quality(target, &darkness),
+        crate::metrics::quality(target, &darkness, Some((&doc, frame))),
         &doc,
     ))
 }
@@ -110,7 +110,7 @@ pub fn evaluate_png(
 ) -> Result<Evaluation, Error> {
     let darkness = page_raster_darkness(image, target, placement)?;
     Ok(Evaluation {
-        quality: crate::metrics::quality(target, &darkness),
+        quality: crate::metrics::quality(target, &darkness, None),
         pen_down_mm: None,
         pen_up_mm: None,
         paths: None,

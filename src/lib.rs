@@ -80,6 +80,8 @@ pub struct Config {
     /// Fraction of the population replaced by random immigrants each
     /// generation (see [`optimize::ProgressiveParams::immigrants`]).
     pub immigrants: f64,
+    /// Candidates that lay no fresh ink rank below all others.
+    pub fresh_ink: bool,
     /// Seed of the run's random generator.
     pub seed: u64,
     /// Runs of a composite (1 = continuous generation); each is a pen layer.
@@ -118,6 +120,7 @@ impl Default for Config {
             grow: Grow::Append,
             lookahead: 0.1,
             immigrants: 0.3,
+            fresh_ink: true,
             seed: 1,
             composite: 1,
             composite_mode: CompositeMode::Independent,
@@ -380,6 +383,7 @@ pub fn draw(
         lookahead: config.lookahead,
         immigrants: (config.immigrants * config.backbone.population as f64).round() as usize,
         max_jump: config.max_jump_mm.map(|mm| mm / layout.mm_per_px()),
+        fresh_ink: config.fresh_ink,
     };
     let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
     let darkness = composition.canvas.darkness();
@@ -388,7 +392,7 @@ pub fn draw(
     // The optimiser's own drawing and the smoothed one as resvg renders it
     // are scored independently, so on two threads at once.
     let (quality, smoothed_quality) = rayon::join(
-        || metrics::quality(&target, &darkness),
+        || metrics::quality(&target, &darkness, Some((&document, layout.frame()))),
         || -> Result<Option<metrics::Quality>, Error> {
             if !smoothed {
                 return Ok(None);
@@ -400,7 +404,11 @@ pub fn draw(
                 target.height() as u32,
                 layout.frame(),
             )?;
-            Ok(Some(metrics::quality(&target, &rendered)))
+            Ok(Some(metrics::quality(
+                &target,
+                &rendered,
+                Some((&document, layout.frame())),
+            )))
         },
     );
     let smoothed_quality = smoothed_quality?;

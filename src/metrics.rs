@@ -1,23 +1,52 @@
-//! Quality metrics of a drawing against its target, with the project's fixed
-//! definitions (DESIGN.md, "Quality metrics"). All work on the working raster:
-//! the drawing's darkness `D` in \[0, 1\] against the target's demand `T` and LoG
-//! magnitude `M`.
+//! Quality measures of a drawing against its target, with the project's
+//! fixed definitions (DESIGN.md, "Quality measures"). All but one work on the
+//! working raster: the drawing's darkness `D` in \[0, 1\] against the LoG
+//! magnitude `M` (and the target's demand `T` for MSE, PSNR and SSIM); long
+//! strokes are measured on the paths.
 //!
-//! SSIM against an edge map rewards an empty page, so the headline figure is
-//! edge F1: how much of the edge strength is reached by ink (recall) and how
-//! much of the ink lies near edges (precision), each within a radius `r`.
+//! The measures that follow the eye are coverage (how much of the subject is
+//! drawn), precision (how much of the ink is on it), knots (ink piled into
+//! solid black) and long strokes (straight bundles across the page), judged
+//! together at a stated ink mass. None is a goal on its own: SSIM against an
+//! edge map rewards an empty page, and edge F1 on the strongest 5 % of `M`
+//! rewards filling the strongest texture solid black (the defaults tuned to
+//! it drew knots every judge rejected). They are guards beside looking at
+//! the drawing and a blind panel.
 
+use crate::document::Document;
 use crate::target::Target;
+use kurbo::Affine;
 use serde::Serialize;
+
+/// The share of `M`'s pixels that make the subject: the top 15 %.
+pub const SUBJECT_PERCENTILE: f64 = 0.85;
+/// Distance (working pixels) within which ink counts as on the subject.
+pub const NEAR_PX: f64 = 2.0;
+/// Darkness above which a pixel counts as inked, for coverage.
+pub const INKED: f32 = 0.05;
+/// Darkness from which a pixel counts as a knot.
+pub const KNOT: f32 = 0.75;
+/// A stroke longer than this fraction of the drawing's long side is long.
+pub const LONG_STROKE: f64 = 0.10;
 
 /// Everything `eval` and the summaries report about one drawing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Quality {
+    /// The fraction of the subject's pixels (the top 15 % of `M`) within
+    /// 2 px of ink.
+    pub coverage: f64,
+    /// The fraction of the ink mass within 2 px of the subject's pixels.
+    pub precision: f64,
+    /// The fraction of the ink mass in pixels darker than 0.75.
+    pub knots: f64,
+    /// The fraction of the pen-down length in strokes longer than 10 % of
+    /// the drawing's long side; `None` without paths (a PNG).
+    pub long_strokes: Option<f64>,
+    /// Ink mass: the mean darkness.
+    pub ink: f64,
     pub mse: f64,
     pub psnr: f64,
     pub ssim: f64,
-    /// Mean darkness.
-    pub ink: f64,
     /// Edge scores at r = 1 px.
     pub edge_r1: EdgeScore,
     /// Edge scores at r = 2 px.
@@ -32,18 +61,117 @@ pub struct EdgeScore {
     pub f1: f64,
 }
 
-/// Measures `darkness` (row-major, the target's size) against `target`.
-pub fn quality(target: &Target, darkness: &[f32]) -> Quality {
+/// Measures `darkness` (row-major, the target's size) against `target`;
+/// long strokes are measured on `paths` when given: the document and the
+/// frame that maps the target's raster onto its page (see [`long_strokes`]).
+pub fn quality(target: &Target, darkness: &[f32], paths: Option<(&Document, Affine)>) -> Quality {
     let demand = target.demand_unit();
     let mse = mse(&demand, darkness);
+    let subject = subject_pixels(target);
+    let (w, h) = (target.width(), target.height());
     Quality {
+        coverage: coverage(&subject, darkness, w, h),
+        precision: precision(&subject, darkness, w, h),
+        knots: knots(darkness),
+        long_strokes: paths
+            .map(|(doc, frame)| long_strokes(doc, w.max(h) as f64 * frame_scale(frame))),
+        ink: mean(darkness),
         mse,
         psnr: psnr_from_mse(mse),
-        ssim: ssim(target.width(), target.height(), &demand, darkness),
-        ink: darkness.iter().map(|&d| d as f64).sum::<f64>() / darkness.len().max(1) as f64,
+        ssim: ssim(w, h, &demand, darkness),
         edge_r1: edge_score(target, darkness, 1.0),
         edge_r2: edge_score(target, darkness, 2.0),
     }
+}
+
+/// The subject: pixels with `M` at or above its 85th percentile (and
+/// `M` > 0), unweighted, so thin contours count as much as dense texture.
+pub fn subject_pixels(target: &Target) -> Vec<bool> {
+    let m = target.magnitude();
+    if m.is_empty() {
+        return Vec::new();
+    }
+    let mut sorted = m.to_vec();
+    sorted.sort_by(f32::total_cmp);
+    let threshold = sorted[((sorted.len() - 1) as f64 * SUBJECT_PERCENTILE).round() as usize];
+    m.iter().map(|&v| v > 0.0 && v >= threshold).collect()
+}
+
+/// The fraction of `subject` within [`NEAR_PX`] of a pixel darker than
+/// [`INKED`]: how much of the subject is drawn.
+pub fn coverage(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> f64 {
+    let inked: Vec<bool> = darkness.iter().map(|&d| d > INKED).collect();
+    let near_ink = dilate(&inked, w, h, NEAR_PX);
+    let total = subject.iter().filter(|&&s| s).count();
+    let reached = subject
+        .iter()
+        .zip(&near_ink)
+        .filter(|&(&s, &n)| s && n)
+        .count();
+    ratio(reached as f64, total as f64)
+}
+
+/// The fraction of the ink mass within [`NEAR_PX`] of `subject`: how much
+/// of the ink is on structure (a random scribble gets the share of the
+/// image near the subject).
+pub fn precision(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> f64 {
+    let near = dilate(subject, w, h, NEAR_PX);
+    let on: f64 = darkness
+        .iter()
+        .zip(&near)
+        .filter(|&(_, &n)| n)
+        .map(|(&d, _)| d as f64)
+        .sum();
+    ratio(on, darkness.iter().map(|&d| d as f64).sum())
+}
+
+/// The fraction of the ink mass in pixels at least [`KNOT`] dark: ink piled
+/// into solid black (the paper's published drawings: about 0.06).
+pub fn knots(darkness: &[f32]) -> f64 {
+    let piled: f64 = darkness
+        .iter()
+        .filter(|&&d| d >= KNOT)
+        .map(|&d| d as f64)
+        .sum();
+    ratio(piled, darkness.iter().map(|&d| d as f64).sum())
+}
+
+/// The fraction of the pen-down length of `doc` in strokes longer than
+/// [`LONG_STROKE`] × the drawing's long side, `long_side` in the document's
+/// units (mm). A stroke is one element of a path (a line, or a curve
+/// between two points of the scribble), judged by its chord: a smoothed
+/// long stroke is as long as the straight one.
+pub fn long_strokes(doc: &Document, long_side: f64) -> f64 {
+    use kurbo::{ParamCurve, ParamCurveArclen};
+    let limit = LONG_STROKE * long_side;
+    let (mut long, mut all) = (0.0, 0.0);
+    for segment in doc
+        .layers
+        .iter()
+        .flat_map(|l| &l.paths)
+        .flat_map(|p| p.segments())
+    {
+        let length = segment.arclen(1e-3);
+        all += length;
+        if segment.start().distance(segment.end()) > limit {
+            long += length;
+        }
+    }
+    ratio(long, all)
+}
+
+/// The length scale of a frame (its uniform scale factor).
+fn frame_scale(frame: Affine) -> f64 {
+    frame.determinant().abs().sqrt()
+}
+
+fn mean(values: &[f32]) -> f64 {
+    values.iter().map(|&d| d as f64).sum::<f64>() / values.len().max(1) as f64
+}
+
+/// `a / b`, 0 when `b` is 0.
+fn ratio(a: f64, b: f64) -> f64 {
+    if b > 0.0 { a / b } else { 0.0 }
 }
 
 /// Mean squared difference.
@@ -210,7 +338,7 @@ mod tests {
     #[test]
     fn empty_page_has_zero_recall_though_ssim_prefers_it() {
         let t = line_target();
-        let empty = quality(&t, &vec![0.0; 21 * 21]);
+        let empty = quality(&t, &vec![0.0; 21 * 21], None);
         assert_eq!(empty.edge_r1.recall, 0.0);
         assert_eq!(empty.edge_r1.f1, 0.0);
         // A line drawn one pixel beside the edge is a fair drawing (F1 = 1 at
@@ -218,7 +346,7 @@ mod tests {
         let beside: Vec<f32> = (0..21 * 21)
             .map(|i| if i % 21 == 11 { 1.0 } else { 0.0 })
             .collect();
-        let near = quality(&t, &beside);
+        let near = quality(&t, &beside, None);
         assert_eq!(near.edge_r1.f1, 1.0);
         assert!(empty.ssim > near.ssim, "{} vs {}", empty.ssim, near.ssim);
     }
@@ -227,11 +355,11 @@ mod tests {
     fn ink_on_the_edge_scores_perfectly_and_ink_everywhere_does_not() {
         let t = line_target();
         let exact: Vec<f32> = t.demand_unit();
-        let q = quality(&t, &exact);
+        let q = quality(&t, &exact, None);
         assert_eq!(q.edge_r1.f1, 1.0);
         assert_eq!(q.mse, 0.0);
         assert!((q.ssim - 1.0).abs() < 1e-9);
-        let everywhere = quality(&t, &vec![1.0; 21 * 21]);
+        let everywhere = quality(&t, &vec![1.0; 21 * 21], None);
         assert_eq!(everywhere.edge_r1.recall, 1.0);
         assert!(everywhere.edge_r1.precision < 0.2);
     }

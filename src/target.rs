@@ -12,6 +12,7 @@ use image::{DynamicImage, GrayImage, ImageBuffer, Luma, imageops};
 
 /// How the target is computed.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct TargetParams {
     /// Long side of the working raster in pixels.
     pub resolution: u32,
@@ -21,6 +22,24 @@ pub struct TargetParams {
     pub high_percentile: f64,
     /// Magnitudes below this fraction of the high percentile want no ink.
     pub low_fraction: f64,
+    /// The darkness full demand asks for, in (0, 1].
+    pub peak: f64,
+    /// What wants ink: the LoG magnitude or its zero crossings.
+    pub edges: Edges,
+    /// Blur of the zero crossings' LoG, working pixels.
+    pub contour_sigma: f64,
+}
+
+/// What the demand is made of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Edges {
+    /// The LoG magnitude itself (the paper's target). Every edge shows as
+    /// two ridges, one either side of it, each a few pixels wide.
+    Log,
+    /// The LoG's zero crossings (Marr and Hildreth 1980), weighted by the
+    /// LoG's slope across them: one line a pixel wide along every edge.
+    Contours,
 }
 
 impl Default for TargetParams {
@@ -30,6 +49,9 @@ impl Default for TargetParams {
             sigma: 1.0,
             high_percentile: 0.98,
             low_fraction: 0.2,
+            peak: 1.0,
+            edges: Edges::Log,
+            contour_sigma: 1.5,
         }
     }
 }
@@ -61,13 +83,25 @@ impl Target {
         let gray = grayscale_over_white(image);
         let (w, h) = working_size(gray.width(), gray.height(), params.resolution);
         let resized = imageops::resize(&gray, w, h, imageops::FilterType::Triangle);
-        let blurred = if params.sigma > 0.0 {
-            imageops::blur(&resized, params.sigma as f32)
-        } else {
-            resized
+        let blur = |sigma: f64| {
+            if sigma > 0.0 {
+                imageops::blur(&resized, sigma as f32)
+            } else {
+                resized.clone()
+            }
         };
-        let magnitude = laplacian_magnitude(&blurred);
-        let demand = normalise(&magnitude, params.high_percentile, params.low_fraction);
+        let blurred = blur(params.sigma);
+        let magnitude: Vec<f32> = laplacian(&blurred).iter().map(|l| l.abs()).collect();
+        let strength = match params.edges {
+            Edges::Log => magnitude.clone(),
+            Edges::Contours => zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize),
+        };
+        let demand = normalise(
+            &strength,
+            params.high_percentile,
+            params.low_fraction,
+            params.peak,
+        );
         Self {
             width: w as usize,
             height: h as usize,
@@ -145,8 +179,8 @@ fn grayscale_over_white(image: &DynamicImage) -> ImageBuffer<Luma<f32>, Vec<f32>
     })
 }
 
-/// |∇²I| with the 5-point stencil, edges replicated.
-fn laplacian_magnitude(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
+/// ∇²I with the 5-point stencil, edges replicated.
+fn laplacian(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
     let (w, h) = (img.width() as i64, img.height() as i64);
     let at = |x: i64, y: i64| {
         img.get_pixel(x.clamp(0, w - 1) as u32, y.clamp(0, h - 1) as u32)
@@ -156,7 +190,34 @@ fn laplacian_magnitude(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
     for y in 0..h {
         for x in 0..w {
             let lap = at(x - 1, y) + at(x + 1, y) + at(x, y - 1) + at(x, y + 1) - 4.0 * at(x, y);
-            out.push(lap.abs());
+            out.push(lap);
+        }
+    }
+    out
+}
+
+/// The zero crossings of `lap` (row-major, `w` wide): where it changes sign
+/// between a pixel and its right, lower or diagonal neighbour, the pixel of
+/// the pair nearer zero is marked with the slope `|a − b|` across the
+/// crossing (the larger where several cross there); others are 0.
+fn zero_crossings(lap: &[f32], w: usize) -> Vec<f32> {
+    let h = lap.len() / w.max(1);
+    let mut out = vec![0.0f32; lap.len()];
+    for y in 0..h {
+        for x in 0..w {
+            let a = lap[y * w + x];
+            for (dx, dy) in [(1i64, 0i64), (0, 1), (1, 1), (-1, 1)] {
+                let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                if nx < 0 || nx >= w as i64 || ny >= h as i64 {
+                    continue;
+                }
+                let q = ny as usize * w + nx as usize;
+                let b = lap[q];
+                if a * b < 0.0 {
+                    let at = if a.abs() <= b.abs() { y * w + x } else { q };
+                    out[at] = out[at].max((a - b).abs());
+                }
+            }
         }
     }
     out
@@ -164,7 +225,7 @@ fn laplacian_magnitude(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
 
 /// Maps magnitudes to demand 0..=255: the `high` percentile of the non-zero
 /// magnitudes to 255, `low_fraction` of it and below to 0.
-fn normalise(magnitude: &[f32], high: f64, low_fraction: f64) -> Vec<u8> {
+fn normalise(magnitude: &[f32], high: f64, low_fraction: f64, peak: f64) -> Vec<u8> {
     let mut nonzero: Vec<f32> = magnitude.iter().copied().filter(|&m| m > 1e-6).collect();
     if nonzero.is_empty() {
         return vec![0; magnitude.len()];
@@ -176,7 +237,7 @@ fn normalise(magnitude: &[f32], high: f64, low_fraction: f64) -> Vec<u8> {
     let span = (hi - lo).max(1e-6);
     magnitude
         .iter()
-        .map(|&m| (((m - lo) / span).clamp(0.0, 1.0) * 255.0).round() as u8)
+        .map(|&m| (((m - lo) / span).clamp(0.0, 1.0) * peak as f32 * 255.0).round() as u8)
         .collect()
 }
 

@@ -23,7 +23,7 @@ fn every_backbone_beats_a_same_ink_random_walk_threefold() {
                 d.quality.ink,
                 99,
             );
-            let walk_f1 = metrics::quality(&d.target, &walk).edge_r1.f1;
+            let walk_f1 = metrics::quality(&d.target, &walk, None).edge_r1.f1;
             let f1 = d.quality.edge_r1.f1;
             eprintln!(
                 "{name} {algo}: F1 {f1:.3}, PSNR {:.2}, random walk F1 {walk_f1:.3}",

@@ -31,7 +31,7 @@ fn default_drawings_beat_a_same_ink_random_walk_threefold() {
             d.quality.ink,
             99,
         );
-        let walk_quality = metrics::quality(&d.target, &walk);
+        let walk_quality = metrics::quality(&d.target, &walk, None);
         assert!(
             (walk_quality.ink - d.quality.ink).abs() < 0.1 * d.quality.ink,
             "{name}: walk ink {} vs drawing ink {}",

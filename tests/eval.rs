@@ -54,12 +54,12 @@ fn svg_and_png_evaluations_agree_with_the_optimiser() {
 fn an_empty_page_has_zero_recall_and_a_random_walk_a_low_f1() {
     let image = common::load("camera.png");
     let target = Target::from_image(&image, &Config::default().target);
-    let empty = metrics::quality(&target, &vec![0.0; target.width() * target.height()]);
+    let empty = metrics::quality(&target, &vec![0.0; target.width() * target.height()], None);
     assert_eq!(empty.edge_r1.recall, 0.0);
     assert_eq!(empty.edge_r1.f1, 0.0);
     // A dense walk inks everywhere: high recall, low precision, low F1.
     let walk = scribgen::baseline::random_walk(&target, 20_000, 3.0, 0.5, 7);
-    let q = metrics::quality(&target, &walk);
+    let q = metrics::quality(&target, &walk, None);
     assert!(
         q.edge_r1.recall > 0.5,
         "the walk reaches edges: {}",

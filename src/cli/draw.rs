@@ -421,7 +421,12 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         let smoothed = drawing
             .smoothed_quality
             .as_ref()
-            .map(|s| format!(" ({:.3} smoothed)", s.edge_r1.f1))
+            .map(|s| {
+                format!(
+                    " (smoothed: coverage {:.2}, precision {:.2})",
+                    s.coverage, s.precision
+                )
+            })
             .unwrap_or_default();
         let plot = plot_time
             .map(|t| format!(" · plot ≈ {}", minutes(t)))
@@ -435,11 +440,14 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
             })
             .unwrap_or_default();
         eprintln!(
-            "{} points · PSNR {:.2} dB · edge F1 {:.3}{smoothed} (r=1) · SSIM {:.3} · pen down {:.0} mm, up {:.0} mm{fitted}{plot} · {:.2} s → {}",
+            "{} points · coverage {:.2} · precision {:.2} · knots {:.2} · long strokes {:.2} · ink {:.3}{smoothed} · PSNR {:.2} dB · pen down {:.0} mm, up {:.0} mm{fitted}{plot} · {:.2} s → {}",
             drawing.point_count(),
+            q.coverage,
+            q.precision,
+            q.knots,
+            q.long_strokes.unwrap_or(0.0),
+            q.ink,
             q.psnr,
-            q.edge_r1.f1,
-            q.ssim,
             drawing.document.pen_down_mm(),
             drawing.document.pen_up_mm(),
             seconds,

@@ -126,7 +126,10 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
                 place.frame,
             )?;
             plot_time = Some(crate::profile::plot_time_s(&doc, &profile));
-            crate::eval::with_document(crate::metrics::quality(&target, &darkness), &doc)
+            crate::eval::with_document(
+                crate::metrics::quality(&target, &darkness, Some((&doc, place.frame))),
+                &doc,
+            )
         }
         Some("png") => {
             let drawing = load_image(&args.file)?;
@@ -180,6 +183,13 @@ fn table(e: &Evaluation, plot_time: Option<f64>) -> String {
     let q = &e.quality;
     let mut out = String::new();
     let mut row = |k: &str, v: String| out.push_str(&format!("{k:<24} {v}\n"));
+    row("coverage", format!("{:.3}", q.coverage));
+    row("precision", format!("{:.3}", q.precision));
+    row("knots", format!("{:.3}", q.knots));
+    if let Some(long) = q.long_strokes {
+        row("long strokes", format!("{long:.3}"));
+    }
+    row("ink (mean darkness)", format!("{:.4}", q.ink));
     row("MSE", format!("{:.6}", q.mse));
     row("PSNR", format!("{:.2} dB", q.psnr));
     row("SSIM", format!("{:.4}", q.ssim));
@@ -189,7 +199,6 @@ fn table(e: &Evaluation, plot_time: Option<f64>) -> String {
             format!("{:.3} / {:.3} / {:.3}", s.precision, s.recall, s.f1),
         );
     }
-    row("ink (mean darkness)", format!("{:.4}", q.ink));
     if let (Some(down), Some(up), Some(paths)) = (e.pen_down_mm, e.pen_up_mm, e.paths) {
         row("pen down / up", format!("{down:.1} mm / {up:.1} mm"));
         row("paths", paths.to_string());

@@ -1,17 +1,17 @@
 //! The progressive driver (the paper's method): one point per generation.
 //!
 //! Each generation the backbone's candidates are scored in one batch, spread
-//! over a [`team`](super::team) of threads, by the error change of the stroke
-//! each would add; the best is added to the path and its ink committed.
+//! over the [scoring threads](super::scoring), by the error change of the
+//! stroke each would add; the best is added to the path and its ink
+//! committed.
 //! Scores are exact integers and ties go to the lowest candidate index, so
 //! the result is the same for any thread count.
 
-use super::team::{self, Replica};
+use super::scoring::{self, Replica, ScoringPool};
 use super::{Backbone, Generation, Rng, SearchSpace, best_index};
 use crate::canvas::{Delta, InkCanvas, Stamp, mse_from_error};
 use crate::metrics::psnr_from_mse;
 use kurbo::Point;
-use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 /// Where a new point may join the path.
@@ -43,6 +43,9 @@ pub struct ProgressiveParams {
     /// drawn near the end of the drawing (strokes that can continue it),
     /// half anywhere ink is wanted (new regions).
     pub immigrants: usize,
+    /// Candidates that lay no fresh ink rank below all others (see
+    /// [`Scored::counts`]); off is the paper's pure rule.
+    pub fresh_ink: bool,
     /// Threads that score each generation's batch (1 = the calling thread
     /// alone); see [`scoring_threads`](super::scoring_threads).
     pub threads: usize,
@@ -119,12 +122,10 @@ pub fn progressive(
     let mut evaluations = 0;
     // One replica of the drawing per helper thread; none on one thread.
     let replicas = (1..params.threads).map(|_| state.clone()).collect();
-    let stats = team::with_team(replicas, |team| {
+    let stats = scoring::with_pool(replicas, |pool| {
         let mut stats = Vec::with_capacity(params.points);
-        let mut ahead = Vec::new();
         for index in 0..params.points {
-            let step = generation(&mut state, team, backbone, index, &ahead, rng);
-            ahead = step.ahead;
+            let step = generation(&mut state, pool, backbone, index, rng);
             evaluations += step.evaluations;
             if let Some(mut record) = step.record {
                 record.evaluations = evaluations;
@@ -132,7 +133,6 @@ pub fn progressive(
                 stats.push(record);
             }
         }
-        team.catch_up(&mut state);
         stats
     });
     let Drawing {
@@ -148,55 +148,57 @@ pub fn progressive(
 }
 
 /// What one generation did: its record when it placed a point (with the
-/// run's evaluation count still to be filled in) and the candidates it
-/// scored.
+/// run's evaluation count still to be filled in), and how many candidates
+/// it scored.
 struct Step {
     record: Option<GenerationStats>,
     evaluations: u64,
-    /// Where the next batch holds the immigrants a helper drew, for
-    /// [`Team::score`](team::Team::score).
-    ahead: Vec<usize>,
 }
 
 /// One generation: ask, score, choose and place, tell, immigrate.
-/// `ahead`: where the batch holds the immigrants of the last generation's
-/// choice.
 fn generation<'a>(
     state: &mut Drawing<'a>,
-    team: &mut team::Team<'_, Drawing<'a>>,
+    pool: &mut ScoringPool<'_, Drawing<'a>>,
     backbone: &mut dyn Backbone,
     index: usize,
-    ahead: &[usize],
     rng: &mut Rng,
 ) -> Step {
-    let space = state.space;
-    // The immigrants' own stream, so that a helper can draw them while the
-    // backbone runs here.
-    let immigrant_seed = rng.random();
     let params = &state.params;
-    // Where the path ends after the last choice, which the caller's own
-    // replica may not have applied yet (`Team::score`): an insertion
-    // leaves the end where it was.
-    let tail = state.end();
-    let anchor = team.pending().map_or(tail, |change| change.end(tail));
     let generation = Generation {
         index,
         total: params.points,
-        space,
-        anchor,
+        space: state.space,
+        anchor: state.end(),
         immigrants: params.immigrants,
     };
     let candidates = backbone.ask(&generation, rng);
-    let (summary, choice) = team.score(state, &candidates, ahead, immigrant_seed);
+    let scores = pool.score(state, &candidates);
     // The pen lifts only when the line cannot improve where it is.
-    let stuck = !summary.improves;
-    let best = summary.best(stuck);
-    let record = best.zip(choice).map(|(best, change)| {
-        // The error after the change is the error now plus the chosen
-        // candidate's exact error change: the caller's replica applies
-        // the change only later (`Team::score`).
-        let error = state.canvas.error() + best.score.delta.error;
-        let mse = mse_from_error(error, state.canvas.width() * state.canvas.height());
+    let stuck = !scores.iter().any(Scored::improves);
+    let fitness: Vec<Option<f64>> = scores
+        .iter()
+        .map(|s| s.counts(stuck).then_some(s.value))
+        .collect();
+    let fitness = rank_useless_last(&fitness);
+    let choice = best_index(&fitness).map(|best| {
+        (
+            Choice {
+                point: candidates[best],
+                placement: scores[best].placement,
+            },
+            scores[best].delta.error,
+        )
+    });
+    backbone.tell(&fitness, &generation, rng);
+    let record = choice.map(|(change, delta)| {
+        let before = state.canvas.error();
+        state.apply(&change);
+        pool.changed(change);
+        debug_assert_eq!(state.canvas.error(), before + delta, "scores are exact");
+        let mse = mse_from_error(
+            state.canvas.error(),
+            state.canvas.width() * state.canvas.height(),
+        );
         GenerationStats {
             generation: index,
             mse,
@@ -206,29 +208,13 @@ fn generation<'a>(
             y: change.point.y,
         }
     });
-    // Gathered after the choice: the helpers apply it meanwhile.
-    let fitness: Vec<Option<f64>> = team
-        .scores()
-        .iter()
-        .map(|s| s.counts[usize::from(stuck)].then_some(s.value))
-        .collect();
-    let fitness = rank_useless_last(&fitness);
-    debug_assert_eq!(best_index(&fitness), best.map(|best| best.index));
-    backbone.tell(&fitness, &generation, rng);
-    let ahead = match choice {
-        Some(change) => backbone.immigrate(team.prepared(state, &change)),
-        None => {
-            // Drawn here: no helper has scored them.
-            let mut immigrants = Vec::new();
-            state.immigrants(immigrant_seed, anchor, &mut immigrants);
-            backbone.immigrate(&immigrants);
-            Vec::new()
-        }
-    };
+    if state.params.immigrants > 0 {
+        let immigrants = state.immigrants(rng);
+        backbone.immigrate(&immigrants);
+    }
     Step {
         record,
         evaluations: candidates.len() as u64,
-        ahead,
     }
 }
 
@@ -282,31 +268,13 @@ struct Drawing<'a> {
 struct Choice {
     point: Point,
     placement: Placement,
-    /// The seed of the next immigrants' stream ([`Drawing::immigrants`]).
-    immigrant_seed: u64,
-}
-
-impl Choice {
-    /// Where the path ends after this choice, if it ended at `end` before:
-    /// an insertion leaves the end where it was.
-    fn end(&self, end: Option<Point>) -> Option<Point> {
-        match self.placement {
-            Placement::Insert { .. } => end,
-            _ => Some(self.point),
-        }
-    }
 }
 
 impl Replica for Drawing<'_> {
     type Change = Choice;
     type Candidate = Point;
     type Score = Scored;
-    type Kept = Fitness;
     type Scratch = Scratch;
-    type Prepared = Vec<Point>;
-    type Summary = Summary;
-    /// The seed of the next immigrants' stream.
-    type Context = u64;
 
     fn apply(&mut self, change: &Choice) {
         self.path.place(
@@ -318,15 +286,9 @@ impl Replica for Drawing<'_> {
         self.unmet_at_end = self.end().map_or(0, |end| self.canvas.unmet_near(end));
     }
 
-    /// The next generation's immigrants, near where `change` leaves the
-    /// path's end (the same before and after it is applied).
-    fn prepare(&self, change: &Choice, out: &mut Vec<Point>) {
-        self.immigrants(change.immigrant_seed, change.end(self.end()), out);
-    }
-
-    /// The error change of the best way to add `p`, that way, and what the
-    /// backbone's fitness needs (computed here because it is per candidate
-    /// and this runs in parallel).
+    /// The error change of the best way to add `p`, that way, and the
+    /// backbone's fitness (computed here because it is per candidate and
+    /// this runs in parallel).
     fn score(&self, p: Point, s: &mut Scratch) -> Scored {
         let (delta, placement) = self.best_placement(p, s);
         let end = self.end();
@@ -344,55 +306,9 @@ impl Replica for Drawing<'_> {
             delta,
             placement,
             jump,
+            inks: !self.params.fresh_ink || delta.fresh > 0 || placement == Placement::Start,
             value: self.params.lookahead * moved as f64 - delta.error as f64,
         }
-    }
-
-    fn keep(score: &Scored) -> Fitness {
-        Fitness {
-            value: score.value,
-            counts: [score.counts(false), score.counts(true)],
-        }
-    }
-
-    /// Merges the summary of `point` alone: the one rule of
-    /// [`merge`](Self::merge) serves both.
-    fn summarise(summary: &mut Summary, index: usize, point: Point, score: &Scored) {
-        let pick = Some(Pick {
-            index,
-            point,
-            score: *score,
-        });
-        let alone = Summary {
-            improves: score.delta.error < 0 && !score.jump,
-            best: pick.filter(|_| score.counts(false)),
-            best_if_stuck: pick.filter(|_| score.counts(true)),
-            first: pick,
-        };
-        Self::merge(summary, &alone);
-    }
-
-    fn merge(summary: &mut Summary, other: &Summary) {
-        summary.improves |= other.improves;
-        if Summary::better(other.best, summary.best) {
-            summary.best = other.best;
-        }
-        if Summary::better(other.best_if_stuck, summary.best_if_stuck) {
-            summary.best_if_stuck = other.best_if_stuck;
-        }
-        if Summary::earlier(other.first, summary.first) {
-            summary.first = other.first;
-        }
-    }
-
-    /// The best candidate that counts (see [`Summary::best`]), joined to
-    /// the path the way it scored.
-    fn decide(summary: &Summary, immigrant_seed: &u64) -> Option<Choice> {
-        summary.best(!summary.improves).map(|best| Choice {
-            point: best.point,
-            placement: best.score.placement,
-            immigrant_seed: *immigrant_seed,
-        })
     }
 }
 
@@ -403,86 +319,27 @@ struct Scored {
     placement: Placement,
     /// A pen-up move (longer than `max_jump`): it lays no ink.
     jump: bool,
+    /// It lays fresh ink, or the fresh-ink rule is off.
+    inks: bool,
     /// The candidate's fitness, if it [counts](Self::counts): the
     /// lookahead's value of moving the path's end minus the error change.
     value: f64,
 }
 
-/// What the backbone's fitness needs of a [`Scored`] (16 bytes of its 40:
-/// the helpers' part of a batch's scores crosses between the cores).
-#[derive(Clone, Copy, Debug)]
-struct Fitness {
-    value: f64,
-    /// Whether the candidate [counts](Scored::counts) when the line is
-    /// not stuck, and when it is.
-    counts: [bool; 2],
-}
-
-/// What the choice needs of a batch (a [`Replica::Summary`]).
-#[derive(Clone, Copy, Debug, Default)]
-struct Summary {
-    /// Some candidate improves the drawing without a pen-up jump (else the
-    /// line is stuck).
-    improves: bool,
-    /// The best candidate that [counts](Scored::counts) when the line is
-    /// not stuck, and when it is; ties to the lower index.
-    best: Option<Pick>,
-    best_if_stuck: Option<Pick>,
-    /// The first candidate: the choice when none counts.
-    first: Option<Pick>,
-}
-
-/// A candidate of a batch, with its score.
-#[derive(Clone, Copy, Debug)]
-struct Pick {
-    index: usize,
-    point: Point,
-    score: Scored,
-}
-
-impl Summary {
-    /// The choice: the best candidate that counts, else the first (the
-    /// rule of [`best_index`] over [`rank_useless_last`]'s fitness).
-    fn best(&self, stuck: bool) -> Option<Pick> {
-        if stuck { self.best_if_stuck } else { self.best }.or(self.first)
-    }
-
-    /// Whether `a` beats `b`: a higher fitness, or the same and a lower
-    /// index.
-    fn better(a: Option<Pick>, b: Option<Pick>) -> bool {
-        match (a, b) {
-            (Some(a), Some(b)) => {
-                let (va, vb) = (a.score.value, b.score.value);
-                va > vb || (va == vb && a.index < b.index)
-            }
-            (Some(_), None) => true,
-            _ => false,
-        }
-    }
-
-    /// Whether `a` comes before `b` in the batch.
-    fn earlier(a: Option<Pick>, b: Option<Pick>) -> bool {
-        match (a, b) {
-            (Some(a), Some(b)) => a.index < b.index,
-            (Some(_), None) => true,
-            _ => false,
-        }
-    }
-}
-
 impl Scored {
+    /// Whether the candidate improves the drawing where the pen is.
+    fn improves(&self) -> bool {
+        self.delta.error < 0 && !self.jump
+    }
+
     /// Whether the candidate may be drawn, when the line is `stuck` (no
     /// candidate improves it without a jump) or not. A stroke over
     /// existing ink only changes nothing: taking it would let the drawing
-    /// loiter on finished edges. A pen-up jump lays no ink either, but
-    /// moves the pen: it counts when the line is stuck, and the lookahead
-    /// must pay for it.
+    /// loiter on finished edges (unless the fresh-ink rule is off). A
+    /// pen-up jump lays no ink either, but moves the pen: it counts when
+    /// the line is stuck, and the lookahead must pay for it.
     fn counts(&self, stuck: bool) -> bool {
-        if self.jump {
-            stuck
-        } else {
-            self.delta.fresh > 0 || self.placement == Placement::Start
-        }
+        if self.jump { stuck } else { self.inks }
     }
 }
 
@@ -492,17 +349,17 @@ impl Drawing<'_> {
         self.path.tail().map(|t| self.path.point(t))
     }
 
-    /// Random immigrants ([`Backbone::immigrate`]) from the stream `seed`:
-    /// half near `anchor`, the end of the drawing, half anywhere ink is
-    /// wanted.
-    fn immigrants(&self, seed: u64, anchor: Option<Point>, out: &mut Vec<Point>) {
-        let mut rng = Rng::seed_from_u64(seed);
+    /// Random immigrants ([`Backbone::immigrate`]): half near the end of
+    /// the drawing, half anywhere ink is wanted.
+    fn immigrants(&self, rng: &mut Rng) -> Vec<Point> {
         let space = self.space;
-        out.clear();
-        out.extend((0..self.params.immigrants).map(|i| match anchor {
-            Some(a) if i % 2 == 0 => space.sample_near(a, LOCAL_REACH * space.extent(), &mut rng),
-            _ => space.sample(&mut rng),
-        }));
+        let anchor = self.end();
+        (0..self.params.immigrants)
+            .map(|i| match anchor {
+                Some(a) if i % 2 == 0 => space.sample_near(a, LOCAL_REACH * space.extent(), rng),
+                _ => space.sample(rng),
+            })
+            .collect()
     }
 
     /// The error change of the best way to add `p`, and that way.
@@ -752,61 +609,6 @@ mod tests {
     use crate::target::Target;
     use rand::SeedableRng;
 
-    /// The choice from summaries of any split of a batch, merged in any
-    /// order, is the best of the fitness the backbone is told (ties,
-    /// useless candidates, jumps and stuck lines included).
-    #[test]
-    fn merged_summaries_choose_what_the_fitness_ranks_best() {
-        let mut rng = Rng::seed_from_u64(9);
-        for round in 0..2000 {
-            let n = rng.random_range(1..40);
-            let scores: Vec<Scored> = (0..n)
-                .map(|_| {
-                    let jump = rng.random_bool(0.2);
-                    let fresh = if jump { 0 } else { rng.random_range(0..3) };
-                    let error = if fresh == 0 {
-                        0
-                    } else {
-                        rng.random_range(-3..3)
-                    };
-                    Scored {
-                        delta: Delta { error, fresh },
-                        placement: if round % 7 == 0 {
-                            Placement::Start
-                        } else {
-                            Placement::Append
-                        },
-                        jump,
-                        value: rng.random_range(-4..4) as f64,
-                    }
-                })
-                .collect();
-            let cuts = [rng.random_range(0..=n), rng.random_range(0..=n)];
-            let (a, b) = (cuts[0].min(cuts[1]), cuts[0].max(cuts[1]));
-            let mut parts = [0..a, a..b, b..n];
-            parts.rotate_left(round % 3);
-            let mut summary = Summary::default();
-            for part in parts {
-                let mut piece = Summary::default();
-                for i in part.rev() {
-                    Drawing::summarise(&mut piece, i, Point::new(i as f64, 0.0), &scores[i]);
-                }
-                Drawing::merge(&mut summary, &piece);
-            }
-            let stuck = !scores.iter().any(|s| s.delta.error < 0 && !s.jump);
-            assert_eq!(summary.improves, !stuck);
-            let fitness: Vec<Option<f64>> = scores
-                .iter()
-                .map(|s| s.counts(stuck).then_some(s.value))
-                .collect();
-            let expected = best_index(&rank_useless_last(&fitness));
-            let best = summary.best(stuck);
-            assert_eq!(best.map(|b| b.index), expected, "round {round}");
-            // The pick carries its own candidate.
-            assert!(best.is_none_or(|b| b.point.x == b.index as f64));
-        }
-    }
-
     /// A small run of `algo` on `threads` threads: its path, per-generation
     /// records and the final canvas error.
     fn run(algo: &str, grow: Grow, threads: usize) -> (RunResult, i64) {
@@ -838,6 +640,7 @@ mod tests {
             max_jump: Some(12.0),
             lookahead: 0.1,
             immigrants: 6,
+            fresh_ink: true,
             threads,
         };
         let mut rng = Rng::seed_from_u64(11);

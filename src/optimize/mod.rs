@@ -18,7 +18,7 @@ pub mod gsa;
 pub mod hho;
 pub mod pso;
 pub mod random;
-mod team;
+mod scoring;
 
 pub use driver::{GenerationStats, Grow, ProgressiveParams, RunResult, progressive};
 
