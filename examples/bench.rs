@@ -46,6 +46,7 @@ fn run_once(target: &Target, algo: &str, grow: Grow, threads: usize) -> (f64, Ve
         lookahead: config.lookahead,
         immigrants: (config.immigrants * config.backbone.population as f64).round() as usize,
         fresh_ink: true,
+        seek_unmet: false,
         threads,
     };
     let t = Instant::now();

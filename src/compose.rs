@@ -44,6 +44,8 @@ pub struct Common {
     pub max_jump: Option<f64>,
     /// The fresh-ink rule ([`ProgressiveParams::fresh_ink`]).
     pub fresh_ink: bool,
+    /// [`ProgressiveParams::seek_unmet`].
+    pub seek_unmet: bool,
 }
 
 /// The runs' results and the ink of all of them together.
@@ -95,6 +97,7 @@ pub fn compose(
             lookahead: common.lookahead,
             immigrants: common.immigrants,
             fresh_ink: common.fresh_ink,
+            seek_unmet: common.seek_unmet,
             threads: crate::optimize::scoring_threads(),
         };
         let mut own;

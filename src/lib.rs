@@ -54,16 +54,46 @@ use compose::{Common, CompositeMode, RunSpec};
 use document::{Document, PenSpec};
 use layout::{Layout, Orientation, PageSize};
 use optimize::{BackboneParams, GenerationStats, Grow, RunResult};
+use serde::Deserialize;
 use target::{Target, TargetParams};
 use vector::smooth::Smoothing;
+
+/// A drawing style: the defaults every other setting starts from.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Style {
+    /// scribgen's own: a thin pen traces the subject's contours (the LoG's
+    /// zero crossings) across the whole subject, demand already met is used
+    /// up, the pen lifts instead of crossing empty paper.
+    #[default]
+    Contour,
+    /// The paper's rule, as faithfully as its text allows (see
+    /// [`Config::paper`]).
+    Paper,
+}
 
 /// Everything that decides a drawing. Same config and image → same drawing,
 /// byte for byte, on any number of threads: the seed covers the backbones'
 /// initial populations and every random choice of their updates, the
 /// immigrants, and (derived per run) each composite run.
+///
+/// [`Config::default`] is the contour style; [`Config::paper`] the paper's.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Config {
+    /// The style these settings started from (a preset's `style` key picks
+    /// the defaults of its other keys).
+    pub style: Style,
     pub target: TargetParams,
     /// Backbone name, one of [`optimize::backbone_names`].
     pub algo: String,
@@ -72,16 +102,22 @@ pub struct Config {
     pub backbone: BackboneParams,
     /// Generations, and so points of the scribble (shared by composite runs).
     pub points: usize,
-    /// Pen width in working pixels, used when no `pens` are given.
-    pub pen_width_px: f64,
+    /// Pen width in mm when no `pens` are given.
+    pub pen_width_mm: f64,
+    /// Pen width in working pixels, when given: wins over `pen_width_mm`.
+    pub pen_width_px: Option<f64>,
     pub grow: Grow,
     /// Lookahead weight (see [`optimize::ProgressiveParams::lookahead`]).
     pub lookahead: f64,
     /// Fraction of the population replaced by random immigrants each
     /// generation (see [`optimize::ProgressiveParams::immigrants`]).
     pub immigrants: f64,
-    /// Candidates that lay no fresh ink rank below all others.
+    /// Candidates that lay no fresh ink rank below all others
+    /// ([`optimize::ProgressiveParams::fresh_ink`]).
     pub fresh_ink: bool,
+    /// Immigrants are drawn where demand is still unmet
+    /// ([`optimize::ProgressiveParams::seek_unmet`]).
+    pub seek_unmet: bool,
     /// Seed of the run's random generator.
     pub seed: u64,
     /// Runs of a composite (1 = continuous generation); each is a pen layer.
@@ -93,7 +129,7 @@ pub struct Config {
     pub orientation: String,
     pub margin_mm: f64,
     /// Pens (colour, width in mm) the layers take in turn; empty = default
-    /// colours at `pen_width_px`.
+    /// colours at `pen_width_mm`.
     pub pens: Vec<PenSpec>,
     /// `none`, `catmull-rom` or `fit`.
     pub smooth: String,
@@ -109,18 +145,22 @@ pub struct Config {
 }
 
 impl Default for Config {
+    /// The contour style.
     fn default() -> Self {
         Self {
-            target: TargetParams::default(),
+            style: Style::Contour,
+            target: TargetParams::contours(),
             algo: "ga".into(),
             algos: Vec::new(),
             backbone: BackboneParams::default(),
             points: 2000,
-            pen_width_px: 1.0,
+            pen_width_mm: 0.3,
+            pen_width_px: None,
             grow: Grow::Append,
             lookahead: 0.1,
             immigrants: 0.3,
             fresh_ink: true,
+            seek_unmet: true,
             seed: 1,
             composite: 1,
             composite_mode: CompositeMode::Independent,
@@ -130,8 +170,59 @@ impl Default for Config {
             pens: Vec::new(),
             smooth: "none".into(),
             tolerance_mm: None,
-            max_jump_mm: None,
+            max_jump_mm: Some(12.0),
             split_dist_mm: None,
+        }
+    }
+}
+
+impl Config {
+    /// The defaults of `style`.
+    pub fn for_style(style: Style) -> Self {
+        match style {
+            Style::Contour => Self::default(),
+            Style::Paper => Self::paper(),
+        }
+    }
+
+    /// The paper's rule, as a style: fitness = the MSE of the whole drawing
+    /// against the LoG edge map (dark edges on white), one point per
+    /// generation, the best candidate joins the line, no fresh-ink rule, no
+    /// lookahead, no immigrants, the paper's GA with population 100, 2000
+    /// generations, and the paper's line: one pixel at four times the
+    /// working raster (0.25 mm on the default 256 mm page).
+    ///
+    /// Where the text is silent, the choices bring the drawing closer to
+    /// the published drawings (a thin mesh of short strokes that crawl
+    /// along the contours, small triangles and loops, the whole subject
+    /// reached): the LoG is normalised so that one pass of the pen meets
+    /// the strongest tenth of it (the paper's one-pixel line on a raster
+    /// four times finer meets a normalised LoG in one pass too; full ink
+    /// per pixel keeps the line on one spot for passes on end);
+    /// new points may be inserted between two earlier ones (the triangles
+    /// and loops of the published frames); the GA's mutation step is 15 %
+    /// of the long side (at 2 % the population never leaves the first
+    /// edge it finds, and the drawing collapses there, as a literal port
+    /// does).
+    pub fn paper() -> Self {
+        Self {
+            style: Style::Paper,
+            target: TargetParams::log(),
+            backbone: BackboneParams {
+                ga: optimize::ga::GaParams {
+                    mutation_scale: 0.15,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            pen_width_mm: 0.25,
+            grow: Grow::Insert,
+            lookahead: 0.0,
+            immigrants: 0.0,
+            fresh_ink: false,
+            seek_unmet: false,
+            max_jump_mm: None,
+            ..Self::default()
         }
     }
 }
@@ -169,7 +260,10 @@ impl Config {
             MAX_RESOLUTION as f64,
         )?;
         range("--sigma", self.target.sigma, 0.0, 20.0)?;
-        range("--pen-width", self.pen_width_px, 0.05, 64.0)?;
+        if let Some(px) = self.pen_width_px {
+            range("--pen-width", px, 0.05, 64.0)?;
+        }
+        range("pen_width_mm", self.pen_width_mm, 0.01, 50.0)?;
         range("--lookahead", self.lookahead, 0.0, 100.0)?;
         range("--immigrants", self.immigrants, 0.0, 1.0)?;
         range(
@@ -229,11 +323,11 @@ impl Config {
     /// assert_eq!((config.points, config.composite, config.page.as_str()), (500, 2, "a4"));
     /// assert_eq!(config.seed, scribgen::Config::default().seed);
     /// ```
-    pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
+    pub fn from_file(path: &std::path::Path, style: Option<Style>) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             Error::runtime(format!("cannot read --config '{}': {e}", path.display()))
         })?;
-        toml::from_str(&text).map_err(|e| {
+        Self::from_toml(&text, style).map_err(|e| {
             let line = e
                 .span()
                 .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
@@ -244,6 +338,26 @@ impl Config {
                 e.message().trim()
             ))
         })
+    }
+
+    /// Reads a preset from TOML text: `style`, else its `style` key (else
+    /// contour), gives the defaults of the keys it does not set.
+    pub fn from_toml(text: &str, style: Option<Style>) -> Result<Self, toml::de::Error> {
+        #[derive(serde::Deserialize)]
+        struct StyleOnly {
+            #[serde(default)]
+            style: Style,
+        }
+        let mut table: toml::Table = toml::from_str(text)?;
+        let style = match style {
+            Some(style) => style,
+            None => StyleOnly::deserialize(table.clone())?.style,
+        };
+        table.remove("style");
+        let mut merged = toml::Table::try_from(Self::for_style(style))
+            .expect("a config serialises to a TOML table");
+        merge_toml(&mut merged, table);
+        Self::deserialize(merged).or_else(|_| toml::from_str(text))
     }
 
     pub fn page_size(&self) -> Result<PageSize, Error> {
@@ -279,19 +393,35 @@ impl Config {
     }
 
     /// The pen of layer `k` on `layout`: the given pens in turn, else the
-    /// default colours at `pen_width_px`.
+    /// default colours at `pen_width_px` (if given) or `pen_width_mm`.
     pub fn pen_of_layer(&self, k: usize, layout: &Layout) -> document::Pen {
         match self.pens.len() {
             0 => document::Pen {
                 number: k as u32 + 1,
                 color: document::DEFAULT_COLORS[k % document::DEFAULT_COLORS.len()].into(),
-                width_mm: self.pen_width_px * layout.mm_per_px(),
+                width_mm: self
+                    .pen_width_px
+                    .map_or(self.pen_width_mm, |px| px * layout.mm_per_px()),
             },
             n => document::Pen {
                 number: (k % n) as u32 + 1,
                 color: self.pens[k % n].color.clone(),
                 width_mm: self.pens[k % n].width_mm,
             },
+        }
+    }
+}
+
+/// `over`'s keys set into `base`, tables merged key by key.
+fn merge_toml(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(inner)), toml::Value::Table(value)) => {
+                merge_toml(inner, value)
+            }
+            (_, value) => {
+                base.insert(key, value);
+            }
         }
     }
 }
@@ -363,19 +493,27 @@ pub fn draw(
     progress: &mut dyn FnMut(&GenerationStats),
 ) -> Result<Drawing, Error> {
     config.validate()?;
-    let target = Target::from_image(image, &config.target);
+    let (w, h) = target::working_size(image.width(), image.height(), config.target.resolution);
+    let layout = Layout::fit(
+        w,
+        h,
+        config.page_size()?,
+        config.orientation()?,
+        config.margin_mm,
+    )?;
+    // Full demand asks for what one pass of the (first) pen lays, unless
+    // the settings say otherwise: more and the line lingers in knots.
+    let pen_px = layout.pen_width_px(config.pen_of_layer(0, &layout).width_mm);
+    let params = TargetParams {
+        peak: Some(config.target.peak.unwrap_or(pen_px.min(1.0))),
+        ..config.target.clone()
+    };
+    let target = Target::from_image(image, &params);
     if target.is_blank() {
         return Err(Error::runtime(
             "nothing to draw: the image has no edges (it is flat or fully transparent)",
         ));
     }
-    let layout = Layout::fit(
-        target.width() as u32,
-        target.height() as u32,
-        config.page_size()?,
-        config.orientation()?,
-        config.margin_mm,
-    )?;
     let specs = run_specs(config, &layout);
     let common = Common {
         backbone: config.backbone.clone(),
@@ -384,6 +522,7 @@ pub fn draw(
         immigrants: (config.immigrants * config.backbone.population as f64).round() as usize,
         max_jump: config.max_jump_mm.map(|mm| mm / layout.mm_per_px()),
         fresh_ink: config.fresh_ink,
+        seek_unmet: config.seek_unmet,
     };
     let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
     let darkness = composition.canvas.darkness();

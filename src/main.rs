@@ -1,4 +1,4 @@
-use clap::{CommandFactory, FromArgMatches};
+use clap::Parser;
 
 fn main() {
     // Ctrl-C: outputs are only ever renamed into place complete, so all
@@ -10,9 +10,7 @@ fn main() {
         );
         std::process::exit(130);
     });
-    let matches = scribgen::cli::Cli::command().get_matches();
-    let cli = scribgen::cli::Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
-    if let Err(e) = scribgen::cli::run(cli, Some(&matches)) {
+    if let Err(e) = scribgen::cli::run(scribgen::cli::Cli::parse()) {
         eprintln!("scribgen: error: {e}");
         std::process::exit(e.exit_code());
     }

@@ -169,9 +169,9 @@ fn mean(values: &[f32]) -> f64 {
     values.iter().map(|&d| d as f64).sum::<f64>() / values.len().max(1) as f64
 }
 
-/// `a / b`, 0 when `b` is 0.
+/// `a / b`, 0 when `b` is 0 (never −0: an empty sum of floats is −0).
 fn ratio(a: f64, b: f64) -> f64 {
-    if b > 0.0 { a / b } else { 0.0 }
+    if b > 0.0 { a / b + 0.0 } else { 0.0 }
 }
 
 /// Mean squared difference.

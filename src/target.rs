@@ -22,12 +22,17 @@ pub struct TargetParams {
     pub high_percentile: f64,
     /// Magnitudes below this fraction of the high percentile want no ink.
     pub low_fraction: f64,
-    /// The darkness full demand asks for, in (0, 1].
-    pub peak: f64,
+    /// The darkness full demand asks for, in (0, 1]; `None`: what one pass
+    /// of the pen lays (its width in working pixels, at most 1), decided by
+    /// [`crate::draw`] (1 where no pen is known).
+    pub peak: Option<f64>,
     /// What wants ink: the LoG magnitude or its zero crossings.
     pub edges: Edges,
     /// Blur of the zero crossings' LoG, working pixels.
     pub contour_sigma: f64,
+    /// Blur of the zero-crossing lines themselves, working pixels: how far
+    /// beside a contour a stroke still meets some demand.
+    pub contour_spread: f64,
 }
 
 /// What the demand is made of.
@@ -43,15 +48,42 @@ pub enum Edges {
 }
 
 impl Default for TargetParams {
+    /// The contour style's target.
     fn default() -> Self {
+        Self::contours()
+    }
+}
+
+impl TargetParams {
+    /// The contour style's target: the zero crossings of a LoG at σ = 2 px
+    /// (one line along each edge; at σ = 1 fur and grass crowd out the
+    /// outlines), spread over about a pixel either side so that a stroke
+    /// a pixel off still meets demand, the strongest tenth full.
+    pub fn contours() -> Self {
         Self {
             resolution: 256,
             sigma: 1.0,
-            high_percentile: 0.98,
+            high_percentile: 0.9,
+            low_fraction: 0.3,
+            peak: None,
+            edges: Edges::Contours,
+            contour_sigma: 2.0,
+            contour_spread: 1.0,
+        }
+    }
+
+    /// The paper's target: the LoG magnitude at σ = 1 px, the strongest
+    /// tenth full, below a fifth of it none.
+    pub fn log() -> Self {
+        Self {
+            resolution: 256,
+            sigma: 1.0,
+            high_percentile: 0.9,
             low_fraction: 0.2,
-            peak: 1.0,
+            peak: None,
             edges: Edges::Log,
-            contour_sigma: 1.5,
+            contour_sigma: 2.0,
+            contour_spread: 1.0,
         }
     }
 }
@@ -94,13 +126,22 @@ impl Target {
         let magnitude: Vec<f32> = laplacian(&blurred).iter().map(|l| l.abs()).collect();
         let strength = match params.edges {
             Edges::Log => magnitude.clone(),
-            Edges::Contours => zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize),
+            Edges::Contours => {
+                let lines = zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize);
+                if params.contour_spread > 0.0 {
+                    let lines = ImageBuffer::<Luma<f32>, Vec<f32>>::from_raw(w, h, lines)
+                        .expect("one value per pixel");
+                    imageops::blur(&lines, params.contour_spread as f32).into_raw()
+                } else {
+                    lines
+                }
+            }
         };
         let demand = normalise(
             &strength,
             params.high_percentile,
             params.low_fraction,
-            params.peak,
+            params.peak.unwrap_or(1.0),
         );
         Self {
             width: w as usize,

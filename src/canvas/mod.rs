@@ -236,6 +236,21 @@ impl InkCanvas {
         sum
     }
 
+    /// The demand still unmet at `p` (0..=255, the demand's scale): how
+    /// much darker the pixel under `p` wants to be. 0 off the raster.
+    pub fn unmet_at(&self, p: Point) -> u8 {
+        if !(p.x >= 0.0 && p.y >= 0.0) {
+            return 0;
+        }
+        let (x, y) = (p.x as usize, p.y as usize);
+        if x >= self.width || y >= self.height {
+            return 0;
+        }
+        let i = y * self.width + x;
+        let laid = self.coverage[i].count_ones() * 255 / SUB_PER_PIXEL;
+        (self.demand[i] as u32).saturating_sub(laid) as u8
+    }
+
     pub fn width(&self) -> usize {
         self.width
     }

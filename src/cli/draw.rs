@@ -25,10 +25,6 @@ pub struct DrawArgs {
     /// Format of the `-o -` output: svg, png, hpgl or gcode.
     #[arg(long, default_value = "svg")]
     pub format: String,
-    /// A preset: a TOML file with any draw settings (see examples/presets);
-    /// flags given on the command line win.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
     #[command(flatten)]
     pub scribble: ScribbleArgs,
     /// Backbones of the composite runs, used in turn (e.g. ga,de,pso,hho).
@@ -222,7 +218,7 @@ fn is_stdio(path: &Path) -> bool {
     path.as_os_str() == "-"
 }
 
-pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
+pub fn run(args: &DrawArgs) -> Result<(), Error> {
     check_png_size(args.png_size)?;
     let mut outputs = Vec::new();
     for path in &args.outputs {
@@ -243,23 +239,9 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
     }
     let formats: Vec<Format> = outputs.iter().map(|o| o.1).collect();
     let plotter = Plotter::from_args(&args.plotter, &formats)?;
-    let flags = args
+    let config = args
         .scribble
         .config(plotter.as_ref().map(Plotter::page), &args.algos)?;
-    let config = match &args.config {
-        Some(path) => {
-            let preset = crate::Config::from_file(path)?;
-            let given = |id: &str| {
-                matches.is_some_and(|m| {
-                    m.value_source(id) == Some(clap::parser::ValueSource::CommandLine)
-                })
-            };
-            let merged = super::scribble_args::overlay(preset, flags, &given);
-            merged.validate()?;
-            merged
-        }
-        None => flags,
-    };
     if let Some(p) = &args.target_out {
         side_output_format(p, "--target-out", &["png"])?;
     }

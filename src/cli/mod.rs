@@ -49,9 +49,8 @@ pub enum Command {
     Batch(BatchArgs),
 }
 
-/// Runs the parsed command line. `matches` (when given) tells which flags
-/// were typed, so that they win over a `--config` preset.
-pub fn run(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<(), Error> {
     if let Some(threads) = cli.threads {
         if !(1..=1024).contains(&threads) {
             return Err(Error::usage(format!(
@@ -64,7 +63,7 @@ pub fn run(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
             .map_err(|e| Error::runtime(format!("cannot start {threads} threads: {e}")))?;
     }
     match cli.command {
-        Command::Draw(args) => draw::run(&args, matches.and_then(|m| m.subcommand_matches("draw"))),
+        Command::Draw(args) => draw::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Profiles(args) => profiles::run(&args),

@@ -3,169 +3,170 @@
 
 use crate::compose::CompositeMode;
 use crate::document::PenSpec;
-use crate::{Config, Error, optimize};
+use crate::{Config, Error, Style, optimize};
 use clap::Args;
+use std::path::PathBuf;
 
-#[derive(Args, Debug, Clone)]
+#[derive(Args, Debug, Clone, Default)]
 pub struct ScribbleArgs {
-    /// Metaheuristic backbone: ga, de, pso, gsa, hho or random.
-    #[arg(long, default_value = "ga")]
-    pub algo: String,
-    /// Generations, and so points of the scribble (shared by composite runs).
-    #[arg(long, default_value_t = 2000)]
-    pub points: usize,
-    /// Population size of the backbone.
-    #[arg(long, default_value_t = 100)]
-    pub population: usize,
-    /// Seed of the random generator; same seed, same drawing.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Long side of the working raster, pixels.
-    #[arg(long, default_value_t = 256)]
-    pub resolution: u32,
-    /// Gaussian blur of the LoG target, working pixels.
-    #[arg(long, default_value_t = 1.0)]
-    pub sigma: f64,
-    /// Pen width in working pixels (when --pens is not given).
-    #[arg(long, default_value_t = 1.0)]
-    pub pen_width: f64,
+    /// Drawing style: contour (scribgen's: a thin pen tracing the subject's
+    /// contours) or paper (the paper's rule: a mesh of short strokes)
+    /// [default: contour]. Every other setting defaults to the style's.
+    #[arg(long, value_enum)]
+    pub style: Option<Style>,
+    /// A preset: a TOML file with any draw settings (see examples/presets);
+    /// flags given on the command line win.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Metaheuristic backbone: ga, de, pso, gsa, hho or random [default: ga].
+    #[arg(long)]
+    pub algo: Option<String>,
+    /// Generations, and so points of the scribble (shared by composite
+    /// runs) [default: 2000].
+    #[arg(long)]
+    pub points: Option<usize>,
+    /// Population size of the backbone [default: 100].
+    #[arg(long)]
+    pub population: Option<usize>,
+    /// Seed of the random generator; same seed, same drawing [default: 1].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Long side of the working raster, pixels [default: 256].
+    #[arg(long)]
+    pub resolution: Option<u32>,
+    /// Gaussian blur of the LoG the measures use (and the paper style's
+    /// target), working pixels [default: 1].
+    #[arg(long)]
+    pub sigma: Option<f64>,
+    /// Pen width in working pixels, instead of the style's pen in mm
+    /// (contour: 0.3 mm, paper: 0.25 mm) when --pens is not given.
+    #[arg(long)]
+    pub pen_width: Option<f64>,
     /// Pens as colour:width_mm, taken by the layers in turn, e.g. "black:0.3,#c02020:0.5".
     #[arg(long)]
     pub pens: Option<String>,
-    /// How a new point joins the path.
-    #[arg(long, value_enum, default_value_t = optimize::Grow::Append)]
-    pub grow: optimize::Grow,
+    /// How a new point joins the path [default: append; paper: insert].
+    #[arg(long, value_enum)]
+    pub grow: Option<optimize::Grow>,
     /// Weight of the lookahead: how much a candidate is worth for the unmet
-    /// demand it moves the line towards (0 = pure greedy).
-    #[arg(long, default_value_t = Config::default().lookahead)]
-    pub lookahead: f64,
+    /// demand it moves the line towards; 0 = pure greedy [default: 0.1;
+    /// paper: 0].
+    #[arg(long)]
+    pub lookahead: Option<f64>,
     /// Fraction of the population replaced each generation by random
-    /// immigrants, half near the drawing's end, half where ink is wanted.
-    #[arg(long, default_value_t = Config::default().immigrants)]
-    pub immigrants: f64,
-    /// Composite generation: K runs of points/K generations, one pen layer each.
-    #[arg(long, default_value_t = 1)]
-    pub composite: usize,
-    /// Whether composite runs see each other's ink.
-    #[arg(long, value_enum, default_value_t = CompositeMode::Independent)]
-    pub composite_mode: CompositeMode,
+    /// immigrants, half near the drawing's end, half where ink is wanted
+    /// [default: 0.3; paper: 0].
+    #[arg(long)]
+    pub immigrants: Option<f64>,
+    /// Composite generation: K runs of points/K generations, one pen layer
+    /// each [default: 1].
+    #[arg(long)]
+    pub composite: Option<usize>,
+    /// Whether composite runs see each other's ink [default: independent].
+    #[arg(long, value_enum)]
+    pub composite_mode: Option<CompositeMode>,
     /// Page: a4, a3, a5, letter, tabloid, WxHmm or image (the image frame,
-    /// 1 working px = 1 mm). With a plotter profile, the paper's size.
+    /// 1 working px = 1 mm) [default: image; with a plotter profile, the
+    /// paper's size].
     #[arg(long)]
     pub page: Option<String>,
-    /// portrait, landscape or auto (the image's own).
-    #[arg(long, default_value = "auto")]
-    pub orientation: String,
-    /// Margin around the drawing on a paper page, mm.
-    #[arg(long, default_value_t = crate::layout::DEFAULT_MARGIN_MM)]
-    pub margin: f64,
-    /// Smoothing of the strokes: none, catmull-rom or fit.
-    #[arg(long, default_value = "none")]
-    pub smooth: String,
+    /// portrait, landscape or auto (the image's own) [default: auto].
+    #[arg(long)]
+    pub orientation: Option<String>,
+    /// Margin around the drawing on a paper page, mm [default: 10].
+    #[arg(long)]
+    pub margin: Option<f64>,
+    /// Smoothing of the strokes: none, catmull-rom or fit [default: none].
+    #[arg(long)]
+    pub smooth: Option<String>,
     /// Tolerance of --smooth fit, mm [default: one working pixel on the page].
     #[arg(long)]
     pub tolerance: Option<f64>,
-    /// Strokes longer than this become pen-up moves (laying no ink), mm.
+    /// Strokes longer than this become pen-up moves (laying no ink), mm
+    /// [default: 12; paper: none]; 0 = never lift the pen.
     #[arg(long)]
     pub max_jump: Option<f64>,
     /// Break strokes after this much drawn length (ink refills), mm.
     #[arg(long)]
     pub split_dist: Option<f64>,
-    /// ScribGA: probability that a child blends its parents.
-    #[arg(long, default_value_t = optimize::ga::GaParams::default().crossover_rate)]
-    pub crossover_rate: f64,
-    /// ScribGA: probability that a child is mutated.
-    #[arg(long, default_value_t = optimize::ga::GaParams::default().mutation_rate)]
-    pub mutation_rate: f64,
-    /// ScribGA: mutation step as a fraction of the long side.
-    #[arg(long, default_value_t = optimize::ga::GaParams::default().mutation_scale)]
-    pub mutation_scale: f64,
-    /// ScribGA: individuals carried unchanged into the next generation.
-    #[arg(long, default_value_t = optimize::ga::GaParams::default().elite)]
-    pub elite: usize,
+    /// ScribGA: probability that a child blends its parents [default: 0.9].
+    #[arg(long)]
+    pub crossover_rate: Option<f64>,
+    /// ScribGA: probability that a child is mutated [default: 0.3].
+    #[arg(long)]
+    pub mutation_rate: Option<f64>,
+    /// ScribGA: mutation step as a fraction of the long side [default:
+    /// 0.02; paper: 0.15].
+    #[arg(long)]
+    pub mutation_scale: Option<f64>,
+    /// ScribGA: individuals carried unchanged into the next generation
+    /// [default: 2].
+    #[arg(long)]
+    pub elite: Option<usize>,
 }
 
 impl ScribbleArgs {
-    /// The configuration these flags describe; `paper_page` is the page to
-    /// use when `--page` is not given (a plotter paper's size), `algos` the
-    /// backbones of composite runs (`draw --algos`).
+    /// The configuration these flags describe: the `--config` preset (its
+    /// `style` key, or `--style`, gives the defaults of the keys it leaves
+    /// out), else `--style`'s defaults, with every flag given on top.
+    /// `paper_page` is the page when neither sets one (a plotter paper's
+    /// size), `algos` the backbones of composite runs (`draw --algos`).
     pub fn config(&self, paper_page: Option<String>, algos: &[String]) -> Result<Config, Error> {
-        let mut config = Config {
-            algo: self.algo.clone(),
-            algos: algos.to_vec(),
-            points: self.points,
-            pen_width_px: self.pen_width,
-            grow: self.grow,
-            lookahead: self.lookahead,
-            immigrants: self.immigrants,
-            seed: self.seed,
-            composite: self.composite,
-            composite_mode: self.composite_mode,
-            page: self
-                .page
-                .clone()
-                .or(paper_page)
-                .unwrap_or_else(|| "image".into()),
-            orientation: self.orientation.clone(),
-            margin_mm: self.margin,
-            pens: match &self.pens {
-                Some(text) => PenSpec::parse_list(text)?,
-                None => Vec::new(),
-            },
-            smooth: self.smooth.clone(),
-            tolerance_mm: self.tolerance,
-            max_jump_mm: self.max_jump,
-            split_dist_mm: self.split_dist,
-            ..Config::default()
+        let mut config = match &self.config {
+            Some(path) => Config::from_file(path, self.style)?,
+            None => Config::for_style(self.style.unwrap_or_default()),
         };
-        config.target.resolution = self.resolution;
-        config.target.sigma = self.sigma;
-        config.backbone.population = self.population;
+        fn set<T: Clone>(field: &mut T, flag: &Option<T>) {
+            if let Some(value) = flag {
+                *field = value.clone();
+            }
+        }
+        set(&mut config.algo, &self.algo);
+        set(&mut config.points, &self.points);
+        set(&mut config.backbone.population, &self.population);
+        set(&mut config.seed, &self.seed);
+        set(&mut config.target.resolution, &self.resolution);
+        set(&mut config.target.sigma, &self.sigma);
+        if self.pen_width.is_some() {
+            config.pen_width_px = self.pen_width;
+        }
+        if let Some(text) = &self.pens {
+            config.pens = PenSpec::parse_list(text)?;
+        }
+        set(&mut config.grow, &self.grow);
+        set(&mut config.lookahead, &self.lookahead);
+        set(&mut config.immigrants, &self.immigrants);
+        set(&mut config.composite, &self.composite);
+        set(&mut config.composite_mode, &self.composite_mode);
+        match (&self.page, paper_page) {
+            (Some(page), _) => config.page = page.clone(),
+            // A plotter's paper, unless the preset chose a page.
+            (None, Some(paper)) if config.page == "image" => config.page = paper,
+            _ => {}
+        }
+        set(&mut config.orientation, &self.orientation);
+        set(&mut config.margin_mm, &self.margin);
+        set(&mut config.smooth, &self.smooth);
+        if self.tolerance.is_some() {
+            config.tolerance_mm = self.tolerance;
+        }
+        match self.max_jump {
+            Some(jump) if jump == 0.0 => config.max_jump_mm = None,
+            Some(jump) => config.max_jump_mm = Some(jump),
+            None => {}
+        }
+        if self.split_dist.is_some() {
+            config.split_dist_mm = self.split_dist;
+        }
         let ga = &mut config.backbone.ga;
-        ga.crossover_rate = self.crossover_rate;
-        ga.mutation_rate = self.mutation_rate;
-        ga.mutation_scale = self.mutation_scale;
-        ga.elite = self.elite;
+        set(&mut ga.crossover_rate, &self.crossover_rate);
+        set(&mut ga.mutation_rate, &self.mutation_rate);
+        set(&mut ga.mutation_scale, &self.mutation_scale);
+        set(&mut ga.elite, &self.elite);
+        if !algos.is_empty() {
+            config.algos = algos.to_vec();
+        }
         config.validate()?;
         Ok(config)
     }
-}
-
-/// `preset` with every setting whose flag was typed (`given(id)`, the flag's
-/// field name) taken from `flags`: a `--config` file under command-line
-/// flags.
-pub fn overlay(mut preset: Config, flags: Config, given: &dyn Fn(&str) -> bool) -> Config {
-    macro_rules! take {
-        ($($id:literal => $($field:ident).+;)*) => {
-            $(if given($id) { preset.$($field).+ = flags.$($field).+.clone(); })*
-        };
-    }
-    take! {
-        "algo" => algo;
-        "points" => points;
-        "population" => backbone.population;
-        "seed" => seed;
-        "resolution" => target.resolution;
-        "sigma" => target.sigma;
-        "pen_width" => pen_width_px;
-        "pens" => pens;
-        "grow" => grow;
-        "lookahead" => lookahead;
-        "immigrants" => immigrants;
-        "composite" => composite;
-        "composite_mode" => composite_mode;
-        "page" => page;
-        "orientation" => orientation;
-        "margin" => margin_mm;
-        "smooth" => smooth;
-        "tolerance" => tolerance_mm;
-        "max_jump" => max_jump_mm;
-        "split_dist" => split_dist_mm;
-        "crossover_rate" => backbone.ga.crossover_rate;
-        "mutation_rate" => backbone.ga.mutation_rate;
-        "mutation_scale" => backbone.ga.mutation_scale;
-        "elite" => backbone.ga.elite;
-        "algos" => algos;
-    }
-    preset
 }

@@ -46,13 +46,16 @@ pub struct ProgressiveParams {
     /// Candidates that lay no fresh ink rank below all others (see
     /// [`Scored::counts`]); off is the paper's pure rule.
     pub fresh_ink: bool,
+    /// Immigrants are drawn where demand is still unmet, not where the
+    /// target wanted ink before the drawing began.
+    pub seek_unmet: bool,
     /// Threads that score each generation's batch (1 = the calling thread
     /// alone); see [`scoring_threads`](super::scoring_threads).
     pub threads: usize,
 }
 
 /// Window of the local immigrants, as a fraction of the long side.
-const LOCAL_REACH: f64 = 0.1;
+const LOCAL_REACH: f64 = 0.05;
 
 /// What one generation did.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -354,10 +357,14 @@ impl Drawing<'_> {
     fn immigrants(&self, rng: &mut Rng) -> Vec<Point> {
         let space = self.space;
         let anchor = self.end();
+        let reach = LOCAL_REACH * space.extent();
+        let unmet = |p: Point| self.canvas.unmet_at(p);
         (0..self.params.immigrants)
-            .map(|i| match anchor {
-                Some(a) if i % 2 == 0 => space.sample_near(a, LOCAL_REACH * space.extent(), rng),
-                _ => space.sample(rng),
+            .map(|i| match (anchor, self.params.seek_unmet) {
+                (Some(a), false) if i % 2 == 0 => space.sample_near(a, reach, rng),
+                (Some(a), true) if i % 2 == 0 => space.sample_near_by(a, reach, rng, unmet),
+                (_, false) => space.sample(rng),
+                (_, true) => space.sample_by(rng, unmet),
             })
             .collect()
     }
@@ -641,6 +648,7 @@ mod tests {
             lookahead: 0.1,
             immigrants: 6,
             fresh_ink: true,
+            seek_unmet: false,
             threads,
         };
         let mut rng = Rng::seed_from_u64(11);

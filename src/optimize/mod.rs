@@ -55,7 +55,12 @@ pub struct SearchSpace {
     cols: usize,
     /// The sampling weights themselves, for local rejection sampling.
     weights: Vec<u8>,
+    /// The largest weight.
+    peak: u8,
 }
+
+/// Draws a rejection sampler makes before it takes what it has.
+const REJECTION_TRIES: usize = 32;
 
 impl SearchSpace {
     /// Uniform sampling over `bounds`.
@@ -65,6 +70,7 @@ impl SearchSpace {
             cells: None,
             cols: 0,
             weights: Vec::new(),
+            peak: 255,
         }
     }
 
@@ -80,6 +86,7 @@ impl SearchSpace {
                 cells: Some(cells),
                 cols,
                 weights: weights.to_vec(),
+                peak: weights.iter().copied().max().unwrap_or(0),
             },
             // All weights zero (a blank target): uniform.
             Err(_) => Self::uniform(bounds),
@@ -109,25 +116,64 @@ impl SearchSpace {
     /// with the same weighting as [`sample`](Self::sample) by rejection
     /// (a bounded number of tries, then uniform in the window).
     pub fn sample_near(&self, centre: Point, radius: f64, rng: &mut Rng) -> Point {
+        self.sample_near_by(centre, radius, rng, |p| self.weight_at(p))
+    }
+
+    /// A fresh point within `radius` (a square window) of `centre`, drawn
+    /// by rejection with probability `weight(p)` / the largest weight
+    /// (a bounded number of tries, then the last one drawn).
+    pub fn sample_near_by(
+        &self,
+        centre: Point,
+        radius: f64,
+        rng: &mut Rng,
+        weight: impl Fn(Point) -> u8,
+    ) -> Point {
         let mut p = centre;
-        for _ in 0..32 {
+        for _ in 0..REJECTION_TRIES {
             p = self.clamp(Point::new(
                 centre.x + rng.random_range(-radius..=radius),
                 centre.y + rng.random_range(-radius..=radius),
             ));
-            if self.weights.is_empty() {
-                break;
-            }
-            let rows = self.weights.len() / self.cols;
-            let (cx, cy) = (
-                (p.x as usize).min(self.cols - 1),
-                (p.y as usize).min(rows - 1),
-            );
-            if rng.random_range(0..255u32) < self.weights[cy * self.cols + cx] as u32 {
+            if self.accepts(weight(p), rng) {
                 break;
             }
         }
         p
+    }
+
+    /// A fresh point drawn as [`sample`](Self::sample) does, then kept
+    /// with probability `weight(p)` / the target's weight there, so that
+    /// points follow `weight` where it is below the target (e.g. the
+    /// demand still unmet); a bounded number of tries.
+    pub fn sample_by(&self, rng: &mut Rng, weight: impl Fn(Point) -> u8) -> Point {
+        let mut p = self.sample(rng);
+        for _ in 1..REJECTION_TRIES {
+            let base = self.weight_at(p).max(1) as u32;
+            if rng.random_range(0..base) < weight(p) as u32 {
+                break;
+            }
+            p = self.sample(rng);
+        }
+        p
+    }
+
+    /// Rejection sampling's test: `weight` against the largest weight.
+    fn accepts(&self, weight: u8, rng: &mut Rng) -> bool {
+        self.weights.is_empty() || rng.random_range(0..self.peak.max(1) as u32) < weight as u32
+    }
+
+    /// The sampling weight of the cell under `p` (255 when uniform).
+    fn weight_at(&self, p: Point) -> u8 {
+        if self.weights.is_empty() {
+            return 255;
+        }
+        let rows = self.weights.len() / self.cols;
+        let (cx, cy) = (
+            (p.x.max(0.0) as usize).min(self.cols - 1),
+            (p.y.max(0.0) as usize).min(rows - 1),
+        );
+        self.weights[cy * self.cols + cx]
     }
 
     /// `p` moved to the nearest point inside the bounds.
@@ -237,6 +283,7 @@ fn first_in_order(
 
 /// Settings every backbone understands.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct BackboneParams {
     /// Population size N.
     pub population: usize,
