@@ -200,7 +200,7 @@ impl Config {
     /// four times finer meets a normalised LoG in one pass too; full ink
     /// per pixel keeps the line on one spot for passes on end);
     /// new points may be inserted between two earlier ones (the triangles
-    /// and loops of the published frames); the GA's mutation step is 15 %
+    /// and loops of the published frames); the GA's mutation step is 40 %
     /// of the long side (at 2 % the population never leaves the first
     /// edge it finds, and the drawing collapses there, as a literal port
     /// does).
@@ -210,7 +210,7 @@ impl Config {
             target: TargetParams::log(),
             backbone: BackboneParams {
                 ga: optimize::ga::GaParams {
-                    mutation_scale: 0.15,
+                    mutation_scale: 0.4,
                     ..Default::default()
                 },
                 ..Default::default()
@@ -343,21 +343,15 @@ impl Config {
     /// Reads a preset from TOML text: `style`, else its `style` key (else
     /// contour), gives the defaults of the keys it does not set.
     pub fn from_toml(text: &str, style: Option<Style>) -> Result<Self, toml::de::Error> {
-        #[derive(serde::Deserialize)]
-        struct StyleOnly {
-            #[serde(default)]
-            style: Style,
-        }
-        let mut table: toml::Table = toml::from_str(text)?;
-        let style = match style {
-            Some(style) => style,
-            None => StyleOnly::deserialize(table.clone())?.style,
-        };
-        table.remove("style");
-        let mut merged = toml::Table::try_from(Self::for_style(style))
-            .expect("a config serialises to a TOML table");
-        merge_toml(&mut merged, table);
-        Self::deserialize(merged).or_else(|_| toml::from_str(text))
+        // Parsed once as it is, for the errors' line numbers and the style.
+        let preset: Self = toml::from_str(text)?;
+        let table: serde_json::Value = toml::from_str(text)?;
+        let mut merged = serde_json::to_value(Self::for_style(style.unwrap_or(preset.style)))
+            .expect("a config serialises");
+        merge_json(&mut merged, table);
+        merged["style"] =
+            serde_json::to_value(style.unwrap_or(preset.style)).expect("a style serialises");
+        Ok(Self::deserialize(merged).expect("a merged preset is a preset"))
     }
 
     pub fn page_size(&self) -> Result<PageSize, Error> {
@@ -412,17 +406,21 @@ impl Config {
     }
 }
 
-/// `over`'s keys set into `base`, tables merged key by key.
-fn merge_toml(base: &mut toml::Table, over: toml::Table) {
-    for (key, value) in over {
-        match (base.get_mut(&key), value) {
-            (Some(toml::Value::Table(inner)), toml::Value::Table(value)) => {
-                merge_toml(inner, value)
-            }
-            (_, value) => {
-                base.insert(key, value);
+/// `over`'s keys set into `base`, objects merged key by key (in JSON,
+/// where an unset option is `null`, not missing as in TOML).
+fn merge_json(base: &mut serde_json::Value, over: serde_json::Value) {
+    match (base, over) {
+        (serde_json::Value::Object(base), serde_json::Value::Object(over)) => {
+            for (key, value) in over {
+                match base.get_mut(&key) {
+                    Some(inner) => merge_json(inner, value),
+                    None => {
+                        base.insert(key, value);
+                    }
+                }
             }
         }
+        (base, over) => *base = over,
     }
 }
 

@@ -55,20 +55,22 @@ impl Default for TargetParams {
 }
 
 impl TargetParams {
-    /// The contour style's target: the zero crossings of a LoG at σ = 2 px
+    /// The contour style's target: the zero crossings of a LoG at σ = 1.5 px
     /// (one line along each edge; at σ = 1 fur and grass crowd out the
-    /// outlines), spread over about a pixel either side so that a stroke
-    /// a pixel off still meets demand, the strongest tenth full.
+    /// outlines, at σ = 2 thin features go), spread by a blur of 0.8 px so
+    /// that a stroke a pixel off still meets some demand (at 1 px the line
+    /// spends a tenth more ink for a hundredth more coverage), the strongest
+    /// tenth full, below 35 % of it none.
     pub fn contours() -> Self {
         Self {
             resolution: 256,
             sigma: 1.0,
             high_percentile: 0.9,
-            low_fraction: 0.3,
+            low_fraction: 0.35,
             peak: None,
             edges: Edges::Contours,
-            contour_sigma: 2.0,
-            contour_spread: 1.0,
+            contour_sigma: 1.5,
+            contour_spread: 0.8,
         }
     }
 
@@ -82,8 +84,8 @@ impl TargetParams {
             low_fraction: 0.2,
             peak: None,
             edges: Edges::Log,
-            contour_sigma: 2.0,
-            contour_spread: 1.0,
+            contour_sigma: 1.5,
+            contour_spread: 0.8,
         }
     }
 }

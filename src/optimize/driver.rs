@@ -176,11 +176,14 @@ fn generation<'a>(
     };
     let candidates = backbone.ask(&generation, rng);
     let scores = pool.score(state, &candidates);
-    // The pen lifts only when the line cannot improve where it is.
+    // The pen lifts only when the line cannot improve where it is, and
+    // then it does: a stroke that only makes the drawing worse is taken
+    // only when no jump is on offer.
     let stuck = !scores.iter().any(Scored::improves);
+    let lift = stuck && scores.iter().any(|s| s.jump);
     let fitness: Vec<Option<f64>> = scores
         .iter()
-        .map(|s| s.counts(stuck).then_some(s.value))
+        .map(|s| s.counts(stuck, lift).then_some(s.value))
         .collect();
     let fitness = rank_useless_last(&fitness);
     let choice = best_index(&fitness).map(|best| {
@@ -336,13 +339,16 @@ impl Scored {
     }
 
     /// Whether the candidate may be drawn, when the line is `stuck` (no
-    /// candidate improves it without a jump) or not. A stroke over
-    /// existing ink only changes nothing: taking it would let the drawing
-    /// loiter on finished edges (unless the fresh-ink rule is off). A
-    /// pen-up jump lays no ink either, but moves the pen: it counts when
-    /// the line is stuck, and the lookahead must pay for it.
-    fn counts(&self, stuck: bool) -> bool {
-        if self.jump { stuck } else { self.inks }
+    /// candidate improves it without a jump) or not, and when the pen is
+    /// to `lift` (stuck, and a jump is on offer). A stroke over existing
+    /// ink only changes nothing: taking it would let the drawing loiter on
+    /// finished edges (unless the fresh-ink rule is off). A pen-up jump
+    /// lays no ink either, but moves the pen: it counts when the line is
+    /// stuck, and the lookahead must pay for it; then strokes that only
+    /// make the drawing worse do not count (taken one after another, they
+    /// pile into a knot where the line is stuck).
+    fn counts(&self, stuck: bool, lift: bool) -> bool {
+        if self.jump { stuck } else { self.inks && !lift }
     }
 }
 

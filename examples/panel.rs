@@ -1,0 +1,165 @@
+//! The blind panel of QUALITY.md: randomised A/B sheets (photo | A | B) of
+//! every bundled photograph, the default drawing against the paper style
+//! and against the default before issue 16, with the key kept apart.
+//!
+//! ```sh
+//! cargo run --release --example panel -- OUT_DIR [SEED]
+//! ```
+//!
+//! Writes `OUT_DIR/sheets/sheet-NN.png` (what the judges see, in a shuffled
+//! order) and `OUT_DIR/key.json` (which drawing is which; keep it away from
+//! the judges). Same seed, same sheets.
+
+use image::{Rgba, RgbaImage, imageops};
+use rand::{RngExt, SeedableRng};
+use scribgen::Config;
+use std::path::{Path, PathBuf};
+
+/// Height of each panel of a sheet, pixels: about the size a drawing is
+/// looked at on a screen.
+const PANEL_HEIGHT: u32 = 480;
+const GAP: u32 = 16;
+const LABEL: u32 = 28;
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let out = PathBuf::from(args.next().expect("usage: panel OUT_DIR [SEED]"));
+    let seed: u64 = args.next().map_or(16, |s| s.parse().expect("a number"));
+    let photos = bundled_photos();
+    let styles = [
+        ("default", Config::default()),
+        ("paper", Config::paper()),
+        (
+            "before-16",
+            Config::from_file(Path::new("examples/panel/before-16.toml"), None)
+                .expect("the preset of the default before issue 16"),
+        ),
+    ];
+    // One sheet per photo and opponent: default against paper, default
+    // against the old default.
+    let mut pairs = Vec::new();
+    for photo in &photos {
+        let image = image::open(photo).expect("readable photo");
+        let drawings: Vec<RgbaImage> = styles
+            .iter()
+            .map(|(_, config)| {
+                let d = scribgen::draw(&image, config, &mut |_| {}).expect("drawable photo");
+                scribgen::output::png::render_rgba(&d.document, PANEL_HEIGHT * 2)
+                    .expect("renderable drawing")
+            })
+            .collect();
+        let name = photo.file_stem().unwrap().to_string_lossy().into_owned();
+        for opponent in 1..styles.len() {
+            pairs.push((
+                name.clone(),
+                image.clone(),
+                drawings[0].clone(),
+                opponent,
+                drawings[opponent].clone(),
+            ));
+        }
+    }
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
+    // Fisher–Yates shuffle of the sheets, then a coin per sheet for A/B.
+    for i in (1..pairs.len()).rev() {
+        let j = rng.random_range(0..=i);
+        pairs.swap(i, j);
+    }
+    let sheets = out.join("sheets");
+    std::fs::create_dir_all(&sheets).expect("writable OUT_DIR");
+    let mut key = Vec::new();
+    for (n, (name, photo, default, opponent, other)) in pairs.into_iter().enumerate() {
+        let default_is_a = rng.random_bool(0.5);
+        let (a, b) = if default_is_a {
+            (&default, &other)
+        } else {
+            (&other, &default)
+        };
+        let sheet = compose(&photo, a, b);
+        let file = format!("sheet-{:02}.png", n + 1);
+        sheet.save(sheets.join(&file)).expect("sheet written");
+        let (a_style, b_style) = if default_is_a {
+            ("default", styles[opponent].0)
+        } else {
+            (styles[opponent].0, "default")
+        };
+        key.push(serde_json::json!({ "sheet": file, "photo": name, "A": a_style, "B": b_style }));
+    }
+    let key = serde_json::to_string_pretty(&key).expect("key serialises");
+    std::fs::write(out.join("key.json"), key + "\n").expect("key written");
+    println!(
+        "{} sheets in {}; key in {}",
+        photos.len() * 2,
+        sheets.display(),
+        out.join("key.json").display()
+    );
+}
+
+/// `tests/data/*.png` and `*.jpg`, sorted.
+fn bundled_photos() -> Vec<PathBuf> {
+    let mut photos: Vec<PathBuf> = std::fs::read_dir("tests/data")
+        .expect("run from the repository root")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "png" || x == "jpg"))
+        .collect();
+    photos.sort();
+    photos
+}
+
+/// photo | A | B, each `PANEL_HEIGHT` tall, labelled underneath.
+fn compose(photo: &image::DynamicImage, a: &RgbaImage, b: &RgbaImage) -> RgbaImage {
+    let fit = |img: &RgbaImage| {
+        let w = (img.width() as f64 * PANEL_HEIGHT as f64 / img.height() as f64).round() as u32;
+        imageops::resize(img, w.max(1), PANEL_HEIGHT, imageops::FilterType::Triangle)
+    };
+    let panels = [
+        ("photo", fit(&photo.to_rgba8())),
+        ("A", fit(a)),
+        ("B", fit(b)),
+    ];
+    let width = panels.iter().map(|(_, p)| p.width() + GAP).sum::<u32>() + GAP;
+    let mut sheet = RgbaImage::from_pixel(width, PANEL_HEIGHT + LABEL + 2 * GAP, Rgba([255; 4]));
+    let mut x = GAP;
+    for (label, panel) in &panels {
+        // A thin frame, so that the drawings' white paper shows its edge.
+        for (px, py) in frame(panel.width() + 2, PANEL_HEIGHT + 2) {
+            sheet.put_pixel(x - 1 + px, GAP - 1 + py, Rgba([170, 170, 170, 255]));
+        }
+        imageops::overlay(&mut sheet, panel, x as i64, GAP as i64);
+        text(
+            &mut sheet,
+            label,
+            x + panel.width() / 2 - 8 * label.len() as u32,
+            GAP + PANEL_HEIGHT + 6,
+        );
+        x += panel.width() + GAP;
+    }
+    sheet
+}
+
+/// The pixels of a `w` × `h` rectangle's outline.
+fn frame(w: u32, h: u32) -> impl Iterator<Item = (u32, u32)> {
+    (0..w)
+        .flat_map(move |x| [(x, 0), (x, h - 1)])
+        .chain((0..h).flat_map(move |y| [(0, y), (w - 1, y)]))
+}
+
+/// `label` in the 8 × 8 bitmap font at twice its size.
+fn text(img: &mut RgbaImage, label: &str, x: u32, y: u32) {
+    for (i, c) in label.chars().enumerate() {
+        let glyph = font8x8::legacy::BASIC_LEGACY[c as usize];
+        for (row, bits) in glyph.iter().enumerate() {
+            for col in 0..8u32 {
+                if bits >> col & 1 == 1 {
+                    for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        let px = x + 16 * i as u32 + 2 * col + dx;
+                        let py = y + 2 * row as u32 + dy;
+                        if px < img.width() && py < img.height() {
+                            img.put_pixel(px, py, Rgba([0, 0, 0, 255]));
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,99 @@
+//! The quality table of QUALITY.md: every bundled photograph drawn at the
+//! default settings (the contour style) and in the paper style, with the
+//! measures of DESIGN.md and the targets of issue 16 checked.
+//!
+//! ```sh
+//! cargo run --release --example quality            # tests/data/*.png
+//! cargo run --release --example quality -- a.png b.png
+//! ```
+
+use scribgen::{Config, metrics::Quality};
+use std::path::PathBuf;
+
+/// One drawing's measures and time.
+struct Row {
+    quality: Quality,
+    seconds: f64,
+}
+
+fn draw(path: &PathBuf, config: &Config) -> Row {
+    let image = image::open(path).expect("readable image");
+    let started = std::time::Instant::now();
+    let drawing = scribgen::draw(&image, config, &mut |_| {}).expect("drawable image");
+    Row {
+        quality: drawing.quality,
+        seconds: started.elapsed().as_secs_f64(),
+    }
+}
+
+fn main() {
+    let mut photos: Vec<PathBuf> = std::env::args().skip(1).map(PathBuf::from).collect();
+    if photos.is_empty() {
+        photos = std::fs::read_dir("tests/data")
+            .expect("run from the repository root")
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "png"))
+            .collect();
+        photos.sort();
+    }
+    println!(
+        "| photo | style | coverage | precision | knots | long strokes | ink | ink ÷ paper | PSNR (dB) | edge F1 | s |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    let (mut sum_default, mut sum_paper) = (0.0, 0.0);
+    let mut failures = Vec::new();
+    for path in &photos {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let paper = draw(path, &Config::paper());
+        let default = draw(path, &Config::default());
+        let (d, p) = (&default.quality, &paper.quality);
+        sum_default += d.coverage;
+        sum_paper += p.coverage;
+        let ratio = d.ink / p.ink.max(1e-9);
+        for (label, row) in [("default", &default), ("paper", &paper)] {
+            let q = &row.quality;
+            let relative = if label == "default" {
+                format!("{ratio:.2}")
+            } else {
+                "1".into()
+            };
+            println!(
+                "| {name} | {label} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {relative} | {:.2} | {:.3} | {:.2} |",
+                q.coverage,
+                q.precision,
+                q.knots,
+                q.long_strokes.unwrap_or(0.0),
+                q.ink,
+                q.psnr,
+                q.edge_r1.f1,
+                row.seconds
+            );
+        }
+        let long = d.long_strokes.unwrap_or(0.0);
+        for (ok, what) in [
+            (d.coverage >= p.coverage - 0.03, "coverage ≥ paper − 0.03"),
+            (d.precision >= 0.90, "precision ≥ 0.90"),
+            (d.knots <= 0.10, "knots ≤ 0.10"),
+            (long <= 0.10, "long strokes ≤ 0.10"),
+            (ratio <= 1.3, "ink ≤ 1.3 × paper"),
+        ] {
+            if !ok {
+                failures.push(format!("{name}: {what}"));
+            }
+        }
+    }
+    let n = photos.len().max(1) as f64;
+    let (mean_default, mean_paper) = (sum_default / n, sum_paper / n);
+    println!(
+        "\nmean coverage: default {mean_default:.3}, paper {mean_paper:.3} ({:+.3})",
+        mean_default - mean_paper
+    );
+    if mean_default < mean_paper + 0.05 {
+        failures.push("mean coverage ≥ paper + 0.05".into());
+    }
+    if failures.is_empty() {
+        println!("every target of issue 16 is met");
+    } else {
+        println!("targets missed: {}", failures.join("; "));
+    }
+}
