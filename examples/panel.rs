@@ -15,9 +15,9 @@ use rand::{RngExt, SeedableRng};
 use scribgen::Config;
 use std::path::{Path, PathBuf};
 
-/// Height of each panel of a sheet, pixels: about the size a drawing is
-/// looked at on a screen.
-const PANEL_HEIGHT: u32 = 480;
+/// Width of each drawing on a sheet, pixels, and the photo's height.
+const PANEL_WIDTH: u32 = 760;
+const PHOTO_HEIGHT: u32 = 300;
 const GAP: u32 = 16;
 const LABEL: u32 = 28;
 
@@ -44,7 +44,7 @@ fn main() {
             .iter()
             .map(|(_, config)| {
                 let d = scribgen::draw(&image, config, &mut |_| {}).expect("drawable photo");
-                scribgen::output::png::render_rgba(&d.document, PANEL_HEIGHT * 2)
+                scribgen::output::png::render_rgba(&d.document, PANEL_WIDTH * 2)
                     .expect("renderable drawing")
             })
             .collect();
@@ -106,33 +106,40 @@ fn bundled_photos() -> Vec<PathBuf> {
     photos
 }
 
-/// photo | A | B, each `PANEL_HEIGHT` tall, labelled underneath.
+/// The photo on top, A and B side by side under it, each `PANEL_WIDTH`
+/// wide (large enough that a thin pen's line shows as it does on paper,
+/// not as a faint grey), each labelled underneath.
 fn compose(photo: &image::DynamicImage, a: &RgbaImage, b: &RgbaImage) -> RgbaImage {
-    let fit = |img: &RgbaImage| {
-        let w = (img.width() as f64 * PANEL_HEIGHT as f64 / img.height() as f64).round() as u32;
-        imageops::resize(img, w.max(1), PANEL_HEIGHT, imageops::FilterType::Triangle)
+    let scale = |img: &RgbaImage, w: u32, h: u32| {
+        imageops::resize(img, w.max(1), h.max(1), imageops::FilterType::Triangle)
     };
-    let panels = [
-        ("photo", fit(&photo.to_rgba8())),
-        ("A", fit(a)),
-        ("B", fit(b)),
-    ];
-    let width = panels.iter().map(|(_, p)| p.width() + GAP).sum::<u32>() + GAP;
-    let mut sheet = RgbaImage::from_pixel(width, PANEL_HEIGHT + LABEL + 2 * GAP, Rgba([255; 4]));
-    let mut x = GAP;
-    for (label, panel) in &panels {
+    let photo = photo.to_rgba8();
+    let photo_w =
+        (photo.width() as f64 * PHOTO_HEIGHT as f64 / photo.height() as f64).round() as u32;
+    let photo = scale(&photo, photo_w, PHOTO_HEIGHT);
+    let draw_h = (a.height() as f64 * PANEL_WIDTH as f64 / a.width() as f64).round() as u32;
+    let (a, b) = (scale(a, PANEL_WIDTH, draw_h), scale(b, PANEL_WIDTH, draw_h));
+    let width = 2 * PANEL_WIDTH + 3 * GAP;
+    let height = 3 * GAP + PHOTO_HEIGHT + draw_h + 2 * LABEL;
+    let mut sheet = RgbaImage::from_pixel(width, height, Rgba([255; 4]));
+    let below = GAP + PHOTO_HEIGHT + LABEL + GAP;
+    for (label, panel, x, y) in [
+        ("photo", &photo, (width - photo.width()) / 2, GAP),
+        ("A", &a, GAP, below),
+        ("B", &b, 2 * GAP + PANEL_WIDTH, below),
+    ] {
         // A thin frame, so that the drawings' white paper shows its edge.
-        for (px, py) in frame(panel.width() + 2, PANEL_HEIGHT + 2) {
-            sheet.put_pixel(x - 1 + px, GAP - 1 + py, Rgba([170, 170, 170, 255]));
+        for (px, py) in frame(panel.width() + 2, panel.height() + 2) {
+            sheet.put_pixel(x - 1 + px, y - 1 + py, Rgba([170, 170, 170, 255]));
         }
-        imageops::overlay(&mut sheet, panel, x as i64, GAP as i64);
+        imageops::overlay(&mut sheet, panel, x as i64, y as i64);
+        let centre = x + panel.width() / 2;
         text(
             &mut sheet,
             label,
-            x + panel.width() / 2 - 8 * label.len() as u32,
-            GAP + PANEL_HEIGHT + 6,
+            centre - 8 * label.len() as u32,
+            y + panel.height() + 6,
         );
-        x += panel.width() + GAP;
     }
     sheet
 }

@@ -46,6 +46,8 @@ pub struct Common {
     pub fresh_ink: bool,
     /// [`ProgressiveParams::seek_unmet`].
     pub seek_unmet: bool,
+    /// [`ProgressiveParams::turn_penalty`].
+    pub turn_penalty: f64,
 }
 
 /// The runs' results and the ink of all of them together.
@@ -98,6 +100,7 @@ pub fn compose(
             immigrants: common.immigrants,
             fresh_ink: common.fresh_ink,
             seek_unmet: common.seek_unmet,
+            turn_penalty: common.turn_penalty,
             threads: crate::optimize::scoring_threads(),
         };
         let mut own;

@@ -118,6 +118,9 @@ pub struct Config {
     /// Immigrants are drawn where demand is still unmet
     /// ([`optimize::ProgressiveParams::seek_unmet`]).
     pub seek_unmet: bool,
+    /// How much of its gain a stroke that turns back on the last one loses
+    /// ([`optimize::ProgressiveParams::turn_penalty`]).
+    pub turn_penalty: f64,
     /// Seed of the run's random generator.
     pub seed: u64,
     /// Runs of a composite (1 = continuous generation); each is a pen layer.
@@ -161,6 +164,7 @@ impl Default for Config {
             immigrants: 0.3,
             fresh_ink: true,
             seek_unmet: true,
+            turn_penalty: 1.0,
             seed: 1,
             composite: 1,
             composite_mode: CompositeMode::Independent,
@@ -221,6 +225,7 @@ impl Config {
             immigrants: 0.0,
             fresh_ink: false,
             seek_unmet: false,
+            turn_penalty: 0.0,
             max_jump_mm: None,
             ..Self::default()
         }
@@ -521,6 +526,7 @@ pub fn draw(
         max_jump: config.max_jump_mm.map(|mm| mm / layout.mm_per_px()),
         fresh_ink: config.fresh_ink,
         seek_unmet: config.seek_unmet,
+        turn_penalty: config.turn_penalty,
     };
     let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
     let darkness = composition.canvas.darkness();

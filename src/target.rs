@@ -57,10 +57,10 @@ impl Default for TargetParams {
 impl TargetParams {
     /// The contour style's target: the zero crossings of a LoG at σ = 1.5 px
     /// (one line along each edge; at σ = 1 fur and grass crowd out the
-    /// outlines, at σ = 2 thin features go), spread by a blur of 0.8 px so
-    /// that a stroke a pixel off still meets some demand (at 1 px the line
-    /// spends a tenth more ink for a hundredth more coverage), the strongest
-    /// tenth full, below 35 % of it none.
+    /// outlines, at σ = 2 thin features go), spread by a blur of 0.65 px so
+    /// that a stroke a pixel off still meets some demand (wider, and the
+    /// line hatches the gap between the two edges of a thin object such as
+    /// a tripod's leg), the strongest tenth full, below 35 % of it none.
     pub fn contours() -> Self {
         Self {
             resolution: 256,
@@ -70,7 +70,7 @@ impl TargetParams {
             peak: None,
             edges: Edges::Contours,
             contour_sigma: 1.5,
-            contour_spread: 0.8,
+            contour_spread: 0.65,
         }
     }
 
@@ -85,7 +85,7 @@ impl TargetParams {
             peak: None,
             edges: Edges::Log,
             contour_sigma: 1.5,
-            contour_spread: 0.8,
+            contour_spread: 0.65,
         }
     }
 }

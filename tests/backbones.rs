@@ -7,7 +7,7 @@ use common::{data, load, scratch_dir, scribgen};
 use scribgen::{Config, metrics};
 
 #[test]
-fn every_backbone_beats_a_same_ink_random_walk_threefold() {
+fn every_backbone_draws_the_subject_unlike_a_same_ink_random_walk() {
     for name in ["camera.png", "chelsea.png"] {
         let image = load(name);
         for algo in ["ga", "de", "pso", "gsa", "hho"] {
@@ -16,23 +16,36 @@ fn every_backbone_beats_a_same_ink_random_walk_threefold() {
                 ..Config::default()
             };
             let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+            let pen_px = d.layout.pen_width_px(d.document.layers[0].pen.width_mm);
             let walk = scribgen::baseline::random_walk_with_ink(
                 &d.target,
                 d.point_count(),
-                config.pen_width_px / 2.0,
+                pen_px / 2.0,
                 d.quality.ink,
                 99,
             );
-            let walk_f1 = metrics::quality(&d.target, &walk, None).edge_r1.f1;
-            let f1 = d.quality.edge_r1.f1;
+            let w = metrics::quality(&d.target, &walk, None);
+            let q = &d.quality;
             eprintln!(
-                "{name} {algo}: F1 {f1:.3}, PSNR {:.2}, random walk F1 {walk_f1:.3}",
-                d.quality.psnr
+                "{name} {algo}: coverage {:.3}, precision {:.3}, knots {:.3}, random walk {:.3} / {:.3}",
+                q.coverage, q.precision, q.knots, w.coverage, w.precision
             );
-            assert!(f1 >= 0.55, "{name} {algo}: edge F1 {f1:.3}");
             assert!(
-                f1 >= 3.0 * walk_f1,
-                "{name} {algo}: F1 {f1:.3} vs walk {walk_f1:.3}"
+                q.coverage >= 0.75,
+                "{name} {algo}: coverage {:.3}",
+                q.coverage
+            );
+            assert!(
+                q.precision >= 0.85,
+                "{name} {algo}: precision {:.3}",
+                q.precision
+            );
+            assert!(q.knots <= 0.10, "{name} {algo}: knots {:.3}", q.knots);
+            assert!(
+                q.precision >= w.precision + 0.2,
+                "{name} {algo}: precision {:.3} vs walk {:.3}",
+                q.precision,
+                w.precision
             );
         }
     }

@@ -20,14 +20,14 @@ fn svg_rendered_by_resvg_matches_the_optimisers_canvas() {
 }
 
 #[test]
-fn default_drawings_beat_a_same_ink_random_walk_threefold() {
+fn default_drawings_put_their_ink_on_the_subject_unlike_a_same_ink_random_walk() {
     for name in ["camera.png", "chelsea.png"] {
         let d = default_drawing(name);
-        let f1 = d.quality.edge_r1.f1;
+        let pen_px = d.layout.pen_width_px(d.document.layers[0].pen.width_mm);
         let walk = scribgen::baseline::random_walk_with_ink(
             &d.target,
             d.point_count(),
-            Config::default().pen_width_px / 2.0,
+            pen_px / 2.0,
             d.quality.ink,
             99,
         );
@@ -38,21 +38,22 @@ fn default_drawings_beat_a_same_ink_random_walk_threefold() {
             walk_quality.ink,
             d.quality.ink
         );
-        let walk_f1 = walk_quality.edge_r1.f1;
+        let (q, w) = (&d.quality, &walk_quality);
         eprintln!(
-            "{name}: F1 {f1:.3} (recall {:.3}), random walk {walk_f1:.3}",
-            d.quality.edge_r1.recall
+            "{name}: coverage {:.3} / precision {:.3}, random walk {:.3} / {:.3}",
+            q.coverage, q.precision, w.coverage, w.precision
         );
-        assert!(f1 >= 0.6, "{name}: edge F1 {f1:.3}");
         assert!(
-            f1 >= 3.0 * walk_f1,
-            "{name}: F1 {f1:.3} vs random walk {walk_f1:.3}"
+            q.precision >= w.precision + 0.2,
+            "{name}: precision {:.3} vs walk {:.3}",
+            q.precision,
+            w.precision
         );
-        // Covering the whole subject: most of the edge strength is reached.
         assert!(
-            d.quality.edge_r2.recall >= 0.75,
-            "{name}: recall(2) {:.3}",
-            d.quality.edge_r2.recall
+            q.coverage >= w.coverage + 0.2,
+            "{name}: coverage {:.3} vs walk {:.3}",
+            q.coverage,
+            w.coverage
         );
     }
 }

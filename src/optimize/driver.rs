@@ -11,7 +11,7 @@ use super::scoring::{self, Replica, ScoringPool};
 use super::{Backbone, Generation, Rng, SearchSpace, best_index};
 use crate::canvas::{Delta, InkCanvas, Stamp, mse_from_error};
 use crate::metrics::psnr_from_mse;
-use kurbo::Point;
+use kurbo::{Point, Vec2};
 use serde::{Deserialize, Serialize};
 
 /// Where a new point may join the path.
@@ -49,9 +49,20 @@ pub struct ProgressiveParams {
     /// Immigrants are drawn where demand is still unmet, not where the
     /// target wanted ink before the drawing began.
     pub seek_unmet: bool,
+    /// How much of its gain a stroke that turns straight back on the last
+    /// one loses (in proportion to how far it turns back beyond a right
+    /// angle): 0 scores by the error alone.
+    pub turn_penalty: f64,
     /// Threads that score each generation's batch (1 = the calling thread
     /// alone); see [`scoring_threads`](super::scoring_threads).
     pub threads: usize,
+}
+
+impl ProgressiveParams {
+    /// Whether the stroke `a → b` is a pen-up move.
+    fn is_jump(&self, a: Point, b: Point) -> bool {
+        self.max_jump.is_some_and(|jump| a.distance(b) > jump)
+    }
 }
 
 /// Window of the local immigrants, as a fraction of the long side.
@@ -108,6 +119,7 @@ pub fn progressive(
         canvas: canvas.clone(),
         path: GrowingPath::new(canvas.width(), canvas.height(), params.grow == Grow::Insert),
         unmet_at_end: 0,
+        heading: None,
         params: ProgressiveParams {
             immigrants: if backbone.takes_immigrants() {
                 params.immigrants
@@ -265,6 +277,9 @@ struct Drawing<'a> {
     /// The error still to be won around the path's end
     /// ([`InkCanvas::unmet_near`]), for the lookahead: kept by `apply`.
     unmet_at_end: i64,
+    /// The direction of the last stroke drawn up to the path's end (none
+    /// at the start or after a pen-up jump), for the turn penalty.
+    heading: Option<Vec2>,
     params: ProgressiveParams,
     space: &'a SearchSpace,
 }
@@ -283,12 +298,23 @@ impl Replica for Drawing<'_> {
     type Scratch = Scratch;
 
     fn apply(&mut self, change: &Choice) {
+        let from = self.end();
         self.path.place(
             &mut self.canvas,
             change.point,
             change.placement,
             &self.params,
         );
+        // An insertion leaves the end, and so the heading, where they were.
+        if !matches!(change.placement, Placement::Insert { .. }) {
+            self.heading = from
+                .filter(|&a| {
+                    change.placement == Placement::Append && !self.params.is_jump(a, change.point)
+                })
+                .map(|a| change.point - a)
+                .filter(|d| d.hypot2() > 0.0)
+                .map(|d| d.normalize());
+        }
         self.unmet_at_end = self.end().map_or(0, |end| self.canvas.unmet_near(end));
     }
 
@@ -308,12 +334,21 @@ impl Replica for Drawing<'_> {
             Placement::Insert { .. } => 0,
             _ => self.canvas.unmet_near(p) - self.unmet_at_end,
         };
+        // A stroke that turns back on the last one earns less of its gain:
+        // zigzags across a contour hatch it instead of tracing it.
+        let credit = match (placement, self.heading, end) {
+            (Placement::Append, Some(heading), Some(end)) if !jump && delta.error < 0 => {
+                let turn = (p - end).normalize().dot(heading);
+                1.0 - self.params.turn_penalty * (-turn).max(0.0)
+            }
+            _ => 1.0,
+        };
         Scored {
             delta,
             placement,
             jump,
             inks: !self.params.fresh_ink || delta.fresh > 0 || placement == Placement::Start,
-            value: self.params.lookahead * moved as f64 - delta.error as f64,
+            value: self.params.lookahead * moved as f64 - credit * delta.error as f64,
         }
     }
 }
@@ -655,6 +690,7 @@ mod tests {
             immigrants: 6,
             fresh_ink: true,
             seek_unmet: false,
+            turn_penalty: 0.0,
             threads,
         };
         let mut rng = Rng::seed_from_u64(11);
