@@ -108,7 +108,11 @@ def parse_args(argv):
     parser.add_argument("--points", default="2000", help="points of the scribble")
     parser.add_argument("--seed", default="1", help="seed of the random generator")
     parser.add_argument(
-        "--pen-width", "--pen_width", dest="pen_width", default="1.0", help="pen width, working px"
+        "--pen-width",
+        "--pen_width",
+        dest="pen_width",
+        default="0",
+        help="pen width, working px (0: scribgen's own pen, 0.3 mm)",
     )
     parser.add_argument(
         "--extra",
@@ -629,9 +633,10 @@ def run_scribgen(binary, image_path, svg_path, args, extra):
         ("--algo", args.algo.strip()),
         ("--points", str(to_int(args.points, "points", 10, 50000))),
         ("--seed", str(to_int(args.seed, "seed", 0, 2**64 - 1))),
-        ("--pen-width", repr(to_float(args.pen_width, "pen width"))),
         ("--quiet", None),
     ]
+    if str(args.pen_width).strip() not in ("", "0", "0.0"):
+        flags.insert(3, ("--pen-width", repr(to_float(args.pen_width, "pen width"))))
     command = [binary, "draw", image_path, "-o", svg_path]
     for flag, value in flags:
         if has_flag(extra, flag):

@@ -318,15 +318,22 @@ impl Config {
         Ok(())
     }
 
-    /// Reads a preset: TOML with any of this struct's fields (the rest keep
-    /// their defaults). Unknown keys are refused, so a typo is not ignored.
+    /// Reads a preset: TOML with any of this struct's fields; the rest keep
+    /// the defaults of `style`, else of the preset's own `style` key, else
+    /// of the contour style. Unknown keys are refused, so a typo is not
+    /// ignored.
     ///
     /// ```
     /// let preset = std::env::temp_dir().join("scribgen-doc-preset.toml");
     /// std::fs::write(&preset, "points = 500\ncomposite = 2\npage = \"a4\"\n").unwrap();
-    /// let config = scribgen::Config::from_file(&preset).unwrap();
+    /// let config = scribgen::Config::from_file(&preset, None).unwrap();
     /// assert_eq!((config.points, config.composite, config.page.as_str()), (500, 2, "a4"));
     /// assert_eq!(config.seed, scribgen::Config::default().seed);
+    /// // A preset of the paper style: its keys over that style's defaults.
+    /// std::fs::write(&preset, "style = \"paper\"\npoints = 500\n").unwrap();
+    /// let config = scribgen::Config::from_file(&preset, None).unwrap();
+    /// assert_eq!(config.points, 500);
+    /// assert_eq!(config.max_jump_mm, scribgen::Config::paper().max_jump_mm);
     /// ```
     pub fn from_file(path: &std::path::Path, style: Option<Style>) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path).map_err(|e| {

@@ -22,6 +22,9 @@ pub struct TargetParams {
     pub high_percentile: f64,
     /// Magnitudes below this fraction of the high percentile want no ink.
     pub low_fraction: f64,
+    /// The demand of the weakest wanted pixel, as a fraction of the peak
+    /// (see [`normalise`]).
+    pub floor: f64,
     /// The darkness full demand asks for, in (0, 1]; `None`: what one pass
     /// of the pen lays (its width in working pixels, at most 1), decided by
     /// [`crate::draw`] (1 where no pen is known).
@@ -30,6 +33,10 @@ pub struct TargetParams {
     pub edges: Edges,
     /// Blur of the zero crossings' LoG, working pixels.
     pub contour_sigma: f64,
+    /// How much a contour's demand follows the image's gradient at twice
+    /// `contour_sigma` (an exponent; 0: not at all): edges that hold at a
+    /// coarser scale (a silhouette) rank above fine texture (fur, grass).
+    pub structure: f64,
     /// Blur of the zero-crossing lines themselves, working pixels: how far
     /// beside a contour a stroke still meets some demand.
     pub contour_spread: f64,
@@ -67,9 +74,11 @@ impl TargetParams {
             sigma: 1.0,
             high_percentile: 0.9,
             low_fraction: 0.35,
+            floor: 0.0,
             peak: None,
             edges: Edges::Contours,
             contour_sigma: 1.5,
+            structure: 0.5,
             contour_spread: 0.65,
         }
     }
@@ -82,9 +91,11 @@ impl TargetParams {
             sigma: 1.0,
             high_percentile: 0.9,
             low_fraction: 0.2,
+            floor: 0.0,
             peak: None,
             edges: Edges::Log,
             contour_sigma: 1.5,
+            structure: 0.0,
             contour_spread: 0.65,
         }
     }
@@ -129,7 +140,14 @@ impl Target {
         let strength = match params.edges {
             Edges::Log => magnitude.clone(),
             Edges::Contours => {
-                let lines = zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize);
+                let mut lines = zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize);
+                if params.structure > 0.0 {
+                    let coarse = gradient_magnitude(&blur(params.contour_sigma * 2.0));
+                    let top = coarse.iter().copied().fold(1e-6f32, f32::max);
+                    for (l, g) in lines.iter_mut().zip(&coarse) {
+                        *l *= (g / top).powf(params.structure as f32);
+                    }
+                }
                 if params.contour_spread > 0.0 {
                     let lines = ImageBuffer::<Luma<f32>, Vec<f32>>::from_raw(w, h, lines)
                         .expect("one value per pixel");
@@ -139,12 +157,7 @@ impl Target {
                 }
             }
         };
-        let demand = normalise(
-            &strength,
-            params.high_percentile,
-            params.low_fraction,
-            params.peak.unwrap_or(1.0),
-        );
+        let demand = normalise(&strength, params, params.peak.unwrap_or(1.0));
         Self {
             width: w as usize,
             height: h as usize,
@@ -239,6 +252,24 @@ fn laplacian(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
     out
 }
 
+/// |∇I| by central differences, edges replicated.
+fn gradient_magnitude(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
+    let (w, h) = (img.width() as i64, img.height() as i64);
+    let at = |x: i64, y: i64| {
+        img.get_pixel(x.clamp(0, w - 1) as u32, y.clamp(0, h - 1) as u32)
+            .0[0]
+    };
+    let mut out = Vec::with_capacity((w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let gx = at(x + 1, y) - at(x - 1, y);
+            let gy = at(x, y + 1) - at(x, y - 1);
+            out.push(gx.hypot(gy) / 2.0);
+        }
+    }
+    out
+}
+
 /// The zero crossings of `lap` (row-major, `w` wide): where it changes sign
 /// between a pixel and its right, lower or diagonal neighbour, the pixel of
 /// the pair nearer zero is marked with the slope `|a − b|` across the
@@ -266,21 +297,38 @@ fn zero_crossings(lap: &[f32], w: usize) -> Vec<f32> {
     out
 }
 
-/// Maps magnitudes to demand 0..=255: the `high` percentile of the non-zero
-/// magnitudes to 255, `low_fraction` of it and below to 0.
-fn normalise(magnitude: &[f32], high: f64, low_fraction: f64, peak: f64) -> Vec<u8> {
-    let mut nonzero: Vec<f32> = magnitude.iter().copied().filter(|&m| m > 1e-6).collect();
+/// Maps edge strengths to demand 0..=255: strengths at or above the `high`
+/// percentile of the non-zero ones ask for `peak`, those at or below
+/// `low_fraction` of it for nothing, those between for `floor` × `peak`
+/// rising linearly to `peak`.
+///
+/// Why a floor: a pass laying darkness `c` over a pixel that asks for `T`
+/// changes its squared error by `c(c − 2T)`, a gain only where `T > c/2`.
+/// Without a floor (`T` from 0) half the ramp can never be worth a stroke;
+/// with `floor` = ½ and `peak` = `c` the gain is `c²·s` for strength `s`
+/// in (0, 1]: every wanted pixel is worth a pass, the strongest first.
+fn normalise(strength: &[f32], params: &TargetParams, peak: f64) -> Vec<u8> {
+    let mut nonzero: Vec<f32> = strength.iter().copied().filter(|&m| m > 1e-6).collect();
     if nonzero.is_empty() {
-        return vec![0; magnitude.len()];
+        return vec![0; strength.len()];
     }
     nonzero.sort_by(f32::total_cmp);
     let pick = |q: f64| nonzero[((nonzero.len() - 1) as f64 * q).round() as usize];
-    let hi = pick(high);
-    let lo = hi * low_fraction as f32;
+    let hi = pick(params.high_percentile);
+    let lo = hi * params.low_fraction as f32;
     let span = (hi - lo).max(1e-6);
-    magnitude
+    let floor = params.floor as f32;
+    strength
         .iter()
-        .map(|&m| (((m - lo) / span).clamp(0.0, 1.0) * peak as f32 * 255.0).round() as u8)
+        .map(|&m| {
+            let s = ((m - lo) / span).clamp(0.0, 1.0);
+            let t = if s > 0.0 {
+                floor + (1.0 - floor) * s
+            } else {
+                0.0
+            };
+            (t * peak as f32 * 255.0).round() as u8
+        })
         .collect()
 }
 

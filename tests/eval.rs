@@ -6,6 +6,21 @@ mod common;
 use common::{data, scratch_dir, scribgen};
 use scribgen::{Config, metrics, target::Target};
 
+/// Coverage, precision and knots of a quality record.
+fn measures(quality: &serde_json::Value) -> [f64; 3] {
+    ["coverage", "precision", "knots"].map(|k| quality[k].as_f64().unwrap())
+}
+
+/// Whether two records' measures agree: coverage and precision within
+/// `tolerance`, knots within three times it (a threshold on darkness:
+/// the optimiser's 4 × 4 sub-pixels and resvg's exact anti-aliasing put
+/// pixels near 0.75 on either side of it).
+fn agree(a: [f64; 3], b: [f64; 3], tolerance: f64) -> bool {
+    (a[0] - b[0]).abs() <= tolerance
+        && (a[1] - b[1]).abs() <= tolerance
+        && (a[2] - b[2]).abs() <= 3.0 * tolerance
+}
+
 fn eval_json(file: &std::path::Path, input: &std::path::Path) -> serde_json::Value {
     let (code, out, err) = scribgen(&[
         "eval",
@@ -35,41 +50,44 @@ fn svg_and_png_evaluations_agree_with_the_optimiser() {
     ]);
     assert_eq!(code, 0, "{err}");
     let own: serde_json::Value = serde_json::from_str(&out).unwrap();
-    let own_f1 = own["quality"]["edge_r1"]["f1"].as_f64().unwrap();
+    let mine = measures(&own["quality"]);
     for file in [&svg, &png] {
         let e = eval_json(file, &input);
-        let f1 = e["quality"]["edge_r1"]["f1"].as_f64().unwrap();
+        let theirs = measures(&e["quality"]);
         assert!(
-            (f1 - own_f1).abs() <= 0.02,
-            "{}: F1 {f1:.4} vs optimiser {own_f1:.4}",
+            agree(theirs, mine, 0.025),
+            "{}: {theirs:?} vs optimiser {mine:?}",
             file.display()
         );
     }
     let e = eval_json(&svg, &input);
-    assert_eq!(e["paths"], 1);
+    assert_eq!(e["paths"], own["paths"]);
+    assert_eq!(e["quality"]["long_strokes"], own["quality"]["long_strokes"]);
     assert!(e["pen_down_mm"].as_f64().unwrap() > 1000.0);
 }
 
 #[test]
-fn an_empty_page_has_zero_recall_and_a_random_walk_a_low_f1() {
+fn an_empty_page_covers_nothing_and_a_random_walk_is_imprecise() {
     let image = common::load("camera.png");
     let target = Target::from_image(&image, &Config::default().target);
     let empty = metrics::quality(&target, &vec![0.0; target.width() * target.height()], None);
-    assert_eq!(empty.edge_r1.recall, 0.0);
-    assert_eq!(empty.edge_r1.f1, 0.0);
-    // A dense walk inks everywhere: high recall, low precision, low F1.
+    assert_eq!(empty.coverage, 0.0);
+    assert_eq!(empty.ink, 0.0);
+    // A dense walk inks everywhere: it covers the subject, but most of
+    // its ink lies off it, and it piles up.
     let walk = scribgen::baseline::random_walk(&target, 20_000, 3.0, 0.5, 7);
     let q = metrics::quality(&target, &walk, None);
     assert!(
-        q.edge_r1.recall > 0.5,
-        "the walk reaches edges: {}",
-        q.edge_r1.recall
+        q.coverage > 0.4,
+        "the walk reaches the subject: {}",
+        q.coverage
     );
     assert!(
-        q.edge_r1.f1 < 0.25,
-        "F1 of scribbling everywhere: {}",
-        q.edge_r1.f1
+        q.precision < 0.7,
+        "precision of scribbling everywhere: {}",
+        q.precision
     );
+    assert!(q.knots > 0.3, "a dense walk piles ink: {}", q.knots);
     // The same through the CLI on a written empty page.
     let dir = scratch_dir("eval-empty");
     let page = dir.join("empty.png");
@@ -77,7 +95,7 @@ fn an_empty_page_has_zero_recall_and_a_random_walk_a_low_f1() {
         .save(&page)
         .unwrap();
     let e = eval_json(&page, &data("camera.png"));
-    assert_eq!(e["quality"]["edge_r1"]["recall"].as_f64().unwrap(), 0.0);
+    assert_eq!(e["quality"]["coverage"].as_f64().unwrap(), 0.0);
 }
 
 #[test]
@@ -131,9 +149,9 @@ fn svg_hpgl_and_png_of_one_plot_agree() {
     let (code, out, err) = scribgen(&argv);
     assert_eq!(code, 0, "{err}");
     let own: serde_json::Value = serde_json::from_str(&out).unwrap();
-    let own_f1 = own["quality"]["edge_r1"]["f1"].as_f64().unwrap();
+    let mine = measures(&own["quality"]);
     assert!(own["plot_time_s"].as_f64().unwrap() > 10.0);
-    let mut f1s = Vec::new();
+    let mut all = Vec::new();
     for f in &files {
         let (code, out, err) = scribgen(&[
             "eval",
@@ -150,10 +168,10 @@ fn svg_hpgl_and_png_of_one_plot_agree() {
         ]);
         assert_eq!(code, 0, "{}: {err}", f.display());
         let e: serde_json::Value = serde_json::from_str(&out).unwrap();
-        f1s.push(e["quality"]["edge_r1"]["f1"].as_f64().unwrap());
+        all.push(measures(&e["quality"]));
     }
-    eprintln!("optimiser {own_f1:.4}, svg/hpgl/png {f1s:?}");
-    for f1 in &f1s {
-        assert!((f1 - own_f1).abs() <= 0.02, "{f1s:?} vs optimiser {own_f1}");
+    eprintln!("optimiser {mine:?}, svg/hpgl/png {all:?}");
+    for theirs in &all {
+        assert!(agree(*theirs, mine, 0.025), "{all:?} vs optimiser {mine:?}");
     }
 }

@@ -48,8 +48,14 @@ fn shared_composite_layers_complement_each_other() {
         shared.quality.psnr,
         independent.quality.psnr
     );
-    assert!(shared.quality.edge_r1.f1 >= independent.quality.edge_r1.f1);
-    assert!(shared.quality.ink < independent.quality.ink);
+    let (s, i) = (&shared.quality, &independent.quality);
+    eprintln!(
+        "shared: coverage {:.3}, ink {:.4}; independent: {:.3}, {:.4}",
+        s.coverage, s.ink, i.coverage, i.ink
+    );
+    assert!(s.ink < i.ink);
+    // Each unit of ink reaches more of the subject.
+    assert!(s.coverage / s.ink > i.coverage / i.ink);
 }
 
 #[test]
@@ -229,7 +235,7 @@ fn max_jump_lifts_the_pen_and_ordering_cuts_travel() {
 }
 
 #[test]
-fn smoothing_keeps_edge_f1_within_two_hundredths() {
+fn smoothing_keeps_coverage_and_precision_within_two_hundredths() {
     for name in ["camera.png", "chelsea.png"] {
         for smooth in ["catmull-rom", "fit"] {
             let config = Config {
@@ -237,18 +243,18 @@ fn smoothing_keeps_edge_f1_within_two_hundredths() {
                 ..Config::default()
             };
             let d = scribgen::draw(&load(name), &config, &mut |_| {}).unwrap();
-            let smoothed = d
-                .smoothed_quality
-                .as_ref()
-                .expect("smoothing is re-scored")
-                .edge_r1
-                .f1;
-            let polyline = d.quality.edge_r1.f1;
-            eprintln!("{name} {smooth}: polyline F1 {polyline:.4}, smoothed {smoothed:.4}");
-            assert!(
-                (smoothed - polyline).abs() <= 0.02,
-                "{name} {smooth}: {smoothed:.4} vs {polyline:.4}"
+            let smoothed = d.smoothed_quality.as_ref().expect("smoothing is re-scored");
+            let polyline = &d.quality;
+            eprintln!(
+                "{name} {smooth}: polyline coverage {:.4} precision {:.4}, smoothed {:.4} {:.4}",
+                polyline.coverage, polyline.precision, smoothed.coverage, smoothed.precision
             );
+            for (a, b) in [
+                (smoothed.coverage, polyline.coverage),
+                (smoothed.precision, polyline.precision),
+            ] {
+                assert!((a - b).abs() <= 0.02, "{name} {smooth}: {a:.4} vs {b:.4}");
+            }
             // The curves really are curves, through the same points.
             let cubics = d.document.layers[0].paths[0]
                 .elements()
