@@ -32,10 +32,11 @@ fn main() -> Result<(), scribgen::Error> {
     )?;
     output::file::write_atomic(&out_dir.join("library.hpgl"), hpgl.as_bytes())?;
     println!(
-        "{} points in {} layers · edge F1 {:.3} · plot ≈ {:.0} s",
+        "{} points in {} layers · coverage {:.3} · precision {:.3} · plot ≈ {:.0} s",
         drawing.point_count(),
         drawing.document.layers.len(),
-        drawing.quality.edge_r1.f1,
+        drawing.quality.coverage,
+        drawing.quality.precision,
         scribgen::profile::plot_time_s(&drawing.document, &profile)
     );
     Ok(())

@@ -7,8 +7,10 @@
 //! ```
 //!
 //! Writes `OUT_DIR/sheets/sheet-NN.png` (what the judges see, in a shuffled
-//! order) and `OUT_DIR/key.json` (which drawing is which; keep it away from
-//! the judges). Same seed, same sheets.
+//! order), `OUT_DIR/key.json` (which drawing is which; keep it away from
+//! the judges) and `OUT_DIR/contact-sheet.jpg` (photo | paper style |
+//! default of four subjects, the README's picture). Same seed, same
+//! sheets.
 
 use image::{Rgba, RgbaImage, imageops};
 use rand::{RngExt, SeedableRng};
@@ -38,6 +40,7 @@ fn main() {
     // One sheet per photo and opponent: default against paper, default
     // against the old default.
     let mut pairs = Vec::new();
+    let mut contact = Vec::new();
     for photo in &photos {
         let image = image::open(photo).expect("readable photo");
         let drawings: Vec<RgbaImage> = styles
@@ -49,6 +52,9 @@ fn main() {
             })
             .collect();
         let name = photo.file_stem().unwrap().to_string_lossy().into_owned();
+        if CONTACT.contains(&name.as_str()) {
+            contact.push([image.to_rgba8(), drawings[1].clone(), drawings[0].clone()]);
+        }
         for opponent in 1..styles.len() {
             pairs.push((
                 name.clone(),
@@ -85,6 +91,12 @@ fn main() {
         };
         key.push(serde_json::json!({ "sheet": file, "photo": name, "A": a_style, "B": b_style }));
     }
+    // JPEG: a fifth of the PNG's size, for the README.
+    let contact = image::DynamicImage::ImageRgba8(contact_sheet(&contact)).to_rgb8();
+    let file = std::fs::File::create(out.join("contact-sheet.jpg")).expect("writable OUT_DIR");
+    image::codecs::jpeg::JpegEncoder::new_with_quality(std::io::BufWriter::new(file), 92)
+        .encode_image(&contact)
+        .expect("contact sheet written");
     let key = serde_json::to_string_pretty(&key).expect("key serialises");
     std::fs::write(out.join("key.json"), key + "\n").expect("key written");
     println!(
@@ -140,6 +152,49 @@ fn compose(photo: &image::DynamicImage, a: &RgbaImage, b: &RgbaImage) -> RgbaIma
             centre - 8 * label.len() as u32,
             y + panel.height() + 6,
         );
+    }
+    sheet
+}
+
+/// The subjects of the contact sheet, a face among them.
+const CONTACT: [&str; 4] = ["astronaut", "camera", "chelsea", "panda"];
+const CONTACT_HEIGHT: u32 = 340;
+
+/// One row per subject: photo | paper style | default, titled on top.
+fn contact_sheet(rows: &[[RgbaImage; 3]]) -> RgbaImage {
+    let fit = |img: &RgbaImage| {
+        let w = (img.width() as f64 * CONTACT_HEIGHT as f64 / img.height() as f64).round() as u32;
+        imageops::resize(
+            img,
+            w.max(1),
+            CONTACT_HEIGHT,
+            imageops::FilterType::Triangle,
+        )
+    };
+    let rows: Vec<Vec<RgbaImage>> = rows.iter().map(|r| r.iter().map(fit).collect()).collect();
+    let column = |k: usize| rows.iter().map(|r| r[k].width()).max().unwrap_or(0);
+    let widths = [column(0), column(1), column(2)];
+    let width = widths.iter().sum::<u32>() + 4 * GAP;
+    let height = LABEL + GAP + rows.len() as u32 * (CONTACT_HEIGHT + GAP);
+    let mut sheet = RgbaImage::from_pixel(width, height, Rgba([255; 4]));
+    let mut x = GAP;
+    for (k, title) in ["photo", "paper style", "default"].iter().enumerate() {
+        text(
+            &mut sheet,
+            title,
+            x + widths[k] / 2 - 8 * title.len() as u32,
+            GAP / 2,
+        );
+        for (r, row) in rows.iter().enumerate() {
+            let panel = &row[k];
+            let y = LABEL + GAP + r as u32 * (CONTACT_HEIGHT + GAP);
+            let px = x + (widths[k] - panel.width()) / 2;
+            for (fx, fy) in frame(panel.width() + 2, panel.height() + 2) {
+                sheet.put_pixel(px - 1 + fx, y - 1 + fy, Rgba([170, 170, 170, 255]));
+            }
+            imageops::overlay(&mut sheet, panel, px as i64, y as i64);
+        }
+        x += widths[k] + GAP;
     }
     sheet
 }

@@ -41,6 +41,8 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let (mut sum_default, mut sum_paper) = (0.0, 0.0);
+    // The photographs the issue was measured on: tests/data/*.png.
+    let mut issue = (0.0, 0.0, 0.0);
     let mut failures = Vec::new();
     for path in &photos {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
@@ -70,6 +72,11 @@ fn main() {
             );
         }
         let long = d.long_strokes.unwrap_or(0.0);
+        if path.extension().is_some_and(|x| x == "png") {
+            issue.0 += d.coverage;
+            issue.1 += p.coverage;
+            issue.2 += 1.0;
+        }
         for (ok, what) in [
             (d.coverage >= p.coverage - 0.03, "coverage ≥ paper − 0.03"),
             (d.precision >= 0.90, "precision ≥ 0.90"),
@@ -88,8 +95,16 @@ fn main() {
         "\nmean coverage: default {mean_default:.3}, paper {mean_paper:.3} ({:+.3})",
         mean_default - mean_paper
     );
+    if issue.2 > 0.0 {
+        let (d, p) = (issue.0 / issue.2, issue.1 / issue.2);
+        println!(
+            "mean coverage on the issue's {} photographs (*.png): default {d:.3}, paper {p:.3} ({:+.3})",
+            issue.2,
+            d - p
+        );
+    }
     if mean_default < mean_paper + 0.05 {
-        failures.push("mean coverage ≥ paper + 0.05".into());
+        failures.push("mean coverage ≥ paper + 0.05 (all photographs)".into());
     }
     if failures.is_empty() {
         println!("every target of issue 16 is met");

@@ -57,6 +57,22 @@ pub fn target_params_from_svg(text: &str, fallback: &TargetParams) -> Result<Tar
         if let Some(s) = num("sigma") {
             params.sigma = s;
         }
+        // The demand the drawing was made for: its style's, at the peak
+        // the pen gave it (MSE and PSNR compare with it; the other
+        // measures need only the LoG).
+        if let Some(style) = meta.get("style").and_then(|v| v.as_str()) {
+            if let Ok(style) = serde_json::from_value(style.into()) {
+                let recorded = crate::Config::for_style(style).target;
+                params = TargetParams {
+                    resolution: params.resolution,
+                    sigma: params.sigma,
+                    ..recorded
+                };
+            }
+        }
+        if let Some(peak) = num("peak").filter(|p| *p > 0.0 && *p <= 1.0) {
+            params.peak = Some(peak);
+        }
     }
     Ok(params)
 }

@@ -126,6 +126,18 @@ pub fn metadata(
         ("frame".into(), frame),
         ("resolution".into(), config.target.resolution.to_string()),
         ("sigma".into(), config.target.sigma.to_string()),
+        ("peak".into(), format!("{:.4}", target.peak())),
+        (
+            "style".into(),
+            serde_json::to_string(&config.style)
+                .expect("a style serialises")
+                .trim_matches('"')
+                .to_string(),
+        ),
+        ("coverage".into(), format!("{:.4}", quality.coverage)),
+        ("precision".into(), format!("{:.4}", quality.precision)),
+        ("knots".into(), format!("{:.4}", quality.knots)),
+        ("ink".into(), format!("{:.5}", quality.ink)),
         ("psnr".into(), format!("{:.3}", quality.psnr)),
         ("edge_f1_r1".into(), format!("{:.4}", quality.edge_r1.f1)),
         ("pen_down_mm".into(), format!("{:.1}", doc.pen_down_mm())),
@@ -133,6 +145,7 @@ pub fn metadata(
         ("paths".into(), doc.path_count().to_string()),
     ];
     if let Some(s) = smoothed {
+        facts.push(("coverage_smoothed".into(), format!("{:.4}", s.coverage)));
         facts.push(("edge_f1_r1_smoothed".into(), format!("{:.4}", s.edge_r1.f1)));
     }
     facts

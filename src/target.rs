@@ -110,6 +110,8 @@ pub struct Target {
     demand: Vec<u8>,
     /// LoG magnitude per pixel (the metrics' edge strength).
     magnitude: Vec<f32>,
+    /// The darkness full demand asks for.
+    peak: f64,
 }
 
 impl Target {
@@ -157,12 +159,14 @@ impl Target {
                 }
             }
         };
-        let demand = normalise(&strength, params, params.peak.unwrap_or(1.0));
+        let peak = params.peak.unwrap_or(1.0);
+        let demand = normalise(&strength, params, peak);
         Self {
             width: w as usize,
             height: h as usize,
             demand,
             magnitude,
+            peak,
         }
     }
 
@@ -176,6 +180,7 @@ impl Target {
             height,
             demand,
             magnitude,
+            peak: 1.0,
         }
     }
 
@@ -195,6 +200,11 @@ impl Target {
     /// Demand in \[0, 1\] per pixel.
     pub fn demand_unit(&self) -> Vec<f32> {
         self.demand.iter().map(|&d| d as f32 / 255.0).collect()
+    }
+
+    /// The darkness full demand asks for.
+    pub fn peak(&self) -> f64 {
+        self.peak
     }
 
     /// LoG magnitude per pixel, row-major.

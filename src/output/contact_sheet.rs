@@ -59,8 +59,8 @@ pub fn contact_sheet(
         let img = RgbaImage::from_raw(panel_w, panel_height, pixmap.data().to_vec())
             .expect("pixmap size");
         let label = format!(
-            "{} F1 {:.3} {:.1} dB",
-            e.algo, e.drawing.quality.edge_r1.f1, e.drawing.quality.psnr
+            "{} cov {:.2} prec {:.2}",
+            e.algo, e.drawing.quality.coverage, e.drawing.quality.precision
         );
         panels.push((label, img));
     }
