@@ -1,151 +1,210 @@
-//! Benchmarks of the optimiser, printed as a Markdown table for BENCHMARKS.md.
+//! Benchmarks of a drawing, printed as Markdown tables for BENCHMARKS.md.
 //!
-//! `cargo run --release --example bench [-- IMAGE]`
+//! `cargo run --release --example bench [-- IMAGE]` (default
+//! `examples/camera.png`)
 //!
-//! 1. The default job (2000 points, population 100, 256 px), the
-//!    optimisation alone, for every backbone and both growth modes of
-//!    ScribGA, on 1 thread and on all cores: median of 15 runs after one
-//!    untimed warm-up run each, jobs and thread counts taking turns so that
-//!    a slow spell of the machine hits them all. The speed-up is given as
-//!    the ratio of the medians and as the median of each round's ratio
-//!    (the two runs of a round are back to back).
-//! 2. The scoring kernel side by side with the full-frame reference
-//!    evaluator (the oracle the tests use): the same 100 candidate strokes
-//!    (half near the line's end, half anywhere, as the driver's immigrants)
-//!    on a canvas holding the first 1000 strokes of a default drawing; and
-//!    the default job against the same job's evaluations scored full-frame.
+//! 1. **The job in process**: `scribgen::draw` at the defaults (the contour
+//!    style) and in the paper style, on 1 thread and on all cores; median
+//!    of the runs after an untimed warm-up, the styles and thread counts
+//!    taking turns so that a slow spell of the machine hits them alike.
+//! 2. **The whole process, on an idle and on a busy machine**: this
+//!    program run as `scribgen draw IMAGE -o OUT.svg` (the binary's own
+//!    code path, `scribgen::cli::run`), with the default threads and with
+//!    `--threads 1`, while 0, 1 and 4 other processes spin on the CPU;
+//!    medians, the two thread settings taking turns.
+//! 3. **The scorer**: the incremental O(segment) score of 100 candidate
+//!    strokes against the full-frame reference evaluator (the tests'
+//!    oracle) on a canvas holding the first 1000 strokes of a default
+//!    drawing.
 
+use clap::Parser;
 use kurbo::Point;
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
+use scribgen::Config;
 use scribgen::canvas::{InkCanvas, Stamp};
-use scribgen::optimize::{self, Grow, ProgressiveParams, Rng, SearchSpace};
-use scribgen::target::Target;
-use scribgen::{Config, optimize::BackboneParams};
+use scribgen::optimize::Rng;
+use std::process::{Child, Command, Stdio};
 use std::time::Instant;
 
-/// Timed runs per job and thread count, after one warm-up run.
+/// Timed runs of the default job per thread count.
 const RUNS: usize = 15;
-/// The default pen (0.3 mm) on the default page (256 mm for 256 px).
-const DEFAULT_PEN_PX: f64 = 0.3;
+/// Timed runs of the paper style (ten times slower) per thread count.
+const PAPER_RUNS: usize = 5;
+/// Timed whole-process runs per condition and thread setting.
+const PROCESS_RUNS: usize = 11;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
 
-/// Seconds, the path and the evaluation count of one run.
-fn run_once(target: &Target, algo: &str, grow: Grow, threads: usize) -> (f64, Vec<Point>, u64) {
-    let config = Config::default();
-    let mut canvas = InkCanvas::new(target);
-    let space = SearchSpace::weighted(target.width(), target.demand());
-    let mut backbone = optimize::backbone(algo, &BackboneParams::default()).unwrap();
-    let mut rng = Rng::seed_from_u64(config.seed);
-    let params = ProgressiveParams {
-        points: config.points,
-        pen_radius: DEFAULT_PEN_PX / 2.0,
-        grow,
-        max_jump: None,
-        lookahead: config.lookahead,
-        immigrants: (config.immigrants * config.backbone.population as f64).round() as usize,
-        fresh_ink: true,
-        seek_unmet: false,
-        turn_penalty: 0.0,
-        threads,
-    };
-    let t = Instant::now();
-    let run = optimize::progressive(
-        &mut canvas,
-        &space,
-        backbone.as_mut(),
-        &params,
-        &mut rng,
-        &mut |_| {},
-    );
-    let seconds = t.elapsed().as_secs_f64();
-    let evaluations = run.stats.last().map_or(0, |s| s.evaluations);
-    (seconds, run.points, evaluations)
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    // The child modes: a competing CPU-bound process, or the command line.
+    match args.get(1).map(String::as_str) {
+        Some("--burn") => burn(),
+        Some("--cli") => {
+            let cli = scribgen::cli::Cli::parse_from(
+                std::iter::once("scribgen".to_string()).chain(args[2..].iter().cloned()),
+            );
+            if let Err(e) = scribgen::cli::run(cli) {
+                eprintln!("scribgen: error: {e}");
+                std::process::exit(e.exit_code());
+            }
+            return;
+        }
+        _ => {}
+    }
+    let path = args
+        .get(1)
+        .cloned()
+        .unwrap_or_else(|| "examples/camera.png".into());
+    let image = image::open(&path).expect("readable image");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!("image: {path}, {cores} cores\n");
+    in_process(&image, cores);
+    whole_process(&path, cores);
+    scorer(&image);
 }
 
-fn main() {
-    let path = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| "tests/data/camera.png".into());
-    let image = image::open(&path).expect("readable image");
-    let target = Target::from_image(&image, &Config::default().target);
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!(
-        "image: {path} ({}×{} working px), {cores} cores\n",
-        target.width(),
-        target.height()
-    );
+/// `scribgen::draw` on one scoring thread or on all cores: seconds.
+fn time_draw(image: &image::DynamicImage, config: &Config, one_thread: bool) -> f64 {
+    let timed = || {
+        let started = Instant::now();
+        scribgen::draw(image, config, &mut |_| {}).expect("drawable image");
+        started.elapsed().as_secs_f64()
+    };
+    if one_thread {
+        // On a worker of a one-thread pool, as `batch` runs each image.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("a thread pool");
+        pool.install(timed)
+    } else {
+        timed()
+    }
+}
 
-    println!("| job | 1 thread (ms) | {cores} threads (ms) | speed-up | speed-up, paired |");
-    println!("|---|---|---|---|---|");
-    let jobs: Vec<(String, &str, Grow)> = ["ga", "de", "pso", "gsa", "hho", "random"]
-        .iter()
-        .map(|&a| (format!("{a}, append"), a, Grow::Append))
-        .chain(std::iter::once((
-            "ga, insert".to_string(),
-            "ga",
-            Grow::Insert,
-        )))
-        .collect();
-    // Round-robin over the jobs, so that a slow spell of the machine (its
-    // speed drifts by up to a fifth) hits every job alike instead of one.
-    let mut times = vec![[Vec::new(), Vec::new()]; jobs.len()];
-    for run in 0..=RUNS {
-        for ((_, algo, grow), job_times) in jobs.iter().zip(&mut times) {
-            for (slot, threads) in [1, cores].into_iter().enumerate() {
-                let seconds = run_once(&target, algo, *grow, threads).0;
-                // Run 0 warms up the allocator, the caches and the cores.
+fn in_process(image: &image::DynamicImage, cores: usize) {
+    println!("| job (in process) | 1 thread (ms) | {cores} threads (ms) | speed-up |");
+    println!("|---|---|---|---|");
+    for (label, config, runs) in [
+        ("default (contour style)", Config::default(), RUNS),
+        ("paper style", Config::paper(), PAPER_RUNS),
+    ] {
+        let mut times = [Vec::new(), Vec::new()];
+        for run in 0..=runs {
+            for (slot, one_thread) in [true, false].into_iter().enumerate() {
+                let seconds = time_draw(image, &config, one_thread);
                 if run > 0 {
-                    job_times[slot].push(seconds);
+                    times[slot].push(seconds);
                 }
             }
         }
+        let [one, all] = times.map(|t| median(t) * 1e3);
+        println!("| {label} | {one:.1} | {all:.1} | {:.2}× |", one / all);
     }
-    let mut ga_job = (0.0, 0.0);
-    for ((label, ..), job_times) in jobs.iter().zip(times) {
-        // Each round times a job on 1 thread and then on all cores, back
-        // to back: the median of those pairs' ratios is the speed-up least
-        // moved by a slow spell that hits some rounds and not others.
-        let [ones, alls] = &job_times;
-        let paired = median(ones.iter().zip(alls).map(|(one, all)| one / all).collect());
-        let [one, all] = job_times.map(|t| median(t) * 1e3);
-        if label == "ga, append" {
-            ga_job = (one, all);
+}
+
+/// Spins until killed: a competing CPU-bound process.
+fn burn() -> ! {
+    let mut x = 1u64;
+    loop {
+        x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+    }
+}
+
+fn whole_process(image: &str, cores: usize) {
+    let exe = std::env::current_exe().expect("this program's path");
+    let out = std::env::temp_dir().join(format!("scribgen-bench-{}.svg", std::process::id()));
+    let run = |threads: Option<usize>| {
+        let mut command = Command::new(&exe);
+        command.arg("--cli");
+        if let Some(t) = threads {
+            command.args(["--threads", &t.to_string()]);
         }
+        command.args(["draw", image, "-o"]).arg(&out).arg("--quiet");
+        let started = Instant::now();
+        let status = command.status().expect("the bench runs itself");
+        assert!(status.success(), "scribgen draw failed");
+        started.elapsed().as_secs_f64()
+    };
+    println!(
+        "\n| whole process: `scribgen draw {image} -o out.svg` | default threads (ms) | `--threads 1` (ms) | default ÷ one thread |"
+    );
+    println!("|---|---|---|---|");
+    for busy in [0, 1, 4] {
+        let burners: Vec<Child> = (0..busy)
+            .map(|_| {
+                Command::new(&exe)
+                    .arg("--burn")
+                    .stdout(Stdio::null())
+                    .spawn()
+                    .expect("a competing process")
+            })
+            .collect();
+        let mut times = [Vec::new(), Vec::new()];
+        for round in 0..=PROCESS_RUNS {
+            for (slot, threads) in [None, Some(1)].into_iter().enumerate() {
+                let seconds = run(threads);
+                if round > 0 {
+                    times[slot].push(seconds);
+                }
+            }
+        }
+        for mut b in burners {
+            let _ = b.kill();
+            let _ = b.wait();
+        }
+        let [default, one] = times.map(|t| median(t) * 1e3);
+        let condition = match busy {
+            0 => "idle".to_string(),
+            n => format!(
+                "{n} CPU-bound process{} beside it",
+                if n > 1 { "es" } else { "" }
+            ),
+        };
         println!(
-            "| {label} | {one:.1} | {all:.1} | {:.2}× | {paired:.2}× |",
-            one / all
+            "| {condition} ({cores} cores) | {default:.0} | {one:.0} | {:.2} |",
+            default / one
         );
     }
+    let _ = std::fs::remove_file(&out);
+}
 
-    // Kernel side by side: incremental ΔE vs a full-frame recompute.
-    let (_, points, evaluations) = run_once(&target, "ga", Grow::Append, 1);
-    let radius = DEFAULT_PEN_PX / 2.0;
-    let mut canvas = InkCanvas::new(&target);
+fn scorer(image: &image::DynamicImage) {
+    let drawing = scribgen::draw(image, &Config::default(), &mut |_| {}).expect("drawable image");
+    let target = &drawing.target;
+    let points = &drawing.runs[0].points;
+    let radius = drawing
+        .layout
+        .pen_width_px(drawing.document.layers[0].pen.width_mm)
+        / 2.0;
+    let mut canvas = InkCanvas::new(target);
     let mut stamp = Stamp::new();
     for w in points[..1000].windows(2) {
         canvas.stamp_segment(w[0], w[1], radius, &mut stamp);
         canvas.commit(&stamp);
     }
-    let space = SearchSpace::weighted(target.width(), target.demand());
-    let mut rng = Rng::seed_from_u64(3);
     let anchor = points[999];
+    let mut rng = Rng::seed_from_u64(3);
+    let (w, h) = (target.width() as f64, target.height() as f64);
+    // Half near the line's end, half anywhere, as the driver's immigrants.
     let candidates: Vec<Point> = (0..100)
         .map(|i| {
             if i % 2 == 0 {
-                space.sample_near(anchor, 25.6, &mut rng)
+                Point::new(
+                    (anchor.x + rng.random_range(-12.8..12.8)).clamp(0.0, w),
+                    (anchor.y + rng.random_range(-12.8..12.8)).clamp(0.0, h),
+                )
             } else {
-                space.sample(&mut rng)
+                Point::new(rng.random_range(0.0..w), rng.random_range(0.0..h))
             }
         })
         .collect();
-    let mut incremental = Vec::new();
-    let mut reference = Vec::new();
+    let (mut incremental, mut reference) = (Vec::new(), Vec::new());
     for _ in 0..7 {
-        // The optimiser's hot path: the fused scorer, no stamp built.
         let t = Instant::now();
         let mut sum = 0i64;
         for _ in 0..100 {
@@ -166,23 +225,14 @@ fn main() {
     let (inc, full) = (median(incremental), median(reference));
     let mean_len = candidates.iter().map(|c| c.distance(anchor)).sum::<f64>() / 100.0;
     println!(
-        "\n| scorer (1 thread, mean candidate stroke {mean_len:.0} px) | per candidate (µs) |"
+        "\n| scorer (1 thread, mean candidate stroke {mean_len:.0} px, pen {:.2} px) | per candidate (µs) |",
+        2.0 * radius
     );
     println!("|---|---|");
     println!("| incremental O(segment) | {:.3} |", inc * 1e6);
     println!("| full-frame reference | {:.1} |", full * 1e6);
     println!(
-        "\nratio full-frame / incremental, per candidate: {:.0}×",
+        "\nfull-frame ÷ incremental, per candidate: {:.0}×",
         full / inc
-    );
-    let evaluations = evaluations as f64;
-    println!(
-        "default job ({evaluations} evaluations) scored full-frame: {:.1} s (extrapolated); \
-         measured job: {:.0} ms on 1 thread ({:.0}×), {:.0} ms on {cores} ({:.0}×)",
-        full * evaluations,
-        ga_job.0,
-        full * evaluations / (ga_job.0 * 1e-3),
-        ga_job.1,
-        full * evaluations / (ga_job.1 * 1e-3),
     );
 }

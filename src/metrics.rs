@@ -91,10 +91,17 @@ pub fn subject_pixels(target: &Target) -> Vec<bool> {
     if m.is_empty() {
         return Vec::new();
     }
-    let mut sorted = m.to_vec();
-    sorted.sort_by(f32::total_cmp);
-    let threshold = sorted[((sorted.len() - 1) as f64 * SUBJECT_PERCENTILE).round() as usize];
+    let threshold = percentile(m, SUBJECT_PERCENTILE);
     m.iter().map(|&v| v > 0.0 && v >= threshold).collect()
+}
+
+/// The value at quantile `q` of `values` (the nearest rank), found by
+/// selection: a sort of the whole raster cost more than the rest of the
+/// measures together.
+pub(crate) fn percentile(values: &[f32], q: f64) -> f32 {
+    let mut copy = values.to_vec();
+    let rank = ((copy.len() - 1) as f64 * q).round() as usize;
+    *copy.select_nth_unstable_by(rank, f32::total_cmp).1
 }
 
 /// The fraction of `subject` within [`NEAR_PX`] of a pixel darker than
@@ -204,9 +211,7 @@ pub fn edge_score(target: &Target, darkness: &[f32], radius: f64) -> EdgeScore {
     let (w, h) = (target.width(), target.height());
     let m = target.magnitude();
     assert_eq!(darkness.len(), w * h);
-    let mut sorted: Vec<f32> = m.to_vec();
-    sorted.sort_by(f32::total_cmp);
-    let threshold = sorted[((sorted.len() - 1) as f64 * 0.95).round() as usize];
+    let threshold = percentile(m, 0.95);
     let is_edge: Vec<bool> = m.iter().map(|&v| v > 0.0 && v >= threshold).collect();
     let inked: Vec<bool> = darkness.iter().map(|&d| d > 0.0).collect();
     let near_ink = dilate(&inked, w, h, radius);
@@ -295,32 +300,54 @@ pub fn ssim(w: usize, h: usize, target: &[f32], darkness: &[f32]) -> f64 {
 
 /// Separable 11-tap Gaussian (σ = 1.5), normalised over the in-image taps.
 fn gaussian_filter(img: &[f64], w: usize, h: usize) -> Vec<f64> {
-    let kernel: Vec<f64> = (-5i64..=5)
-        .map(|k| (-(k * k) as f64 / (2.0 * 1.5 * 1.5)).exp())
+    const RADIUS: usize = 5;
+    let kernel: Vec<f64> = (0..=2 * RADIUS)
+        .map(|k| {
+            let d = k as f64 - RADIUS as f64;
+            (-d * d / (2.0 * 1.5 * 1.5)).exp()
+        })
         .collect();
-    let pass = |src: &[f64], horizontal: bool| -> Vec<f64> {
-        let mut out = vec![0.0; src.len()];
-        for y in 0..h {
-            for x in 0..w {
-                let (mut acc, mut norm) = (0.0, 0.0);
-                for (k, &g) in kernel.iter().enumerate() {
-                    let o = k as i64 - 5;
-                    let (sx, sy) = if horizontal {
-                        (x as i64 + o, y as i64)
-                    } else {
-                        (x as i64, y as i64 + o)
-                    };
-                    if sx >= 0 && sy >= 0 && (sx as usize) < w && (sy as usize) < h {
-                        acc += g * src[sy as usize * w + sx as usize];
-                        norm += g;
-                    }
-                }
-                out[y * w + x] = acc / norm;
+    // The taps of position `i` of `n` that fall inside: `lo..hi` of the
+    // signal, starting at kernel index `lo + RADIUS - i`, and their weight.
+    let span = |i: usize, n: usize| {
+        let lo = i.saturating_sub(RADIUS);
+        let hi = (i + RADIUS + 1).min(n);
+        let first = lo + RADIUS - i;
+        let norm: f64 = kernel[first..first + hi - lo].iter().sum();
+        (lo, hi, first, norm)
+    };
+    // Along each row.
+    let mut across = vec![0.0; img.len()];
+    let spans_x: Vec<_> = (0..w).map(|x| span(x, w)).collect();
+    for (row, out) in img.chunks_exact(w).zip(across.chunks_exact_mut(w)) {
+        for (o, &(lo, hi, first, norm)) in out.iter_mut().zip(&spans_x) {
+            let taps = &kernel[first..first + hi - lo];
+            *o = row[lo..hi]
+                .iter()
+                .zip(taps)
+                .map(|(v, k)| v * k)
+                .sum::<f64>()
+                / norm;
+        }
+    }
+    // Down each column, a whole row at a time.
+    let mut out = vec![0.0; img.len()];
+    for y in 0..h {
+        let (lo, hi, first, norm) = span(y, h);
+        let dst = &mut out[y * w..(y + 1) * w];
+        for (k, src) in kernel[first..first + hi - lo]
+            .iter()
+            .zip(across[lo * w..hi * w].chunks_exact(w))
+        {
+            for (d, s) in dst.iter_mut().zip(src) {
+                *d += k * s;
             }
         }
-        out
-    };
-    pass(&pass(img, true), false)
+        for d in dst.iter_mut() {
+            *d /= norm;
+        }
+    }
+    out
 }
 
 #[cfg(test)]

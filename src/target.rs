@@ -318,13 +318,11 @@ fn zero_crossings(lap: &[f32], w: usize) -> Vec<f32> {
 /// with `floor` = ½ and `peak` = `c` the gain is `c²·s` for strength `s`
 /// in (0, 1]: every wanted pixel is worth a pass, the strongest first.
 fn normalise(strength: &[f32], params: &TargetParams, peak: f64) -> Vec<u8> {
-    let mut nonzero: Vec<f32> = strength.iter().copied().filter(|&m| m > 1e-6).collect();
+    let nonzero: Vec<f32> = strength.iter().copied().filter(|&m| m > 1e-6).collect();
     if nonzero.is_empty() {
         return vec![0; strength.len()];
     }
-    nonzero.sort_by(f32::total_cmp);
-    let pick = |q: f64| nonzero[((nonzero.len() - 1) as f64 * q).round() as usize];
-    let hi = pick(params.high_percentile);
+    let hi = crate::metrics::percentile(&nonzero, params.high_percentile);
     let lo = hi * params.low_fraction as f32;
     let span = (hi - lo).max(1e-6);
     let floor = params.floor as f32;
