@@ -7,12 +7,14 @@
 //! GRBL moves `G0` at its own rapid rate but keeps the `F` word as the feed
 //! for later `G1`s, so the travel feed rides on each `G0` (for firmwares that
 //! honour it) and the drawing feed is restated on each stroke's first `G1`.
-//! When the pen changes (with pens to spare in the profile), `M0` pauses for
-//! the swap.
+//! A G-code pen plotter holds one pen (the profile's pen-up and pen-down
+//! lines move it), so wherever the plot changes pen, `M0` pauses it with a
+//! comment naming the pen to put in; the header lists the pens when there are
+//! several.
 //!
 //! Coordinates are written on a 0.001 mm grid, inside the bed range only.
 
-use super::plot::{PlotOptions, Stroke, pen_slot, place};
+use super::plot::{PlotOptions, Stroke, place};
 use super::svg::number;
 use crate::Error;
 use crate::document::Document;
@@ -46,11 +48,13 @@ pub fn to_gcode(
             "relative coordinates are for HP-GL: G-code is written absolute (G90), drop --relative",
         ));
     }
+    // The sheet as the profile describes it (a portrait page on a
+    // landscape bed is turned onto it).
     let values = [
         profile.name.clone(),
         paper.name.clone(),
-        number(doc.width_mm),
-        number(doc.height_mm),
+        number(paper.size_mm[0]),
+        number(paper.size_mm[1]),
     ];
     let header = expand(&gcode.header, "header", profile, &values)?;
     let footer = expand(&gcode.footer, "footer", profile, &values)?;
@@ -59,14 +63,27 @@ pub fn to_gcode(
     let mut out = Program::default();
     out.lines("G21\nG90");
     out.lines(&header);
+    let mut pens: Vec<u32> = placed.strokes.iter().map(|s| s.pen).collect();
+    pens.sort_unstable();
+    pens.dedup();
+    if pens.len() > 1 {
+        let list: Vec<String> = pens.iter().map(|&n| describe_pen(doc, n)).collect();
+        out.lines(&format!(
+            "; pens: {}; start with pen {}",
+            list.join(", "),
+            placed.strokes[0].pen
+        ));
+    }
     out.lines(&gcode.pen_up);
-    let mut slot = None;
+    let mut current = None;
     for Stroke { pen, points } in &placed.strokes {
-        let wanted = pen_slot(*pen, profile);
-        if slot.is_some_and(|s| s != wanted) {
-            out.lines(&format!("M0 ; put in pen {wanted}, then resume"));
+        if current.is_some_and(|c| c != *pen) {
+            out.lines(&format!(
+                "M0 ; put in pen {}, then resume",
+                describe_pen(doc, *pen)
+            ));
         }
-        slot = Some(wanted);
+        current = Some(*pen);
         out.travel(points[0], gcode);
         out.lines(&gcode.pen_down);
         for (i, &p) in points[1..].iter().enumerate() {
@@ -142,6 +159,23 @@ impl Program {
     }
 }
 
+/// Pen `number` as the document has it: `2 #c02020 0.5 mm`.
+fn describe_pen(doc: &Document, number: u32) -> String {
+    match doc.layers.iter().find(|l| l.pen.number == number) {
+        Some(layer) => format!(
+            "{number} {} {} mm",
+            layer.pen.color,
+            number_mm(layer.pen.width_mm)
+        ),
+        None => number.to_string(),
+    }
+}
+
+/// A width for people: at most two decimals.
+fn number_mm(mm: f64) -> String {
+    number((mm * 100.0).round() / 100.0)
+}
+
 fn xy(p: Point) -> String {
     format!("X{} Y{}", number(p.x), number(p.y))
 }
@@ -149,6 +183,7 @@ fn xy(p: Point) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::document::Pen;
     use crate::output::plot::fixtures::{pen, random_drawing, tiny};
     use rand::{RngExt, SeedableRng};
 
@@ -264,28 +299,61 @@ mod tests {
         );
     }
 
+    /// A G-code machine holds one pen: every change of pen pauses the plot,
+    /// whatever the profile's pen count, naming the pen to put in.
     #[test]
-    fn pen_changes_pause_when_the_profile_has_pens() {
-        let mut two = grbl();
-        two.pens = 2;
+    fn pen_changes_pause_wherever_the_pen_changes() {
+        for pens in [1, 2] {
+            let mut profile = grbl();
+            profile.pens = pens;
+            let mut doc = tiny(148.0, 105.0);
+            doc.layers[1].pen = Pen {
+                number: 3,
+                color: "#c02020".into(),
+                width_mm: 0.5,
+            };
+            let out = to_gcode(&doc, &profile, profile.paper("a6").unwrap(), &coarse()).unwrap();
+            assert_eq!(out.matches("\nM0").count(), 1, "{out}");
+            assert!(
+                out.contains("M0 ; put in pen 3 #c02020 0.5 mm, then resume"),
+                "{out}"
+            );
+            assert!(
+                out.contains("; pens: 1 black 0.3 mm, 3 #c02020 0.5 mm; start with pen 1"),
+                "{out}"
+            );
+            // The pause comes after the last stroke of pen 1 is lifted and
+            // before the first travel of pen 3.
+            let m0 = out.find("M0").unwrap();
+            let before = &out[..m0];
+            assert!(before.trim_end().ends_with("G4 P0.15"), "{out}");
+            assert!(
+                out[m0..].lines().nth(1).unwrap().starts_with("G0 "),
+                "{out}"
+            );
+        }
+        // One pen throughout: no pause, no pen list.
+        let mut doc = tiny(148.0, 105.0);
+        doc.layers[1].pen = pen(1);
+        let out = to_gcode(&doc, &grbl(), grbl().paper("a6").unwrap(), &coarse()).unwrap();
+        assert!(!out.contains("M0") && !out.contains("; pens:"), "{out}");
+    }
+
+    /// The header names the bed as the profile describes it, even when a
+    /// portrait page is turned onto it.
+    #[test]
+    fn the_header_names_the_bed_not_the_turned_page() {
+        let grbl = grbl();
         let out = to_gcode(
-            &tiny(148.0, 105.0),
-            &two,
-            two.paper("a6").unwrap(),
+            &tiny(200.0, 300.0),
+            &grbl,
+            grbl.paper("bed").unwrap(),
             &coarse(),
         )
         .unwrap();
-        assert_eq!(
-            out.matches("M0 ; put in pen 2, then resume").count(),
-            1,
-            "{out}"
-        );
-        let mut doc = tiny(148.0, 105.0);
-        doc.layers[1].pen = pen(3);
-        let out = to_gcode(&doc, &two, two.paper("a6").unwrap(), &coarse()).unwrap();
         assert!(
-            !out.contains("M0"),
-            "pen 3 wraps to pen 1 on two pens: {out}"
+            out.contains("; grbl-pen, paper bed (300 x 200 mm)"),
+            "{out}"
         );
     }
 

@@ -1,6 +1,7 @@
 G21
 G90
 ; grbl-pen, paper a6 (148 x 105 mm)
+; pens: 1 black 0.3 mm, 2 black 0.3 mm; start with pen 1
 M3 S30
 G4 P0.15
 G0 X20 Y85 F6000
@@ -15,6 +16,7 @@ M3 S0
 G4 P0.15
 M3 S30
 G4 P0.15
+M0 ; put in pen 2 black 0.3 mm, then resume
 G0 X40 Y65 F6000
 M3 S0
 G4 P0.15
