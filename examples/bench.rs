@@ -40,7 +40,8 @@ fn run_once(target: &Target, algo: &str, grow: Grow, threads: usize) -> (f64, Ve
     let mut rng = Rng::seed_from_u64(config.seed);
     let params = ProgressiveParams {
         points: config.points,
-        pen_radius: config.pen_width_px / 2.0,
+        // The default pen on the default `image` page (1 mm = 1 px at 256).
+        pen_radius: scribgen::DEFAULT_PEN_WIDTH_MM / 2.0,
         grow,
         max_jump: None,
         lookahead: config.lookahead,
@@ -118,7 +119,7 @@ fn main() {
 
     // Kernel side by side: incremental ΔE vs a full-frame recompute.
     let (_, points, evaluations) = run_once(&target, "ga", Grow::Append, 1);
-    let radius = Config::default().pen_width_px / 2.0;
+    let radius = scribgen::DEFAULT_PEN_WIDTH_MM / 2.0;
     let mut canvas = InkCanvas::new(&target);
     let mut stamp = Stamp::new();
     for w in points[..1000].windows(2) {

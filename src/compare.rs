@@ -90,11 +90,14 @@ pub fn summary_markdown(input: &str, config: &Config, entries: &[Entry]) -> Stri
         .max_by(|a, b| a.1.edge_f1.total_cmp(&b.1.edge_f1).then(b.0.cmp(&a.0)))
         .map(|(i, _)| i);
     let mut out = format!(
-        "# Backbone comparison: {input}\n\n{} points, population {}, seed {}, pen {} px, {} px working raster.\n\n",
+        "# Backbone comparison: {input}\n\n{} points, population {}, seed {}, pen {} mm, {} px working raster.\n\n",
         config.points,
         config.backbone.population,
         config.seed,
-        config.pen_width_px,
+        entries
+            .first()
+            .and_then(|e| e.drawing.document.layers.first())
+            .map_or(crate::DEFAULT_PEN_WIDTH_MM, |l| l.pen.width_mm),
         config.target.resolution
     );
     out.push_str("| backbone | PSNR (dB) | SSIM | edge P | edge R | edge F1 (r=1) | edge F1 (r=2) | ink | evaluations | seconds |\n");

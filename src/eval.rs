@@ -31,13 +31,14 @@ pub struct Placement {
 }
 
 impl Placement {
-    /// The `image` page: the page is the working raster at
-    /// [`crate::IMAGE_PAGE_MM_PER_PX`].
+    /// The `image` page of the target's raster: its aspect, the long side
+    /// [`crate::layout::IMAGE_PAGE_LONG_SIDE_MM`].
     pub fn image_page(target: &Target) -> Self {
-        let s = crate::IMAGE_PAGE_MM_PER_PX;
+        let (w, h) = (target.width() as f64, target.height() as f64);
+        let s = crate::layout::IMAGE_PAGE_LONG_SIDE_MM / w.max(h).max(1.0);
         Self {
             frame: Affine::scale(s),
-            page_mm: (target.width() as f64 * s, target.height() as f64 * s),
+            page_mm: (w * s, h * s),
         }
     }
 }

@@ -7,16 +7,30 @@
 //! [`pen_width_px`](Layout::pen_width_px) gives the pen's width in working
 //! pixels, so the optimiser scores the line that will really be drawn.
 //!
-//! The `image` page is the image frame itself: no margin, one working pixel
-//! is [`IMAGE_PAGE_MM_PER_PX`] millimetres.
+//! With a plotter, the drawing must also stay inside the paper's plottable
+//! area: [`Layout::fit_within`] fits it inside the intersection of the
+//! margins and every plotter's plottable area, centred there, so the
+//! default layout never leaves what the plotter can reach.
+//!
+//! The `image` page is the photo's frame: its aspect, the long side
+//! [`IMAGE_PAGE_LONG_SIDE_MM`] whatever the working resolution, no margin.
+//! The resolution is a computation setting; the page, the drawing's size and
+//! the pens in mm never depend on it.
 
-use crate::{Error, IMAGE_PAGE_MM_PER_PX};
-use kurbo::{Affine, Vec2};
+use crate::Error;
+use crate::output::plot::PlotterFrame;
+use crate::profile::{Paper, Profile};
+use kurbo::{Affine, Rect, Size, Vec2};
 use std::fmt;
 use std::str::FromStr;
 
 /// The margin used unless one is asked for, in millimetres.
 pub const DEFAULT_MARGIN_MM: f64 = 10.0;
+
+/// The long side of the `image` page, mm (its short side follows the
+/// photo's aspect). 256 mm is one millimetre per working pixel at the
+/// default resolution of 256 px.
+pub const IMAGE_PAGE_LONG_SIDE_MM: f64 = 256.0;
 
 /// A sheet of paper, or the image frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,7 +47,8 @@ pub enum PageSize {
     Tabloid,
     /// A sheet of any size, as written (`300x200mm`).
     Custom { width_mm: f64, height_mm: f64 },
-    /// The image frame: one working pixel is [`IMAGE_PAGE_MM_PER_PX`] mm.
+    /// The photo's frame: its aspect, the long side
+    /// [`IMAGE_PAGE_LONG_SIDE_MM`].
     Image,
 }
 
@@ -163,13 +178,8 @@ pub struct Layout {
 impl Layout {
     /// Fits a working raster of `image_w_px` × `image_h_px` pixels on `page`
     /// turned to `orientation`, inside margins of `margin_mm` on every side:
-    /// the largest scale that fits, centred on the page.
-    ///
-    /// Orientation turns every sheet, custom ones included: a `300x200mm`
-    /// sheet in portrait is 200 mm wide. The `image` page ignores both the
-    /// orientation and the margin.
-    ///
-    /// Fails if the margin is negative or not finite, or leaves no room.
+    /// the largest scale that fits, centred on the page. The `image` page
+    /// takes the raster's aspect; see [`Layout::fit_within`].
     pub fn fit(
         image_w_px: u32,
         image_h_px: u32,
@@ -177,19 +187,53 @@ impl Layout {
         orientation: Orientation,
         margin_mm: f64,
     ) -> Result<Layout, Error> {
-        if image_w_px == 0 || image_h_px == 0 {
+        Self::fit_within(
+            (image_w_px, image_h_px),
+            (image_w_px, image_h_px),
+            page,
+            orientation,
+            margin_mm,
+            &[],
+        )
+    }
+
+    /// Fits a working raster of `raster` pixels (width, height), made from
+    /// a photo of `photo` pixels, on `page` turned to `orientation`: the
+    /// largest scale that fits inside the margins of `margin_mm` and inside
+    /// the plottable area of every one of `plotters` (a profile and the
+    /// paper the page lies on), centred inside that intersection.
+    ///
+    /// Orientation turns every sheet, custom ones included: a `300x200mm`
+    /// sheet in portrait is 200 mm wide. The `image` page is the photo's
+    /// aspect with its long side [`IMAGE_PAGE_LONG_SIDE_MM`]; it ignores the
+    /// orientation, the margin and the plotters (a plotter that cannot reach
+    /// it refuses it when writing).
+    ///
+    /// Fails if the margin is negative or not finite, or leaves no room.
+    pub fn fit_within(
+        raster: (u32, u32),
+        photo: (u32, u32),
+        page: PageSize,
+        orientation: Orientation,
+        margin_mm: f64,
+        plotters: &[(&Profile, &Paper)],
+    ) -> Result<Layout, Error> {
+        let (image_w_px, image_h_px) = raster;
+        if image_w_px == 0 || image_h_px == 0 || photo.0 == 0 || photo.1 == 0 {
             return Err(Error::runtime(format!(
                 "cannot lay out an empty {image_w_px}×{image_h_px} px raster: the image has no pixels"
             )));
         }
         let (w_px, h_px) = (f64::from(image_w_px), f64::from(image_h_px));
         let Some((sheet_w, sheet_h)) = page.sheet_mm() else {
-            return Ok(Layout {
-                width_mm: w_px * IMAGE_PAGE_MM_PER_PX,
-                height_mm: h_px * IMAGE_PAGE_MM_PER_PX,
-                scale: IMAGE_PAGE_MM_PER_PX,
-                offset: Vec2::ZERO,
-            });
+            let (pw, ph) = (f64::from(photo.0), f64::from(photo.1));
+            let long = pw.max(ph);
+            let (width_mm, height_mm) = (
+                IMAGE_PAGE_LONG_SIDE_MM * pw / long,
+                IMAGE_PAGE_LONG_SIDE_MM * ph / long,
+            );
+            let room = Rect::new(0.0, 0.0, width_mm, height_mm);
+            return Ok(Self::centred(width_mm, height_mm, room, w_px, h_px));
         };
         if !(margin_mm.is_finite() && margin_mm >= 0.0) {
             return Err(Error::usage(format!(
@@ -207,25 +251,47 @@ impl Layout {
         } else {
             (short, long)
         };
-        let (room_w, room_h) = (width_mm - 2.0 * margin_mm, height_mm - 2.0 * margin_mm);
-        if room_w <= 0.0 || room_h <= 0.0 {
+        let margins = Rect::new(
+            margin_mm,
+            margin_mm,
+            width_mm - margin_mm,
+            height_mm - margin_mm,
+        );
+        if margins.width() <= 0.0 || margins.height() <= 0.0 {
             return Err(Error::usage(format!(
                 "a margin of {margin_mm} mm leaves no room on a {width_mm} × {height_mm} mm page: \
                  use a margin below {} mm",
                 short / 2.0
             )));
         }
-        let scale = (room_w / w_px).min(room_h / h_px);
-        let offset = Vec2::new(
-            (width_mm - scale * w_px) / 2.0,
-            (height_mm - scale * h_px) / 2.0,
-        );
-        Ok(Layout {
+        let mut room = margins;
+        for (profile, paper) in plotters {
+            let area = PlotterFrame::new(profile, paper, Size::new(width_mm, height_mm))
+                .plottable_mm(paper);
+            room = room.intersect(area);
+            if room.width() <= 0.0 || room.height() <= 0.0 {
+                return Err(Error::usage(format!(
+                    "on a {width_mm} × {height_mm} mm page, a margin of {margin_mm} mm and the \
+                     plottable area of {} paper {} (x {:.1} to {:.1} mm, y {:.1} to {:.1} mm) \
+                     leave no room: use a smaller margin or a page that fits the paper",
+                    profile.name, paper.name, area.x0, area.x1, area.y0, area.y1
+                )));
+            }
+        }
+        Ok(Self::centred(width_mm, height_mm, room, w_px, h_px))
+    }
+
+    /// A `w_px` × `h_px` raster as large as it goes inside `room`, centred
+    /// there, on a `width_mm` × `height_mm` page.
+    fn centred(width_mm: f64, height_mm: f64, room: Rect, w_px: f64, h_px: f64) -> Layout {
+        let scale = (room.width() / w_px).min(room.height() / h_px);
+        let offset = room.center().to_vec2() - Vec2::new(scale * w_px, scale * h_px) / 2.0;
+        Layout {
             width_mm,
             height_mm,
             scale,
             offset,
-        })
+        }
     }
 
     /// The page's width in millimetres.
@@ -342,10 +408,130 @@ mod tests {
     #[test]
     fn the_image_page_is_the_image_frame() {
         let layout = Layout::fit(256, 192, PageSize::Image, Orientation::Portrait, 10.0).unwrap();
-        assert_eq!(layout.mm_per_px(), IMAGE_PAGE_MM_PER_PX);
-        assert_eq!(layout.width_mm(), 256.0 * IMAGE_PAGE_MM_PER_PX);
-        assert_eq!(layout.height_mm(), 192.0 * IMAGE_PAGE_MM_PER_PX);
-        assert_eq!(layout.frame(), Affine::scale(IMAGE_PAGE_MM_PER_PX));
+        assert_eq!(layout.mm_per_px(), 1.0);
+        assert_eq!((layout.width_mm(), layout.height_mm()), (256.0, 192.0));
+        assert_eq!(layout.frame(), Affine::scale(1.0));
+    }
+
+    /// The resolution is a computation setting: the `image` page is the
+    /// photo's aspect at 256 mm on its long side, and the drawing fills it,
+    /// at any working resolution.
+    #[test]
+    fn the_image_page_does_not_depend_on_the_resolution() {
+        let photo = (451, 300);
+        for resolution in [64, 256, 1000, 1024, 4096] {
+            let raster = crate::target::working_size(photo.0, photo.1, resolution);
+            let layout =
+                Layout::fit_within(raster, photo, PageSize::Image, Orientation::Auto, 10.0, &[])
+                    .unwrap();
+            assert_eq!(layout.width_mm(), 256.0, "{resolution}");
+            assert!(
+                close(layout.height_mm(), 256.0 * 300.0 / 451.0),
+                "{resolution}"
+            );
+            let area = drawing_area(&layout, raster.0, raster.1);
+            // The raster's rounded aspect leaves at most half a pixel free.
+            let slack = layout.mm_per_px() / 2.0 + 1e-9;
+            assert!(area.x0 >= -1e-9 && area.x1 <= 256.0 + 1e-9, "{area:?}");
+            assert!(
+                area.width() >= 256.0 - 2.0 * slack,
+                "{resolution}: {area:?}"
+            );
+            assert!(
+                area.height() >= layout.height_mm() - 2.0 * slack,
+                "{resolution}: {area:?}"
+            );
+        }
+    }
+
+    /// With a plotter, the drawing stays inside both the margins and the
+    /// plottable area, as large as the intersection allows, centred there.
+    #[test]
+    fn plotters_keep_the_drawing_inside_their_plottable_area() {
+        let hp = Profile::builtin("hp7475a").unwrap();
+        let a4 = hp.paper("a4").unwrap();
+        let grbl = Profile::builtin("grbl-pen").unwrap();
+        let bed = grbl.paper("bed").unwrap();
+        for (raster, orientation) in [
+            ((256, 256), Orientation::Auto),
+            ((256, 192), Orientation::Auto),
+            ((192, 256), Orientation::Auto),
+            ((256, 64), Orientation::Portrait),
+            ((64, 256), Orientation::Landscape),
+        ] {
+            for plotters in [vec![(&hp, a4)], vec![(&hp, a4), (&grbl, bed)]] {
+                let layout =
+                    Layout::fit_within(raster, raster, PageSize::A4, orientation, 10.0, &plotters)
+                        .unwrap();
+                let area = drawing_area(&layout, raster.0, raster.1);
+                let page = Size::new(layout.width_mm(), layout.height_mm());
+                let mut room = Rect::new(10.0, 10.0, page.width - 10.0, page.height - 10.0);
+                for (profile, paper) in &plotters {
+                    room =
+                        room.intersect(PlotterFrame::new(profile, paper, page).plottable_mm(paper));
+                }
+                let eps = 1e-9;
+                assert!(
+                    area.x0 >= room.x0 - eps
+                        && area.y0 >= room.y0 - eps
+                        && area.x1 <= room.x1 + eps
+                        && area.y1 <= room.y1 + eps,
+                    "{raster:?}: {area:?} outside {room:?}"
+                );
+                assert!(
+                    close(area.width(), room.width()) || close(area.height(), room.height()),
+                    "{raster:?}: not as large as it goes: {area:?} in {room:?}"
+                );
+                assert!(close(area.center().x, room.center().x), "{area:?} {room:?}");
+                assert!(close(area.center().y, room.center().y), "{area:?} {room:?}");
+            }
+        }
+        // hp7475a's A4 area reaches 284.7 mm from the left and starts 13.9 mm
+        // from the top, inside the 10 mm margins on those sides: a square
+        // drawing on landscape A4 is 206 − 13.9 − 10 mm tall, not 190.
+        let layout = Layout::fit_within(
+            (256, 256),
+            (256, 256),
+            PageSize::A4,
+            Orientation::Landscape,
+            10.0,
+            &[(&hp, a4)],
+        )
+        .unwrap();
+        let top = 206.0 - 7721.0 * 0.02488;
+        assert!(
+            close(layout.mm_per_px() * 256.0, 200.0 - top),
+            "{}",
+            layout.mm_per_px() * 256.0
+        );
+    }
+
+    #[test]
+    fn margins_and_plottable_area_that_leave_no_room_are_refused() {
+        let hp = Profile::builtin("hp7475a").unwrap();
+        let a4 = hp.paper("a4").unwrap();
+        let page = PageSize::Custom {
+            width_mm: 700.0,
+            height_mm: 500.0,
+        };
+        // The A4 paper's area lies within 206 mm of the page's top; a 240 mm
+        // margin leaves none of it.
+        let err = Layout::fit_within(
+            (100, 100),
+            (100, 100),
+            page,
+            Orientation::Landscape,
+            240.0,
+            &[(&hp, a4)],
+        )
+        .unwrap_err();
+        assert_eq!(err.kind, crate::ErrorKind::Usage);
+        assert!(
+            err.message.contains("plottable area of hp7475a paper a4"),
+            "{}",
+            err.message
+        );
+        assert!(err.message.contains("leave no room"), "{}", err.message);
     }
 
     #[test]

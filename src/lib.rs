@@ -72,8 +72,11 @@ pub struct Config {
     pub backbone: BackboneParams,
     /// Generations, and so points of the scribble (shared by composite runs).
     pub points: usize,
-    /// Pen width in working pixels, used when no `pens` are given.
-    pub pen_width_px: f64,
+    /// Pen width in working pixels, used when no `pens` are given; it
+    /// scales with the resolution. `None` (the default): the default pens
+    /// are [`DEFAULT_PEN_WIDTH_MM`] wide on the page, whatever the
+    /// resolution.
+    pub pen_width_px: Option<f64>,
     pub grow: Grow,
     /// Lookahead weight (see [`optimize::ProgressiveParams::lookahead`]).
     pub lookahead: f64,
@@ -91,8 +94,14 @@ pub struct Config {
     pub orientation: String,
     pub margin_mm: f64,
     /// Pens (colour, width in mm) the layers take in turn; empty = default
-    /// colours at `pen_width_px`.
+    /// colours at `pen_width_px` (or [`DEFAULT_PEN_WIDTH_MM`]).
     pub pens: Vec<PenSpec>,
+    /// The plotters the drawing is made for: it is laid out inside the
+    /// margins and every one's plottable area (see
+    /// [`layout::Layout::fit_within`]). Set by the CLI from `--profile` and
+    /// `--paper` for plotter outputs.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub plotters: Vec<profile::PlotterChoice>,
     /// `none`, `catmull-rom` or `fit`.
     pub smooth: String,
     /// Tolerance of the `fit` smoothing, mm; `None`: one working pixel on
@@ -114,7 +123,7 @@ impl Default for Config {
             algos: Vec::new(),
             backbone: BackboneParams::default(),
             points: 2000,
-            pen_width_px: 1.0,
+            pen_width_px: None,
             grow: Grow::Append,
             lookahead: 0.1,
             immigrants: 0.3,
@@ -125,6 +134,7 @@ impl Default for Config {
             orientation: "auto".into(),
             margin_mm: layout::DEFAULT_MARGIN_MM,
             pens: Vec::new(),
+            plotters: Vec::new(),
             smooth: "none".into(),
             tolerance_mm: None,
             max_jump_mm: None,
@@ -166,7 +176,9 @@ impl Config {
             MAX_RESOLUTION as f64,
         )?;
         range("--sigma", self.target.sigma, 0.0, 20.0)?;
-        range("--pen-width", self.pen_width_px, 0.05, 64.0)?;
+        if let Some(px) = self.pen_width_px {
+            range("--pen-width", px, 0.05, 64.0)?;
+        }
         range("--lookahead", self.lookahead, 0.0, 100.0)?;
         range("--immigrants", self.immigrants, 0.0, 1.0)?;
         range(
@@ -211,6 +223,9 @@ impl Config {
         }
         self.page_size()?;
         self.orientation()?;
+        for plotter in &self.plotters {
+            plotter.load()?;
+        }
         // Only the name is checked here; the tolerance needs the layout.
         self.smoothing(1.0)?;
         Ok(())
@@ -251,6 +266,29 @@ impl Config {
         self.orientation.parse()
     }
 
+    /// The layout of a `raster` (working pixels, width and height) made from
+    /// a photo of `photo` pixels: the page, margins and plotters of this
+    /// config ([`Layout::fit_within`]).
+    pub fn layout(&self, raster: (u32, u32), photo: (u32, u32)) -> Result<Layout, Error> {
+        let loaded = self
+            .plotters
+            .iter()
+            .map(profile::PlotterChoice::load)
+            .collect::<Result<Vec<_>, Error>>()?;
+        let plotters: Vec<(&profile::Profile, &profile::Paper)> = loaded
+            .iter()
+            .map(|(profile, paper)| (profile, paper))
+            .collect();
+        Layout::fit_within(
+            raster,
+            photo,
+            self.page_size()?,
+            self.orientation()?,
+            self.margin_mm,
+            &plotters,
+        )
+    }
+
     /// The smoothing, for a layout of `mm_per_px` millimetres per working
     /// pixel (the default tolerance of `fit` is one working pixel).
     pub fn smoothing(&self, mm_per_px: f64) -> Result<Smoothing, Error> {
@@ -276,13 +314,15 @@ impl Config {
     }
 
     /// The pen of layer `k` on `layout`: the given pens in turn, else the
-    /// default colours at `pen_width_px`.
+    /// default colours at `pen_width_px` (or [`DEFAULT_PEN_WIDTH_MM`]).
     pub fn pen_of_layer(&self, k: usize, layout: &Layout) -> document::Pen {
         match self.pens.len() {
             0 => document::Pen {
                 number: k as u32 + 1,
                 color: document::DEFAULT_COLORS[k % document::DEFAULT_COLORS.len()].into(),
-                width_mm: self.pen_width_px * layout.mm_per_px(),
+                width_mm: self
+                    .pen_width_px
+                    .map_or(DEFAULT_PEN_WIDTH_MM, |px| px * layout.mm_per_px()),
             },
             n => document::Pen {
                 number: (k % n) as u32 + 1,
@@ -350,8 +390,11 @@ impl Drawing {
     }
 }
 
-/// On the `image` page one working pixel is one millimetre.
-pub const IMAGE_PAGE_MM_PER_PX: f64 = 1.0;
+/// The width of the default pens (no `pens`, no `pen_width_px`), mm on the
+/// page: the one place the default line width is set. 1 mm is one working
+/// pixel on the default `image` page (256 mm long) at the default
+/// resolution of 256 px.
+pub const DEFAULT_PEN_WIDTH_MM: f64 = 1.0;
 
 /// Turns `image` into a scribble. `progress` sees every generation.
 pub fn draw(
@@ -366,12 +409,9 @@ pub fn draw(
             "nothing to draw: the image has no edges (it is flat or fully transparent)",
         ));
     }
-    let layout = Layout::fit(
-        target.width() as u32,
-        target.height() as u32,
-        config.page_size()?,
-        config.orientation()?,
-        config.margin_mm,
+    let layout = config.layout(
+        (target.width() as u32, target.height() as u32),
+        (image.width(), image.height()),
     )?;
     let specs = run_specs(config, &layout);
     let common = Common {

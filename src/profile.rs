@@ -150,7 +150,38 @@ pub fn builtin_names() -> Vec<&'static str> {
     BUILTIN.iter().map(|b| b.0).collect()
 }
 
+/// A plotter a drawing is made for: a profile (a built-in name or alias, or
+/// the path of a profile TOML file) and one of its papers. The drawing is
+/// laid out inside that paper's plottable area.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlotterChoice {
+    pub profile: String,
+    /// A paper name or alias of the profile.
+    pub paper: String,
+}
+
+impl PlotterChoice {
+    /// The profile and its paper.
+    pub fn load(&self) -> Result<(Profile, Paper), Error> {
+        let profile = Profile::load(&self.profile)?;
+        let paper = profile.paper(&self.paper)?.clone();
+        Ok((profile, paper))
+    }
+}
+
 impl Profile {
+    /// A built-in profile by name or alias, or a profile TOML file by path
+    /// (a name ending in `.toml`, or an existing file).
+    pub fn load(name: &str) -> Result<Self, Error> {
+        let path = Path::new(name);
+        if name.ends_with(".toml") || path.is_file() {
+            Self::from_file(path)
+        } else {
+            Self::builtin(name)
+        }
+    }
+
     /// The built-in profile called `name_or_alias` (any letter case).
     pub fn builtin(name_or_alias: &str) -> Result<Self, Error> {
         for (name, text) in BUILTIN {

@@ -19,7 +19,7 @@ fn every_backbone_beats_a_same_ink_random_walk_threefold() {
             let walk = scribgen::baseline::random_walk_with_ink(
                 &d.target,
                 d.point_count(),
-                config.pen_width_px / 2.0,
+                scribgen::run_specs(&config, &d.layout)[0].pen_radius,
                 d.quality.ink,
                 99,
             );

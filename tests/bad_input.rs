@@ -628,8 +628,10 @@ fn a_drawing_outside_the_plottable_area_is_refused_not_clipped() {
                 s(&d.join("p.svg")),
                 "--profile".into(),
                 "hp7475a".into(),
-                "--margin".into(),
-                "0".into(),
+                // The default layout keeps inside the plottable area; a
+                // 256 mm page chosen by hand on A4 does not.
+                "--page".into(),
+                "image".into(),
             ]
         },
         2,

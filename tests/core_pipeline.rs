@@ -27,7 +27,7 @@ fn default_drawings_beat_a_same_ink_random_walk_threefold() {
         let walk = scribgen::baseline::random_walk_with_ink(
             &d.target,
             d.point_count(),
-            Config::default().pen_width_px / 2.0,
+            scribgen::run_specs(&Config::default(), &d.layout)[0].pen_radius,
             d.quality.ink,
             99,
         );

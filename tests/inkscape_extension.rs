@@ -198,8 +198,9 @@ struct Reference {
     paths: Vec<String>,
 }
 
-/// What scribgen itself draws for `image` with these flags (the extension
-/// passes the same defaults: ga, seed 1, pen width 1).
+/// What scribgen itself draws for `image` with these flags and the
+/// extension's defaults (ga, seed 1, `--pen-width 1`: its pen width is in
+/// working pixels).
 fn reference(image: &Path, flags: &[&str], dir: &Path) -> Reference {
     let out = dir.join("reference.svg");
     let mut args = vec![
@@ -208,6 +209,8 @@ fn reference(image: &Path, flags: &[&str], dir: &Path) -> Reference {
         "-o",
         out.to_str().unwrap(),
         "--quiet",
+        "--pen-width",
+        "1",
     ];
     args.extend_from_slice(flags);
     let (code, _, stderr) = common::scribgen(&args);

@@ -2,7 +2,8 @@
 //! outputs and a manifest ([`crate::batch`]), with a line per image and a
 //! summary on stderr.
 
-use super::draw::{Plotter, PlotterArgs, render};
+use super::draw::render;
+use super::plotter::{PlotterArgs, Plotters, pen_notes};
 use super::{ScribbleArgs, check_png_size};
 use crate::batch::{Batch, Outcome, Render, Shard, Status};
 use crate::output::file::Format;
@@ -54,7 +55,7 @@ pub struct BatchArgs {
 
 /// The files of `draw`, made the same way.
 struct Files {
-    plotter: Option<Plotter>,
+    plotters: Plotters,
     png_size: u32,
 }
 
@@ -65,19 +66,14 @@ impl Render for Files {
         config: &Config,
         formats: &[Format],
     ) -> Result<(), Error> {
-        match &self.plotter {
-            Some(p) => p.preflight(config, image, formats),
-            None => Ok(()),
-        }
+        self.plotters.preflight(config, image, formats)
     }
 
     fn render(&self, drawing: &mut Drawing, formats: &[Format]) -> Result<Vec<Vec<u8>>, Error> {
-        if let Some(p) = &self.plotter {
-            p.annotate(&mut drawing.document);
-        }
+        self.plotters.annotate(&mut drawing.document);
         formats
             .iter()
-            .map(|&f| render(&drawing.document, f, self.png_size, self.plotter.as_ref()))
+            .map(|&f| render(&drawing.document, f, self.png_size, &self.plotters))
             .collect()
     }
 }
@@ -95,10 +91,12 @@ pub fn run(args: &BatchArgs) -> Result<(), Error> {
             formats.push(format);
         }
     }
-    let plotter = Plotter::from_args(&args.plotter, &formats)?;
-    let config = args
-        .scribble
-        .config(plotter.as_ref().map(Plotter::page), &args.algos)?;
+    let plotters = Plotters::from_args(&args.plotter, &formats)?;
+    let mut config = args.scribble.config(plotters.page(), &args.algos)?;
+    plotters.apply(&mut config)?;
+    for note in pen_notes(&config, &plotters, &formats) {
+        eprintln!("scribgen: note: {note}");
+    }
     let batch = Batch {
         indir: args.indir.clone(),
         outdir: args.outdir.clone(),
@@ -109,7 +107,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Error> {
         jobs: args.jobs,
     };
     let files = Files {
-        plotter,
+        plotters,
         png_size: args.png_size,
     };
     let on_item = |o: &Outcome, done: usize, total: usize| {

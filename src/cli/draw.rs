@@ -1,11 +1,11 @@
 //! `scribgen draw`: one image to every requested output.
 
+use super::plotter::{PlotterArgs, Plotters, pen_notes};
 use super::progress::Progress;
 use super::{ScribbleArgs, check_png_size, load_image, refuse_input_as_output, side_output_format};
 use crate::output::animation::{self, AnimationFormat};
 use crate::output::file::{Format, check_writable, write_atomic};
-use crate::output::plot::{PlotOptions, PlotterFrame};
-use crate::profile::{Paper, Profile};
+use crate::output::plot::PlotterFrame;
 use crate::{Config, Drawing, Error};
 use clap::Args;
 use kurbo::{Rect, Size};
@@ -22,9 +22,10 @@ pub struct DrawArgs {
     /// .gcode/.nc); `-` writes `--format` to stdout. Repeat for several.
     #[arg(short, long = "output", required = true)]
     pub outputs: Vec<PathBuf>,
-    /// Format of the `-o -` output: svg, png, hpgl or gcode.
-    #[arg(long, default_value = "svg")]
-    pub format: String,
+    /// Format of the `-o -` output (stdout): svg, png, hpgl or gcode; files
+    /// take the format of their extension [default: svg].
+    #[arg(long)]
+    pub format: Option<String>,
     /// A preset: a TOML file with any draw settings (see examples/presets);
     /// flags given on the command line win.
     #[arg(long)]
@@ -66,157 +67,6 @@ pub struct DrawArgs {
     pub json: bool,
 }
 
-/// The flags of plotter outputs, shared by `draw` and `batch`.
-#[derive(Args, Debug)]
-pub struct PlotterArgs {
-    /// Plotter profile for .hpgl/.gcode outputs: a built-in name (see
-    /// `scribgen profiles`) or a TOML file. Default: hp7475a for HPGL,
-    /// grbl-pen for G-code.
-    #[arg(long)]
-    pub profile: Option<String>,
-    /// Paper of the plotter profile (default: the profile's first).
-    #[arg(long)]
-    pub paper: Option<String>,
-    /// Scale the drawing into the plottable area if it does not fit
-    /// (otherwise a drawing that leaves it is refused, never clipped).
-    #[arg(long)]
-    pub fit_plottable: bool,
-    /// HPGL with relative coordinates (shorter files for small buffers).
-    #[arg(long)]
-    pub hpgl_relative: bool,
-    /// Curve flattening tolerance for plotter outputs, mm.
-    #[arg(long, default_value_t = 0.1)]
-    pub flatten: f64,
-}
-
-/// The plotter a run writes for.
-pub(super) struct Plotter {
-    profile: Profile,
-    paper: Paper,
-    options: PlotOptions,
-}
-
-impl Plotter {
-    /// The plotter of `args`, when a plotter output or profile is asked for.
-    pub(super) fn from_args(args: &PlotterArgs, formats: &[Format]) -> Result<Option<Self>, Error> {
-        let wants_plot = formats.iter().any(|f| f.is_plotter());
-        if !wants_plot && args.profile.is_none() {
-            if args.paper.is_some() {
-                return Err(Error::usage(
-                    "--paper needs --profile (see `scribgen profiles`)",
-                ));
-            }
-            return Ok(None);
-        }
-        let name = match &args.profile {
-            Some(name) => name.clone(),
-            None if formats.contains(&Format::Gcode) => "grbl-pen".into(),
-            None => "hp7475a".into(),
-        };
-        let profile = super::profiles::load_profile(&name)?;
-        let paper = match &args.paper {
-            Some(p) => profile.paper(p)?.clone(),
-            None => profile.papers.first().cloned().ok_or_else(|| {
-                Error::usage(format!("plotter profile '{}' has no papers", profile.name))
-            })?,
-        };
-        if !(args.flatten.is_finite() && (0.001..=10.0).contains(&args.flatten)) {
-            return Err(Error::usage(format!(
-                "--flatten {} is out of range: use a value from 0.001 to 10 mm",
-                args.flatten
-            )));
-        }
-        let options = PlotOptions {
-            relative: args.hpgl_relative,
-            flatten_mm: args.flatten,
-            fit_plottable: args.fit_plottable,
-        };
-        Ok(Some(Self {
-            profile,
-            paper,
-            options,
-        }))
-    }
-
-    /// The page `--page` defaults to: the paper's size.
-    pub(super) fn page(&self) -> String {
-        format!("{}x{}mm", self.paper.size_mm[0], self.paper.size_mm[1])
-    }
-
-    fn write(&self, doc: &crate::document::Document, format: Format) -> Result<String, Error> {
-        let (profile, paper, options) = (&self.profile, &self.paper, &self.options);
-        match format {
-            Format::Hpgl => crate::output::hpgl::to_hpgl(doc, profile, paper, options),
-            Format::Gcode => crate::output::gcode::to_gcode(doc, profile, paper, options),
-            _ => unreachable!("only plotter formats"),
-        }
-    }
-
-    /// Refuses, before any optimisation, a layout whose image frame leaves
-    /// the plottable area (unless fitting is allowed).
-    pub(super) fn preflight(
-        &self,
-        config: &Config,
-        image: &image::DynamicImage,
-        formats: &[Format],
-    ) -> Result<(), Error> {
-        let (w, h) =
-            crate::target::working_size(image.width(), image.height(), config.target.resolution);
-        let layout = crate::layout::Layout::fit(
-            w,
-            h,
-            config.page_size()?,
-            config.orientation()?,
-            config.margin_mm,
-        )?;
-        let frame = layout.frame();
-        let corners = [
-            (0.0, 0.0),
-            (w as f64, 0.0),
-            (w as f64, h as f64),
-            (0.0, h as f64),
-            (0.0, 0.0),
-        ]
-        .map(|(x, y)| frame * kurbo::Point::new(x, y));
-        let doc = crate::document::Document {
-            width_mm: layout.width_mm(),
-            height_mm: layout.height_mm(),
-            layers: vec![crate::document::Layer {
-                pen: config.pen_of_layer(0, &layout),
-                paths: vec![crate::document::polyline(&corners)],
-            }],
-            frame,
-            metadata: Vec::new(),
-        };
-        for &format in formats.iter().filter(|f| f.is_plotter()) {
-            self.write(&doc, format)?;
-        }
-        Ok(())
-    }
-
-    /// Records the profile and the estimated plot time (returned, seconds)
-    /// in `doc`'s metadata.
-    pub(super) fn annotate(&self, doc: &mut crate::document::Document) -> f64 {
-        let t = crate::profile::plot_time_s(doc, &self.profile);
-        doc.metadata.push((
-            "profile".into(),
-            format!("{} {}", self.profile.name, self.paper.name),
-        ));
-        doc.metadata.push(("plot_time_s".into(), format!("{t:.0}")));
-        t
-    }
-
-    /// The plottable area in page mm, for previews.
-    fn plottable_mm(&self, doc: &crate::document::Document) -> Rect {
-        PlotterFrame::new(
-            &self.profile,
-            &self.paper,
-            Size::new(doc.width_mm, doc.height_mm),
-        )
-        .plottable_mm(&self.paper)
-    }
-}
-
 /// `-` as a file name: standard input or output.
 fn is_stdio(path: &Path) -> bool {
     path.as_os_str() == "-"
@@ -225,12 +75,20 @@ fn is_stdio(path: &Path) -> bool {
 pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
     check_png_size(args.png_size)?;
     let mut outputs = Vec::new();
+    let stdout_format = args.format.as_deref().unwrap_or("svg");
+    if let Some(f) = &args.format
+        && !args.outputs.iter().any(|p| is_stdio(p))
+    {
+        return Err(Error::usage(format!(
+            "--format {f} applies only to '-o -' (stdout); a file's format follows its extension: \
+             drop --format, or name the file .{f}"
+        )));
+    }
     for path in &args.outputs {
         let format = if is_stdio(path) {
-            Format::from_name(&args.format).ok_or_else(|| {
+            Format::from_name(stdout_format).ok_or_else(|| {
                 Error::usage(format!(
-                    "--format '{}': use svg, png, hpgl or gcode",
-                    args.format
+                    "--format '{stdout_format}': use svg, png, hpgl or gcode"
                 ))
             })?
         } else {
@@ -242,11 +100,9 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         return Err(Error::usage("only one output can be '-' (stdout)"));
     }
     let formats: Vec<Format> = outputs.iter().map(|o| o.1).collect();
-    let plotter = Plotter::from_args(&args.plotter, &formats)?;
-    let flags = args
-        .scribble
-        .config(plotter.as_ref().map(Plotter::page), &args.algos)?;
-    let config = match &args.config {
+    let plotters = Plotters::from_args(&args.plotter, &formats)?;
+    let flags = args.scribble.config(plotters.page(), &args.algos)?;
+    let mut config = match &args.config {
         Some(path) => {
             let preset = crate::Config::from_file(path)?;
             let given = |id: &str| {
@@ -260,6 +116,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         }
         None => flags,
     };
+    plotters.apply(&mut config)?;
     if let Some(p) = &args.target_out {
         side_output_format(p, "--target-out", &["png"])?;
     }
@@ -316,8 +173,9 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
     } else {
         load_image(&args.input)?
     };
-    if let Some(p) = &plotter {
-        p.preflight(&config, &image, &formats)?;
+    plotters.preflight(&config, &image, &formats)?;
+    for note in pen_notes(&config, &plotters, &formats) {
+        eprintln!("scribgen: note: {note}");
     }
 
     let started = Instant::now();
@@ -328,22 +186,15 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
     let mut drawing = crate::draw(&image, &config, &mut |s| bar.update(s))?;
     bar.finish();
     let seconds = started.elapsed().as_secs_f64();
-    let plot_time = plotter.as_ref().map(|p| p.annotate(&mut drawing.document));
+    let plot_times = plotters.annotate(&mut drawing.document);
 
     // Everything is rendered before anything is written: a failure leaves
     // every previous file as it was.
     let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     for &(path, format) in &outputs {
-        let bytes = render(&drawing.document, format, args.png_size, plotter.as_ref())?;
+        let bytes = render(&drawing.document, format, args.png_size, &plotters)?;
         if args.preview && format != Format::Png && !is_stdio(path) {
-            let preview = preview_of(
-                &drawing,
-                format,
-                &bytes,
-                plotter.as_ref(),
-                &config,
-                args.png_size,
-            )?;
+            let preview = preview_of(&drawing, format, &bytes, &plotters, &config, args.png_size)?;
             files.push((preview_path(path), preview));
         }
         files.push((path.to_path_buf(), bytes));
@@ -410,7 +261,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
             "pen_down_mm": drawing.document.pen_down_mm(),
             "pen_up_mm": drawing.document.pen_up_mm(),
             "paths": drawing.document.path_count(),
-            "plot_time_s": plot_time,
+            "plot_time_s": plot_times.first().map(|t| t.1),
             "curves": curves.map(|c| c.0),
             "catmull_rom_curves": curves.map(|c| c.1),
             "config": &config,
@@ -423,9 +274,17 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
             .as_ref()
             .map(|s| format!(" ({:.3} smoothed)", s.edge_r1.f1))
             .unwrap_or_default();
-        let plot = plot_time
-            .map(|t| format!(" · plot ≈ {}", minutes(t)))
-            .unwrap_or_default();
+        let plot = match plot_times.as_slice() {
+            [] => String::new(),
+            [(_, t)] => format!(" · plot ≈ {}", minutes(*t)),
+            many => format!(
+                " · plot ≈ {}",
+                many.iter()
+                    .map(|(name, t)| format!("{} ({name})", minutes(*t)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        };
         let fitted = curves
             .map(|(fit, cr)| {
                 format!(
@@ -454,20 +313,17 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
 }
 
 /// The bytes of `doc` in `format`; PNGs `png_size` px on the long side,
-/// plotter formats for `plotter` (which they need).
+/// plotter formats for their plotter in `plotters`.
 pub(super) fn render(
     doc: &crate::document::Document,
     format: Format,
     png_size: u32,
-    plotter: Option<&Plotter>,
+    plotters: &Plotters,
 ) -> Result<Vec<u8>, Error> {
     Ok(match format {
         Format::Svg => crate::output::svg::to_svg(doc).into_bytes(),
         Format::Png => crate::output::png::to_png(doc, png_size)?,
-        Format::Hpgl | Format::Gcode => plotter
-            .expect("plotter formats have a plotter")
-            .write(doc, format)?
-            .into_bytes(),
+        Format::Hpgl | Format::Gcode => plotters.write(doc, format)?.into_bytes(),
     })
 }
 
@@ -511,7 +367,7 @@ fn preview_of(
     drawing: &Drawing,
     format: Format,
     bytes: &[u8],
-    plotter: Option<&Plotter>,
+    plotters: &Plotters,
     config: &Config,
     size: u32,
 ) -> Result<Vec<u8>, Error> {
@@ -530,26 +386,33 @@ fn preview_of(
             crate::output::preview::preview_png(&written, margins, size)
         }
         Format::Hpgl => {
-            let p = plotter.expect("HPGL has a plotter");
+            let (profile, paper) = plotters.of_format(format);
             let text = std::str::from_utf8(bytes).expect("the HPGL writer writes ASCII");
             let plot = crate::hpgl_reader::read_hpgl(text)?;
-            let frame =
-                PlotterFrame::new(&p.profile, &p.paper, Size::new(doc.width_mm, doc.height_mm));
+            let frame = PlotterFrame::new(profile, paper, Size::new(doc.width_mm, doc.height_mm));
             let width = doc.layers.first().map_or(0.3, |l| l.pen.width_mm);
             let mut written = crate::hpgl_reader::to_document(&plot.strokes, &frame, width);
             // HPGL has pen numbers, not colours: show each in its pen's.
             for layer in &mut written.layers {
                 if let Some(pen) = doc.layers.iter().map(|l| &l.pen).find(|pen| {
-                    crate::output::plot::pen_slot(pen.number, &p.profile) == layer.pen.number
+                    crate::output::plot::pen_slot(pen.number, profile) == layer.pen.number
                 }) {
                     layer.pen.color = pen.color.clone();
                     layer.pen.width_mm = pen.width_mm;
                 }
             }
-            crate::output::preview::preview_png(&written, Some(p.plottable_mm(doc)), size)
+            crate::output::preview::preview_png(
+                &written,
+                Some(plotters.plottable_mm(doc, format)),
+                size,
+            )
         }
-        _ => {
-            let area = plotter.map(|p| p.plottable_mm(doc)).or(margins);
+        Format::Gcode => {
+            let area = plotters.plottable_mm(doc, format);
+            crate::output::preview::preview_png(doc, Some(area), size)
+        }
+        Format::Png => {
+            let area = plotters.first_plottable_mm(doc).or(margins);
             crate::output::preview::preview_png(doc, area, size)
         }
     }

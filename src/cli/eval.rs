@@ -112,7 +112,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             let mut doc = crate::hpgl_reader::to_document(&plot.strokes, &frame, 0.0);
             // HPGL carries no pen widths: the pen width is the one the
             // drawing's layout implies for the default pen.
-            let width_mm = crate::Config::default().pen_width_px * place.frame.as_coeffs()[0];
+            let width_mm = crate::DEFAULT_PEN_WIDTH_MM;
             for layer in &mut doc.layers {
                 layer.pen.width_mm = width_mm;
             }

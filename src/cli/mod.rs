@@ -5,6 +5,7 @@ mod batch;
 mod compare;
 mod draw;
 mod eval;
+mod plotter;
 mod profiles;
 mod progress;
 mod scribble_args;
@@ -15,8 +16,9 @@ use std::path::Path;
 
 pub use batch::BatchArgs;
 pub use compare::CompareArgs;
-pub use draw::{DrawArgs, PlotterArgs};
+pub use draw::DrawArgs;
 pub use eval::EvalArgs;
+pub use plotter::PlotterArgs;
 pub use profiles::ProfilesArgs;
 pub use scribble_args::ScribbleArgs;
 

@@ -2,7 +2,6 @@
 
 use crate::Error;
 use clap::Args;
-use std::path::Path;
 
 #[derive(Args, Debug)]
 pub struct ProfilesArgs {
@@ -72,10 +71,5 @@ pub fn run(args: &ProfilesArgs) -> Result<(), Error> {
 
 /// A built-in profile by name or alias, or a profile TOML file by path.
 pub fn load_profile(name: &str) -> Result<crate::profile::Profile, Error> {
-    let path = Path::new(name);
-    if name.ends_with(".toml") || path.is_file() {
-        crate::profile::Profile::from_file(path)
-    } else {
-        crate::profile::Profile::builtin(name)
-    }
+    crate::profile::Profile::load(name)
 }

@@ -20,15 +20,17 @@ pub struct ScribbleArgs {
     /// Seed of the random generator; same seed, same drawing.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Long side of the working raster, pixels.
+    /// Long side of the working raster, pixels: a computation setting; the
+    /// page, the drawing's size and the pens in mm do not depend on it.
     #[arg(long, default_value_t = 256)]
     pub resolution: u32,
     /// Gaussian blur of the LoG target, working pixels.
     #[arg(long, default_value_t = 1.0)]
     pub sigma: f64,
-    /// Pen width in working pixels (when --pens is not given).
-    #[arg(long, default_value_t = 1.0)]
-    pub pen_width: f64,
+    /// Pen width in working pixels, scaling with --resolution (when --pens
+    /// is not given) [default: 1 mm on the page; --pens gives widths in mm].
+    #[arg(long)]
+    pub pen_width: Option<f64>,
     /// Pens as colour:width_mm, taken by the layers in turn, e.g. "black:0.3,#c02020:0.5".
     #[arg(long)]
     pub pens: Option<String>,
@@ -49,14 +51,16 @@ pub struct ScribbleArgs {
     /// Whether composite runs see each other's ink.
     #[arg(long, value_enum, default_value_t = CompositeMode::Independent)]
     pub composite_mode: CompositeMode,
-    /// Page: a4, a3, a5, letter, tabloid, WxHmm or image (the image frame,
-    /// 1 working px = 1 mm). With a plotter profile, the paper's size.
+    /// Page: a4, a3, a5, letter, tabloid, WxHmm or image (the photo's
+    /// aspect, 256 mm on its long side, at any --resolution) [default:
+    /// image; with a plotter output, the plotter paper's size].
     #[arg(long)]
     pub page: Option<String>,
     /// portrait, landscape or auto (the image's own).
     #[arg(long, default_value = "auto")]
     pub orientation: String,
-    /// Margin around the drawing on a paper page, mm.
+    /// Margin around the drawing on a paper page, mm; with a plotter the
+    /// drawing also stays inside the paper's plottable area.
     #[arg(long, default_value_t = crate::layout::DEFAULT_MARGIN_MM)]
     pub margin: f64,
     /// Smoothing of the strokes: none, catmull-rom or fit.

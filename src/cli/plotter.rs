@@ -1,0 +1,409 @@
+//! The plotters a run writes for, shared by `draw` and `batch`: one per
+//! plotter language asked for (HP-GL, G-code), each with its profile and
+//! paper. `--profile` applies to the outputs that speak its language; the
+//! others take their language's default profile. The drawing is laid out
+//! inside every chosen paper's plottable area (see
+//! [`crate::layout::Layout::fit_within`]).
+
+use crate::output::file::Format;
+use crate::output::plot::{PlotOptions, PlotterFrame, pen_slot};
+use crate::profile::{Language, Paper, PlotterChoice, Profile};
+use crate::{Config, Error};
+use clap::Args;
+use kurbo::{Rect, Size};
+
+/// The flags of plotter outputs, shared by `draw` and `batch`.
+#[derive(Args, Debug)]
+pub struct PlotterArgs {
+    /// Plotter profile: a built-in name (see `scribgen profiles`) or a TOML
+    /// file. It applies to the outputs in its language; the others take
+    /// their default [default: hp7475a for .hpgl, grbl-pen for .gcode].
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Paper of the plotter profile [default: the profile's first]. Without
+    /// a profile or plotter output, it names the page (a4, letter, …).
+    #[arg(long)]
+    pub paper: Option<String>,
+    /// Scale the drawing into the plottable area if it does not fit
+    /// (otherwise a drawing that leaves it is refused, never clipped).
+    #[arg(long)]
+    pub fit_plottable: bool,
+    /// HPGL with relative coordinates (shorter files for small buffers).
+    #[arg(long)]
+    pub hpgl_relative: bool,
+    /// Curve flattening tolerance for plotter outputs, mm.
+    #[arg(long, default_value_t = 0.1)]
+    pub flatten: f64,
+}
+
+/// The default profile of each plotter language.
+pub fn default_profile(language: Language) -> &'static str {
+    match language {
+        Language::Hpgl => "hp7475a",
+        Language::Gcode => "grbl-pen",
+    }
+}
+
+/// The language of a plotter format.
+fn language_of(format: Format) -> Option<Language> {
+    match format {
+        Format::Hpgl => Some(Language::Hpgl),
+        Format::Gcode => Some(Language::Gcode),
+        Format::Svg | Format::Png => None,
+    }
+}
+
+/// How a language is named to people.
+pub fn language_name(language: Language) -> &'static str {
+    match language {
+        Language::Hpgl => "HP-GL",
+        Language::Gcode => "G-code",
+    }
+}
+
+/// One plotter: a profile and the paper on it.
+pub(super) struct Plotter {
+    pub profile: Profile,
+    pub paper: Paper,
+    /// How the config names it (the name typed, or the built-in's).
+    pub choice: PlotterChoice,
+}
+
+/// The plotters of a run, in the order their outputs were asked for.
+pub(super) struct Plotters {
+    list: Vec<Plotter>,
+    options: PlotOptions,
+    /// `--paper` naming the page, when there is no plotter.
+    paper_page: Option<String>,
+}
+
+impl Plotters {
+    /// The plotters `args` and the output `formats` ask for.
+    pub fn from_args(args: &PlotterArgs, formats: &[Format]) -> Result<Self, Error> {
+        if !(args.flatten.is_finite() && (0.001..=10.0).contains(&args.flatten)) {
+            return Err(Error::usage(format!(
+                "--flatten {} is out of range: use a value from 0.001 to 10 mm",
+                args.flatten
+            )));
+        }
+        let options = PlotOptions {
+            relative: args.hpgl_relative,
+            flatten_mm: args.flatten,
+            fit_plottable: args.fit_plottable,
+        };
+        let mut languages: Vec<Language> = Vec::new();
+        for language in formats.iter().filter_map(|&f| language_of(f)) {
+            if !languages.contains(&language) {
+                languages.push(language);
+            }
+        }
+        let given = match &args.profile {
+            Some(name) => Some(Profile::load(name)?),
+            None => None,
+        };
+        if let Some(profile) = &given {
+            if languages.is_empty() {
+                // No plotter output: the profile still lays the drawing out
+                // (an SVG to plot later) and estimates the plot time.
+                languages.push(profile.language);
+            } else if !languages.contains(&profile.language) {
+                let wanted = languages[0];
+                return Err(Error::usage(format!(
+                    "plotter profile '{}' speaks {}, but no output in {} is asked for: \
+                     write a .{} file too, or choose a {} profile (such as {})",
+                    profile.name,
+                    language_name(profile.language),
+                    language_name(profile.language),
+                    if profile.language == Language::Hpgl {
+                        "hpgl"
+                    } else {
+                        "gcode"
+                    },
+                    language_name(wanted),
+                    default_profile(wanted)
+                )));
+            }
+        }
+        if languages.is_empty() {
+            let paper_page = match &args.paper {
+                Some(name) => {
+                    name.parse::<crate::layout::PageSize>().map_err(|_| {
+                        Error::usage(format!(
+                            "--paper '{name}': without a plotter profile or output, --paper names the page: \
+                             use a4, a3, a5, letter, tabloid or WxHmm, or give --profile"
+                        ))
+                    })?;
+                    Some(name.trim().to_string())
+                }
+                None => None,
+            };
+            return Ok(Self {
+                list: Vec::new(),
+                options,
+                paper_page,
+            });
+        }
+        let mut list: Vec<(Profile, Option<String>, bool)> = Vec::new();
+        for language in languages {
+            match &given {
+                Some(p) if p.language == language => {
+                    list.push((p.clone(), args.profile.clone(), true));
+                }
+                _ => list.push((
+                    Profile::builtin(default_profile(language))?,
+                    None,
+                    args.profile.is_none(),
+                )),
+            }
+        }
+        // `--paper` belongs to the `--profile`; without one, to every default
+        // profile that has such a paper, and at least one must.
+        if let Some(name) = &args.paper
+            && !list
+                .iter()
+                .any(|(p, _, applies)| *applies && p.paper(name).is_ok())
+        {
+            let (first, _, _) = list
+                .iter()
+                .find(|l| l.2)
+                .expect("--paper applies somewhere");
+            first.paper(name)?;
+        }
+        let list = list
+            .into_iter()
+            .map(|(profile, typed, applies)| {
+                let paper = match &args.paper {
+                    Some(name) if applies && profile.paper(name).is_ok() => {
+                        profile.paper(name)?.clone()
+                    }
+                    _ => profile.papers.first().cloned().ok_or_else(|| {
+                        Error::usage(format!("plotter profile '{}' has no papers", profile.name))
+                    })?,
+                };
+                let choice = PlotterChoice {
+                    profile: typed.unwrap_or_else(|| profile.name.clone()),
+                    paper: paper.name.clone(),
+                };
+                Ok(Plotter {
+                    profile,
+                    paper,
+                    choice,
+                })
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
+        Ok(Self {
+            list,
+            options,
+            paper_page: None,
+        })
+    }
+
+    /// The plotters, in order.
+    pub fn list(&self) -> &[Plotter] {
+        &self.list
+    }
+
+    /// The page `--page` defaults to: the first plotter's paper size, or the
+    /// page `--paper` names when there is no plotter.
+    pub fn page(&self) -> Option<String> {
+        match self.list.first() {
+            Some(p) => Some(format!("{}x{}mm", p.paper.size_mm[0], p.paper.size_mm[1])),
+            None => self.paper_page.clone(),
+        }
+    }
+
+    /// Sets the config's plotters (the layout keeps inside their
+    /// plottable areas); with none, a preset's stay.
+    pub fn apply(&self, config: &mut Config) -> Result<(), Error> {
+        if !self.list.is_empty() {
+            config.plotters = self.list.iter().map(|p| p.choice.clone()).collect();
+        }
+        config.validate()
+    }
+
+    /// The plotter that writes `format`.
+    fn for_format(&self, format: Format) -> &Plotter {
+        let language = language_of(format).expect("only plotter formats");
+        self.list
+            .iter()
+            .find(|p| p.profile.language == language)
+            .expect("every plotter format has a plotter")
+    }
+
+    /// The document in plotter `format`.
+    pub fn write(&self, doc: &crate::document::Document, format: Format) -> Result<String, Error> {
+        let p = self.for_format(format);
+        match format {
+            Format::Hpgl => crate::output::hpgl::to_hpgl(doc, &p.profile, &p.paper, &self.options),
+            Format::Gcode => {
+                crate::output::gcode::to_gcode(doc, &p.profile, &p.paper, &self.options)
+            }
+            _ => unreachable!("only plotter formats"),
+        }
+    }
+
+    /// Refuses, before any optimisation, a layout whose image frame leaves
+    /// a plottable area (unless fitting is allowed): the layout keeps inside
+    /// the areas by itself, but a page chosen by hand (`--page image`, a
+    /// sheet larger than the paper) may not.
+    pub fn preflight(
+        &self,
+        config: &Config,
+        image: &image::DynamicImage,
+        formats: &[Format],
+    ) -> Result<(), Error> {
+        let (w, h) =
+            crate::target::working_size(image.width(), image.height(), config.target.resolution);
+        let layout = config.layout((w, h), (image.width(), image.height()))?;
+        let frame = layout.frame();
+        let corners = [
+            (0.0, 0.0),
+            (w as f64, 0.0),
+            (w as f64, h as f64),
+            (0.0, h as f64),
+            (0.0, 0.0),
+        ]
+        .map(|(x, y)| frame * kurbo::Point::new(x, y));
+        let doc = crate::document::Document {
+            width_mm: layout.width_mm(),
+            height_mm: layout.height_mm(),
+            layers: vec![crate::document::Layer {
+                pen: config.pen_of_layer(0, &layout),
+                paths: vec![crate::document::polyline(&corners)],
+            }],
+            frame,
+            metadata: Vec::new(),
+        };
+        for &format in formats.iter().filter(|f| f.is_plotter()) {
+            self.write(&doc, format)?;
+        }
+        Ok(())
+    }
+
+    /// Records the profiles and the estimated plot time in `doc`'s
+    /// metadata; returns each plotter's estimate, seconds.
+    pub fn annotate(&self, doc: &mut crate::document::Document) -> Vec<(String, f64)> {
+        let times: Vec<(String, f64)> = self
+            .list
+            .iter()
+            .map(|p| {
+                (
+                    p.profile.name.clone(),
+                    crate::profile::plot_time_s(doc, &p.profile),
+                )
+            })
+            .collect();
+        if let Some((_, t)) = times.first() {
+            let names: Vec<String> = self
+                .list
+                .iter()
+                .map(|p| format!("{} {}", p.profile.name, p.paper.name))
+                .collect();
+            doc.metadata.push(("profile".into(), names.join(", ")));
+            doc.metadata.push(("plot_time_s".into(), format!("{t:.0}")));
+        }
+        times
+    }
+
+    /// The plottable area of `format`'s plotter in page mm, for previews.
+    pub fn plottable_mm(&self, doc: &crate::document::Document, format: Format) -> Rect {
+        let p = self.for_format(format);
+        PlotterFrame::new(&p.profile, &p.paper, Size::new(doc.width_mm, doc.height_mm))
+            .plottable_mm(&p.paper)
+    }
+
+    /// The plottable area of the first plotter, for previews of files that
+    /// are not in a plotter language.
+    pub fn first_plottable_mm(&self, doc: &crate::document::Document) -> Option<Rect> {
+        self.list.first().map(|p| {
+            PlotterFrame::new(&p.profile, &p.paper, Size::new(doc.width_mm, doc.height_mm))
+                .plottable_mm(&p.paper)
+        })
+    }
+
+    /// The profile and paper of `format`'s plotter.
+    pub fn of_format(&self, format: Format) -> (&Profile, &Paper) {
+        let p = self.for_format(format);
+        (&p.profile, &p.paper)
+    }
+}
+
+/// What happens to pens and layers that do not pair up, one sentence each,
+/// for stderr: pens beyond the layers, layers beyond the pens, pen numbers
+/// beyond an HP-GL plotter's slots, and the pauses of a G-code plot that
+/// changes pen. Empty when every layer has its own pen and slot.
+pub(super) fn pen_notes(config: &Config, plotters: &Plotters, formats: &[Format]) -> Vec<String> {
+    let layers = config.composite.max(1);
+    let pens = config.pens.len();
+    let mut notes = Vec::new();
+    let range = |from: usize, to: usize| {
+        if from == to {
+            format!("{from}")
+        } else {
+            format!("{from}–{to}")
+        }
+    };
+    if pens > layers {
+        notes.push(format!(
+            "{pens} pens for {layers} layer{}: pen{} {} unused (--composite {pens} draws one layer per pen)",
+            if layers == 1 { "" } else { "s" },
+            if pens - layers == 1 { " is" } else { "s are" },
+            range(layers + 1, pens),
+        ));
+    } else if pens > 0 && layers > pens {
+        notes.push(format!(
+            "{layers} layers share {pens} pen{} in turn: layer{} {} are drawn with pen{} {} again",
+            if pens == 1 { "" } else { "s" },
+            if layers - pens == 1 { "" } else { "s" },
+            range(pens + 1, layers),
+            if layers - pens == 1 { "" } else { "s" },
+            if layers - pens >= pens {
+                range(1, pens)
+            } else {
+                range(1, layers - pens)
+            },
+        ));
+    }
+    // Pen numbers of the document: one per layer, or the pens' in turn.
+    let numbers = if pens == 0 { layers } else { pens.min(layers) } as u32;
+    for p in plotters.list() {
+        let wanted = formats
+            .iter()
+            .any(|&f| language_of(f) == Some(p.profile.language));
+        if !wanted {
+            continue;
+        }
+        match p.profile.language {
+            Language::Hpgl if numbers > p.profile.pens => {
+                let slots = p.profile.pens;
+                let first = slots + 1;
+                notes.push(format!(
+                    "{} holds {slots} pen{}: pen{} {} {} plotted with pen{} {} (pen numbers wrap at {slots})",
+                    p.profile.name,
+                    if slots == 1 { "" } else { "s" },
+                    if numbers - slots == 1 { "" } else { "s" },
+                    range(first as usize, numbers as usize),
+                    if numbers - slots == 1 { "is" } else { "are" },
+                    if numbers - slots == 1 { "" } else { "s" },
+                    (first..=numbers)
+                        .map(|n| pen_slot(n, &p.profile).to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                ));
+            }
+            Language::Gcode if numbers > 1 => {
+                // Consecutive layers always differ in pen when there are two
+                // or more numbers.
+                let changes = layers - 1;
+                notes.push(format!(
+                    "the G-code for {} pauses (M0) at {} pen change{}: put in the pen its comment names, then resume",
+                    p.profile.name,
+                    if changes == 1 { "its".to_string() } else { format!("each of its {changes}") },
+                    if changes == 1 { "" } else { "s" },
+                ));
+            }
+            _ => {}
+        }
+    }
+    notes
+}
