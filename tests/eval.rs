@@ -157,3 +157,122 @@ fn svg_hpgl_and_png_of_one_plot_agree() {
         assert!((f1 - own_f1).abs() <= 0.02, "{f1s:?} vs optimiser {own_f1}");
     }
 }
+
+/// A multi-pen HP-GL file from draw is evaluated right with no flags: its
+/// layout record gives the page, the plotter and each slot's pen width, so
+/// it scores what the same drawing's SVG scores. Without the record, eval
+/// refuses and names the flags; typed flags that disagree with the record
+/// are refused, not silently overruled.
+#[test]
+fn eval_of_a_scribgen_hpgl_file_needs_no_flags() {
+    let dir = scratch_dir("eval-hpgl-record");
+    let input = data("horse.png");
+    let (svg, hpgl) = (dir.join("m.svg"), dir.join("m.hpgl"));
+    let pens = "black:0.3,#c02020:0.5,#2060c0:0.7";
+    let (code, _, err) = scribgen(&[
+        "draw",
+        &input.display().to_string(),
+        "-o",
+        &svg.display().to_string(),
+        "-o",
+        &hpgl.display().to_string(),
+        "--composite",
+        "3",
+        "--pens",
+        pens,
+        "--page",
+        "a3",
+        "--margin",
+        "25",
+        "--resolution",
+        "200",
+        "--points",
+        "900",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let record = dir.join("m.hpgl.scribgen.json");
+    assert!(
+        record.is_file(),
+        "draw writes the record beside the HP-GL file"
+    );
+    let from_svg = eval_json(&svg, &input);
+    let from_hpgl = eval_json(&hpgl, &input);
+    let q = |e: &serde_json::Value, k: &str| e["quality"][k].as_f64().unwrap();
+    let f1 = |e: &serde_json::Value| e["quality"]["edge_r1"]["f1"].as_f64().unwrap();
+    assert!(
+        (q(&from_svg, "psnr") - q(&from_hpgl, "psnr")).abs() < 0.2,
+        "PSNR svg {} vs hpgl {}",
+        q(&from_svg, "psnr"),
+        q(&from_hpgl, "psnr")
+    );
+    assert!(
+        (f1(&from_svg) - f1(&from_hpgl)).abs() < 0.01,
+        "F1 svg {} vs hpgl {}",
+        f1(&from_svg),
+        f1(&from_hpgl)
+    );
+    // --pens gives the widths again; one 1 mm pen for all is not the drawing.
+    let with_pens = |pens: &str| {
+        let (code, out, err) = scribgen(&[
+            "eval",
+            &hpgl.display().to_string(),
+            "--target",
+            &input.display().to_string(),
+            "--pens",
+            pens,
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str::<serde_json::Value>(&out).unwrap()
+    };
+    assert!((q(&with_pens(pens), "psnr") - q(&from_hpgl, "psnr")).abs() < 1e-9);
+    assert!((q(&with_pens("black:1.5"), "psnr") - q(&from_hpgl, "psnr")).abs() > 0.3);
+    // A flag that disagrees with the record is refused.
+    let (code, _, err) = scribgen(&[
+        "eval",
+        &hpgl.display().to_string(),
+        "--target",
+        &input.display().to_string(),
+        "--margin",
+        "10",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--margin disagrees with the layout recorded"),
+        "{err}"
+    );
+    // Without the record, eval names the flags it needs...
+    std::fs::remove_file(&record).unwrap();
+    let (code, _, err) = scribgen(&[
+        "eval",
+        &hpgl.display().to_string(),
+        "--target",
+        &input.display().to_string(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("no layout record") && err.contains("--page") && err.contains("--margin"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+    // ...and with them scores the same again.
+    let (code, out, err) = scribgen(&[
+        "eval",
+        &hpgl.display().to_string(),
+        "--target",
+        &input.display().to_string(),
+        "--page",
+        "a3",
+        "--margin",
+        "25",
+        "--resolution",
+        "200",
+        "--pens",
+        pens,
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let flagged: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!((q(&flagged, "psnr") - q(&from_hpgl, "psnr")).abs() < 1e-9);
+}

@@ -148,6 +148,12 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
     } else {
         Vec::new()
     };
+    // HP-GL files get their layout record beside them, for `eval`.
+    let records: Vec<PathBuf> = outputs
+        .iter()
+        .filter(|o| o.1 == Format::Hpgl && !is_stdio(o.0))
+        .map(|o| crate::output::record::path_for(o.0))
+        .collect();
     let side = [
         &args.target_out,
         &args.stats,
@@ -159,6 +165,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         .iter()
         .chain(side.iter().copied().flatten())
         .chain(&previews)
+        .chain(&records)
         .map(PathBuf::as_path)
         .filter(|p| !is_stdio(p));
     for path in all_outputs {
@@ -196,6 +203,12 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         if args.preview && format != Format::Png && !is_stdio(path) {
             let preview = preview_of(&drawing, format, &bytes, &plotters, &config, args.png_size)?;
             files.push((preview_path(path), preview));
+        }
+        if format == Format::Hpgl && !is_stdio(path) {
+            files.push((
+                crate::output::record::path_for(path),
+                plotters.record(&drawing.document, format).into_bytes(),
+            ));
         }
         files.push((path.to_path_buf(), bytes));
     }

@@ -2,7 +2,10 @@
 
 use super::load_image;
 use crate::Error;
+use crate::document::PenSpec;
 use crate::eval::{Evaluation, Placement};
+use crate::output::record::{self, Record};
+use crate::profile::{Paper, PlotterChoice, Profile};
 use crate::target::{Target, TargetParams};
 use clap::Args;
 use kurbo::Size;
@@ -17,44 +20,77 @@ pub struct EvalArgs {
     /// The input image the drawing was made from.
     #[arg(long)]
     pub target: PathBuf,
-    /// Long side of the working raster (an SVG from draw records its own).
-    #[arg(long, default_value_t = 256)]
-    pub resolution: u32,
-    /// Gaussian blur of the target (an SVG from draw records its own).
-    #[arg(long, default_value_t = 1.0)]
-    pub sigma: f64,
-    /// The page given to draw (for HPGL, PNG and foreign SVG; default: the
-    /// plotter paper's size with --profile, else image).
+    /// Long side of the working raster [default: 256; an SVG from draw,
+    /// and an HP-GL file with its FILE.scribgen.json, record their own].
+    #[arg(long)]
+    pub resolution: Option<u32>,
+    /// Gaussian blur of the target [default: 1; recorded like --resolution].
+    #[arg(long)]
+    pub sigma: Option<f64>,
+    /// The page given to draw (for HP-GL without its record, PNG and foreign
+    /// SVG) [default: the plotter paper's size with --profile, else image].
     #[arg(long)]
     pub page: Option<String>,
-    /// The orientation given to draw.
-    #[arg(long, default_value = "auto")]
-    pub orientation: String,
-    /// The margin given to draw, mm.
-    #[arg(long, default_value_t = crate::layout::DEFAULT_MARGIN_MM)]
-    pub margin: f64,
-    /// The plotter profile given to draw (HPGL: default hp7475a).
+    /// The orientation given to draw [default: auto].
+    #[arg(long)]
+    pub orientation: Option<String>,
+    /// The margin given to draw, mm [default: 10].
+    #[arg(long)]
+    pub margin: Option<f64>,
+    /// The plotter profile given to draw [default for HP-GL without its
+    /// record: hp7475a].
     #[arg(long)]
     pub profile: Option<String>,
-    /// The paper given to draw.
+    /// The paper given to draw [default: the profile's first].
     #[arg(long)]
     pub paper: Option<String>,
+    /// The pens given to draw, colour:width_mm in turn (HP-GL has pen
+    /// numbers, not widths) [default: the record's, else 1 mm each].
+    #[arg(long)]
+    pub pens: Option<String>,
     /// Print one JSON object on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
 }
 
+impl EvalArgs {
+    /// The layout flags typed, by name.
+    fn layout_flags(&self) -> Vec<&'static str> {
+        [
+            ("--resolution", self.resolution.is_some()),
+            ("--sigma", self.sigma.is_some()),
+            ("--page", self.page.is_some()),
+            ("--orientation", self.orientation.is_some()),
+            ("--margin", self.margin.is_some()),
+            ("--profile", self.profile.is_some()),
+            ("--paper", self.paper.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, given)| given.then_some(flag))
+        .collect()
+    }
+
+    fn target_params(&self) -> TargetParams {
+        let defaults = TargetParams::default();
+        TargetParams {
+            resolution: self.resolution.unwrap_or(defaults.resolution),
+            sigma: self.sigma.unwrap_or(defaults.sigma),
+            ..defaults
+        }
+    }
+}
+
 pub fn run(args: &EvalArgs) -> Result<(), Error> {
-    let fallback = TargetParams {
-        resolution: args.resolution,
-        sigma: args.sigma,
-        ..Default::default()
-    };
+    let fallback = args.target_params();
     crate::Config {
         target: fallback.clone(),
         ..Default::default()
     }
     .validate()?;
+    let pens = match &args.pens {
+        Some(text) => Some(PenSpec::parse_list(text)?),
+        None => None,
+    };
     let kind = args
         .file
         .extension()
@@ -65,73 +101,34 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             .map_err(|e| Error::runtime(format!("cannot read '{}': {e}", args.file.display())))
     };
     let image = load_image(&args.target)?;
-    // With a plotter profile, draw's page defaults to the paper's size.
-    let profile = match (&args.profile, kind.as_deref()) {
-        (Some(name), _) => Some(super::profiles::load_profile(name)?),
-        (None, Some("hpgl" | "plt")) => Some(super::profiles::load_profile("hp7475a")?),
-        _ => None,
-    };
-    let paper = match &profile {
-        Some(p) => Some(match &args.paper {
-            Some(name) => p.paper(name)?.clone(),
-            None => p.papers[0].clone(),
-        }),
-        None => None,
-    };
-    let paper_page = paper
-        .as_ref()
-        .map(|p| format!("{}x{}mm", p.size_mm[0], p.size_mm[1]));
     let mut plot_time = None;
     let evaluation = match kind.as_deref() {
         Some("svg") => {
             let text = read_text()?;
             let params = crate::eval::target_params_from_svg(&text, &fallback)?;
             let target = Target::from_image(&image, &params);
-            let placement = match (&args.page, &paper_page) {
+            let plotter = plotter_of(args, None)?;
+            let placement = match (&args.page, &plotter) {
                 (None, None) => None,
-                _ => Some(placement(args, &target, paper_page.clone())?),
+                _ => Some(placement(args, &target, &image, plotter.as_ref())?),
             };
-            if let Some(p) = &profile {
+            if let Some((profile, _, _)) = &plotter {
                 let doc = crate::svg_reader::document(&text)?;
-                plot_time = Some(crate::profile::plot_time_s(&doc, p));
+                plot_time = Some(crate::profile::plot_time_s(&doc, profile));
             }
             crate::eval::evaluate_svg(&text, &target, placement)?
         }
         Some("hpgl" | "plt") => {
             let text = read_text()?;
-            let profile = profile.expect("HPGL always has a profile");
-            let paper = paper.expect("a profile always has a paper");
-            let target = Target::from_image(&image, &fallback);
-            let place = placement(args, &target, paper_page.clone())?;
-            let plot = crate::hpgl_reader::read_hpgl(&text)?;
-            let frame = crate::output::plot::PlotterFrame::new(
-                &profile,
-                &paper,
-                Size::new(place.page_mm.0, place.page_mm.1),
-            );
-            let mut doc = crate::hpgl_reader::to_document(&plot.strokes, &frame, 0.0);
-            // HPGL carries no pen widths: the pen width is the one the
-            // drawing's layout implies for the default pen.
-            let width_mm = crate::DEFAULT_PEN_WIDTH_MM;
-            for layer in &mut doc.layers {
-                layer.pen.width_mm = width_mm;
-            }
-            doc.width_mm = place.page_mm.0;
-            doc.height_mm = place.page_mm.1;
-            let svg = crate::output::svg::to_svg(&doc);
-            let darkness = crate::raster::svg_darkness(
-                &svg,
-                target.width() as u32,
-                target.height() as u32,
-                place.frame,
-            )?;
-            plot_time = Some(crate::profile::plot_time_s(&doc, &profile));
-            crate::eval::with_document(crate::metrics::quality(&target, &darkness), &doc)
+            let (evaluation, t) = evaluate_hpgl(args, &text, &image, pens.as_deref())?;
+            plot_time = Some(t);
+            evaluation
         }
         Some("png") => {
             let drawing = load_image(&args.file)?;
             let target = Target::from_image(&image, &fallback);
-            let place = placement(args, &target, paper_page.clone())?;
+            let plotter = plotter_of(args, None)?;
+            let place = placement(args, &target, &image, plotter.as_ref())?;
             crate::eval::evaluate_png(&drawing, &target, place)?
         }
         _ => {
@@ -151,24 +148,218 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// Where the page of a file without metadata sits on the target: the layout
-/// flags as given to `draw`.
+/// The plotter of the flags (`default` when no `--profile` is typed), with
+/// the choice that names it.
+fn plotter_of(
+    args: &EvalArgs,
+    default: Option<&str>,
+) -> Result<Option<(Profile, Paper, PlotterChoice)>, Error> {
+    let Some(name) = args.profile.as_deref().or(default) else {
+        if args.paper.is_some() {
+            return Err(Error::usage(
+                "--paper needs --profile (the plotter the file was drawn for)",
+            ));
+        }
+        return Ok(None);
+    };
+    let profile = Profile::load(name)?;
+    let paper = match &args.paper {
+        Some(p) => profile.paper(p)?.clone(),
+        None => profile.papers[0].clone(),
+    };
+    let choice = PlotterChoice {
+        profile: name.to_string(),
+        paper: paper.name.clone(),
+    };
+    Ok(Some((profile, paper, choice)))
+}
+
+/// An HP-GL file placed by its record (`FILE.scribgen.json`, which draw
+/// writes beside it) or by the layout flags, drawn with its pens' widths:
+/// its evaluation and plot time.
+fn evaluate_hpgl(
+    args: &EvalArgs,
+    text: &str,
+    image: &image::DynamicImage,
+    pens: Option<&[PenSpec]>,
+) -> Result<(Evaluation, f64), Error> {
+    let record_path = record::path_for(&args.file);
+    let record = match std::fs::read_to_string(&record_path) {
+        Ok(json) => Some(record::parse(&json, &record_path.display().to_string())?),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => {
+            return Err(Error::runtime(format!(
+                "cannot read '{}': {e}",
+                record_path.display()
+            )));
+        }
+    };
+    let flags = args.layout_flags();
+    if record.is_none() && flags.is_empty() {
+        return Err(Error::usage(format!(
+            "cannot place '{}' on the image: it has no layout record ('{}', which draw writes beside it); \
+             give the --profile, --paper, --page, --orientation, --margin and --resolution used to draw it",
+            args.file.display(),
+            record_path.display()
+        )));
+    }
+    let (profile, paper, target, place, slot_pens) = match record {
+        Some(r) => {
+            let (profile, paper) = PlotterChoice {
+                profile: r.profile.clone(),
+                paper: r.paper.clone(),
+            }
+            .load()?;
+            let target = Target::from_image(
+                image,
+                &TargetParams {
+                    resolution: r.resolution,
+                    sigma: r.sigma,
+                    ..TargetParams::default()
+                },
+            );
+            if (target.width() as u32, target.height() as u32) != r.working_size {
+                return Err(Error::usage(format!(
+                    "'{}' was drawn from an image of another size or aspect than '{}': give the input it was drawn from",
+                    args.file.display(),
+                    args.target.display()
+                )));
+            }
+            let place = Placement {
+                frame: r.frame,
+                page_mm: r.page_mm,
+            };
+            if !flags.is_empty() {
+                agree_with_record(args, &r, &target, image, &place, &flags)?;
+            }
+            let slot_pens: Vec<(u32, f64)> = r.pens.iter().map(|p| (p.slot, p.width_mm)).collect();
+            (profile, paper, target, place, slot_pens)
+        }
+        None => {
+            let (profile, paper, choice) =
+                plotter_of(args, Some("hp7475a"))?.expect("a default profile");
+            let target = Target::from_image(image, &args.target_params());
+            let place = placement(
+                args,
+                &target,
+                image,
+                Some(&(profile.clone(), paper.clone(), choice)),
+            )?;
+            (profile, paper, target, place, Vec::new())
+        }
+    };
+    let plot = crate::hpgl_reader::read_hpgl(text)?;
+    let frame = crate::output::plot::PlotterFrame::new(
+        &profile,
+        &paper,
+        Size::new(place.page_mm.0, place.page_mm.1),
+    );
+    let mut doc = crate::hpgl_reader::to_document(&plot.strokes, &frame, 0.0);
+    // HP-GL carries pen numbers, not widths: the --pens in turn, else the
+    // record's pen of each slot, else the default pen.
+    for layer in &mut doc.layers {
+        let slot = layer.pen.number;
+        layer.pen.width_mm = match pens {
+            Some(pens) if !pens.is_empty() => pens[(slot as usize - 1) % pens.len()].width_mm,
+            _ => slot_pens
+                .iter()
+                .find(|p| p.0 == slot)
+                .map_or(crate::DEFAULT_PEN_WIDTH_MM, |p| p.1),
+        };
+    }
+    doc.width_mm = place.page_mm.0;
+    doc.height_mm = place.page_mm.1;
+    let svg = crate::output::svg::to_svg(&doc);
+    let darkness = crate::raster::svg_darkness(
+        &svg,
+        target.width() as u32,
+        target.height() as u32,
+        place.frame,
+    )?;
+    let plot_time = crate::profile::plot_time_s(&doc, &profile);
+    Ok((
+        crate::eval::with_document(crate::metrics::quality(&target, &darkness), &doc),
+        plot_time,
+    ))
+}
+
+/// Layout flags typed beside a record must say what the record says, so
+/// none is silently overruled.
+fn agree_with_record(
+    args: &EvalArgs,
+    record: &Record,
+    target: &Target,
+    image: &image::DynamicImage,
+    recorded: &Placement,
+    flags: &[&str],
+) -> Result<(), Error> {
+    let same_target = args.resolution.unwrap_or(record.resolution) == record.resolution
+        && args.sigma.unwrap_or(record.sigma) == record.sigma;
+    let name = args
+        .profile
+        .clone()
+        .unwrap_or_else(|| record.profile.clone());
+    let profile = Profile::load(&name)?;
+    let paper = profile
+        .paper(args.paper.as_deref().unwrap_or(&record.paper))?
+        .clone();
+    let same_plotter = profile.name == Profile::load(&record.profile)?.name
+        && profile
+            .paper(&record.paper)
+            .is_ok_and(|p| p.name == paper.name);
+    let choice = PlotterChoice {
+        profile: name,
+        paper: paper.name.clone(),
+    };
+    let plotter = Some((profile, paper, choice));
+    let agrees = same_target
+        && same_plotter
+        && placement(args, target, image, plotter.as_ref()).is_ok_and(|p| {
+            let (a, b) = (p.frame.as_coeffs(), recorded.frame.as_coeffs());
+            a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9)
+                && (p.page_mm.0 - recorded.page_mm.0).abs() < 1e-9
+                && (p.page_mm.1 - recorded.page_mm.1).abs() < 1e-9
+        });
+    if agrees {
+        Ok(())
+    } else {
+        Err(Error::usage(format!(
+            "{} disagree{} with the layout recorded in '{}' (profile {} paper {}, resolution {}): drop {}",
+            flags.join(", "),
+            if flags.len() == 1 { "s" } else { "" },
+            record::path_for(&args.file).display(),
+            record.profile,
+            record.paper,
+            record.resolution,
+            if flags.len() == 1 { "it" } else { "them" },
+        )))
+    }
+}
+
+/// Where the page of a file without a record sits on the target: the
+/// layout flags as given to `draw`, inside the plotter's plottable area
+/// when there is one, as draw lays it out.
 fn placement(
     args: &EvalArgs,
     target: &Target,
-    paper_page: Option<String>,
+    image: &image::DynamicImage,
+    plotter: Option<&(Profile, Paper, PlotterChoice)>,
 ) -> Result<Placement, Error> {
-    let page = args
-        .page
-        .clone()
-        .or(paper_page)
-        .unwrap_or_else(|| "image".into());
-    let layout = crate::layout::Layout::fit(
-        target.width() as u32,
-        target.height() as u32,
-        page.parse()?,
-        args.orientation.parse()?,
-        args.margin,
+    let paper_page = plotter.map(|(_, p, _)| format!("{}x{}mm", p.size_mm[0], p.size_mm[1]));
+    let config = crate::Config {
+        page: args
+            .page
+            .clone()
+            .or(paper_page)
+            .unwrap_or_else(|| "image".into()),
+        orientation: args.orientation.clone().unwrap_or_else(|| "auto".into()),
+        margin_mm: args.margin.unwrap_or(crate::layout::DEFAULT_MARGIN_MM),
+        plotters: plotter.map(|(_, _, c)| c.clone()).into_iter().collect(),
+        ..crate::Config::default()
+    };
+    let layout = config.layout(
+        (target.width() as u32, target.height() as u32),
+        (image.width(), image.height()),
     )?;
     Ok(Placement {
         frame: layout.frame(),

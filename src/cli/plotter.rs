@@ -321,6 +321,13 @@ impl Plotters {
         })
     }
 
+    /// The layout record written beside a file in `format` (HP-GL), for
+    /// `eval` ([`crate::output::record`]).
+    pub fn record(&self, doc: &crate::document::Document, format: Format) -> String {
+        let p = self.for_format(format);
+        crate::output::record::to_json(doc, &p.choice.profile, &p.profile, &p.paper)
+    }
+
     /// The profile and paper of `format`'s plotter.
     pub fn of_format(&self, format: Format) -> (&Profile, &Paper) {
         let p = self.for_format(format);

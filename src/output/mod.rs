@@ -10,5 +10,6 @@ pub mod hpgl;
 pub mod plot;
 pub mod png;
 pub mod preview;
+pub mod record;
 pub mod stats;
 pub mod svg;
