@@ -352,10 +352,11 @@ pub(super) fn pen_notes(config: &Config, plotters: &Plotters, formats: &[Format]
     };
     if pens > layers {
         notes.push(format!(
-            "{pens} pens for {layers} layer{}: pen{} {} unused (--composite {pens} draws one layer per pen)",
+            "{pens} pens for {layers} layer{}: pen{} {} {} unused (--composite {pens} draws one layer per pen)",
             if layers == 1 { "" } else { "s" },
-            if pens - layers == 1 { " is" } else { "s are" },
+            if pens - layers == 1 { "" } else { "s" },
             range(layers + 1, pens),
+            if pens - layers == 1 { "is" } else { "are" },
         ));
     } else if pens > 0 && layers > pens {
         notes.push(format!(

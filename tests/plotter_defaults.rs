@@ -1,0 +1,372 @@
+//! The first plotter run works: the default layout fits every built-in
+//! profile and paper, HP-GL and G-code come out of one run, the page does
+//! not depend on the resolution, and what happens to pens is said.
+
+mod common;
+
+use common::{data, scratch_dir, scribgen};
+use scribgen::profile::{Language, Profile, builtin_names};
+use std::path::{Path, PathBuf};
+
+/// The photo aspects of the matrix, width:height.
+const ASPECTS: [(u32, u32); 7] = [(1, 1), (4, 3), (3, 4), (16, 9), (9, 16), (1, 4), (4, 1)];
+
+/// camera.png cropped around its centre to `w:h`, 512 px on the long side
+/// (a real photo at every aspect).
+fn photo(dir: &Path, (w, h): (u32, u32)) -> PathBuf {
+    let camera = common::load("camera.png");
+    let (cw, ch) = if w >= h {
+        (512, 512 * h / w)
+    } else {
+        (512 * w / h, 512)
+    };
+    let crop = camera.crop_imm((512 - cw) / 2, (512 - ch) / 2, cw, ch);
+    let path = dir.join(format!("photo-{w}x{h}.png"));
+    crop.save(&path).unwrap();
+    path
+}
+
+/// Every (x, y) a plotter file commands, in plotter units: HP-GL PU/PD
+/// pairs (absolute) or G-code X/Y words.
+fn coordinates(text: &str, language: Language) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    match language {
+        Language::Hpgl => {
+            for command in text.split(';').map(str::trim) {
+                if let Some(args) = command
+                    .strip_prefix("PU")
+                    .or_else(|| command.strip_prefix("PD"))
+                {
+                    let nums: Vec<f64> = args
+                        .split(',')
+                        .filter(|s| !s.is_empty())
+                        .map(|s| s.trim().parse().unwrap())
+                        .collect();
+                    out.extend(nums.chunks(2).map(|p| (p[0], p[1])));
+                }
+            }
+        }
+        Language::Gcode => {
+            for line in text
+                .lines()
+                .filter(|l| l.starts_with("G0 ") || l.starts_with("G1 "))
+            {
+                let word = |c: char| {
+                    line.split_whitespace()
+                        .find_map(|w| w.strip_prefix(c))
+                        .map(|v| v.parse::<f64>().unwrap())
+                };
+                if let (Some(x), Some(y)) = (word('X'), word('Y')) {
+                    out.push((x, y));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Every built-in profile × each of its papers × both orientations × seven
+/// photo aspects, with nothing but --profile, --paper and --orientation:
+/// exit 0, and every coordinate written inside the paper's plottable range.
+#[test]
+fn the_default_layout_fits_every_profile_paper_orientation_and_aspect() {
+    let dir = scratch_dir("plotter-matrix");
+    let photos: Vec<((u32, u32), PathBuf)> = ASPECTS.iter().map(|&a| (a, photo(&dir, a))).collect();
+    let mut runs = 0;
+    for name in builtin_names() {
+        let profile = Profile::builtin(name).unwrap();
+        let ext = match profile.language {
+            Language::Hpgl => "hpgl",
+            Language::Gcode => "gcode",
+        };
+        for paper in &profile.papers {
+            for orientation in ["portrait", "landscape"] {
+                for ((w, h), input) in &photos {
+                    let out =
+                        dir.join(format!("{name}-{}-{orientation}-{w}x{h}.{ext}", paper.name));
+                    let (code, _, err) = scribgen(&[
+                        "draw",
+                        &input.display().to_string(),
+                        "-o",
+                        &out.display().to_string(),
+                        "--profile",
+                        name,
+                        "--paper",
+                        &paper.name,
+                        "--orientation",
+                        orientation,
+                        "--quiet",
+                    ]);
+                    let run = format!("{name} {} {orientation} {w}:{h}", paper.name);
+                    assert_eq!(code, 0, "{run}: {err}");
+                    let text = std::fs::read_to_string(&out).unwrap();
+                    let points = coordinates(&text, profile.language);
+                    assert!(points.len() > 100, "{run}: {} coordinates", points.len());
+                    for &(x, y) in &points {
+                        assert!(
+                            (paper.x_range[0]..=paper.x_range[1]).contains(&x)
+                                && (paper.y_range[0]..=paper.y_range[1]).contains(&y),
+                            "{run}: ({x}, {y}) outside x {:?} y {:?}",
+                            paper.x_range,
+                            paper.y_range
+                        );
+                    }
+                    runs += 1;
+                }
+            }
+        }
+    }
+    eprintln!("{runs} profile × paper × orientation × aspect runs, all exit 0 and inside");
+    assert_eq!(runs, 18 * 2 * 7, "every built-in paper was tried");
+}
+
+/// `-o x.hpgl -o x.gcode`: each format with its own default profile;
+/// `--profile` applies to the format that speaks its language; a profile
+/// whose language no output speaks is refused.
+#[test]
+fn hpgl_and_gcode_come_out_of_one_run() {
+    let dir = scratch_dir("plotter-both");
+    let input = data("chelsea.png").display().to_string();
+    let (hpgl, gcode) = (dir.join("x.hpgl"), dir.join("x.gcode"));
+    let both = |extra: &[&str]| {
+        let mut args = vec![
+            "draw",
+            &input,
+            "-o",
+            hpgl.to_str().unwrap(),
+            "-o",
+            gcode.to_str().unwrap(),
+            "--points",
+            "400",
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        let (code, _, err) = scribgen(&args);
+        assert_eq!(code, 0, "{extra:?}: {err}");
+        (
+            std::fs::read_to_string(&hpgl).unwrap(),
+            std::fs::read_to_string(&gcode).unwrap(),
+        )
+    };
+    let check = |text: &str, profile: &str, paper: &str| {
+        let profile = Profile::builtin(profile).unwrap();
+        let paper = profile.paper(paper).unwrap();
+        let points = coordinates(text, profile.language);
+        assert!(points.len() > 100);
+        assert!(points.iter().all(|&(x, y)| {
+            (paper.x_range[0]..=paper.x_range[1]).contains(&x)
+                && (paper.y_range[0]..=paper.y_range[1]).contains(&y)
+        }));
+    };
+    let (h, g) = both(&[]);
+    assert!(h.starts_with("IN;\nPS4;"), "hp7475a's A4: {}", &h[..20]);
+    assert!(
+        g.contains("; grbl-pen, paper bed (300 x 200 mm)"),
+        "{}",
+        &g[..80]
+    );
+    check(&h, "hp7475a", "a4");
+    check(&g, "grbl-pen", "bed");
+    // --profile names the HP-GL plotter; G-code keeps its default.
+    let (h, g) = both(&["--profile", "hp7550a", "--paper", "a3"]);
+    assert!(h.starts_with("IN;\nPS0;"), "hp7550a's A3: {}", &h[..20]);
+    assert!(g.contains("; grbl-pen, paper bed"), "{}", &g[..80]);
+    check(&h, "hp7550a", "a3");
+    check(&g, "grbl-pen", "bed");
+    // --profile names the G-code plotter; HP-GL keeps its default.
+    let (h, g) = both(&["--profile", "grbl-pen", "--paper", "a5"]);
+    assert!(g.contains("; grbl-pen, paper a5"), "{}", &g[..80]);
+    check(&h, "hp7475a", "a4");
+    check(&g, "grbl-pen", "a5");
+    // A profile whose language no output speaks is refused, by name.
+    let (code, _, err) = scribgen(&[
+        "draw",
+        &input,
+        "-o",
+        hpgl.to_str().unwrap(),
+        "--profile",
+        "grbl-pen",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("'grbl-pen' speaks G-code, but no output in G-code"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// A batch of plotter files draws every image (the default layout fits).
+#[test]
+fn batch_writes_svg_and_hpgl_at_the_defaults() {
+    let dir = scratch_dir("plotter-batch");
+    let indir = dir.join("in");
+    std::fs::create_dir_all(&indir).unwrap();
+    for name in ["camera.png", "chelsea.png"] {
+        std::fs::copy(data(name), indir.join(name)).unwrap();
+    }
+    let outdir = dir.join("out");
+    let (code, _, err) = scribgen(&[
+        "batch",
+        indir.to_str().unwrap(),
+        "-o",
+        outdir.to_str().unwrap(),
+        "--format",
+        "svg,hpgl",
+        "--points",
+        "300",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for name in ["camera", "chelsea"] {
+        for ext in ["svg", "hpgl"] {
+            assert!(
+                outdir.join(format!("{name}.{ext}")).is_file(),
+                "{name}.{ext}"
+            );
+        }
+    }
+}
+
+/// (width, height) attributes of an SVG's root, and its first stroke-width.
+fn page_and_pen(svg: &str) -> (String, String, String) {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    let root = doc.root_element();
+    let pen = doc
+        .descendants()
+        .find_map(|n| n.attribute("stroke-width"))
+        .unwrap()
+        .to_string();
+    (
+        root.attribute("width").unwrap().to_string(),
+        root.attribute("height").unwrap().to_string(),
+        pen,
+    )
+}
+
+/// The drawing's frame (working raster → page mm) from the metadata: where
+/// the raster's corners land.
+fn drawing_box(svg: &str) -> [f64; 4] {
+    let meta = scribgen::svg_reader::metadata(svg).unwrap().unwrap();
+    let (frame, (w, h)) = scribgen::svg_reader::frame_from_metadata(&meta).unwrap();
+    let a = frame * kurbo::Point::ZERO;
+    let b = frame * kurbo::Point::new(w.into(), h.into());
+    [a.x, a.y, b.x, b.y]
+}
+
+/// --resolution is a computation setting: the page, the area the drawing
+/// covers and the pen width in mm are the same at any resolution; the
+/// default page is the photo's aspect, 256 mm on its long side.
+#[test]
+fn the_resolution_does_not_change_the_physical_drawing() {
+    let dir = scratch_dir("plotter-resolution");
+    for (image, page, expected) in [
+        ("horse.png", None, ("256mm", "209.92mm")),
+        ("camera.png", None, ("256mm", "256mm")),
+        ("horse.png", Some("a4"), ("297mm", "210mm")),
+    ] {
+        let mut seen = Vec::new();
+        for resolution in ["128", "256", "640"] {
+            let out = dir.join(format!("{image}-{resolution}.svg"));
+            let mut args = vec![
+                "draw".to_string(),
+                data(image).display().to_string(),
+                "-o".into(),
+                out.display().to_string(),
+                "--resolution".into(),
+                resolution.into(),
+                "--points".into(),
+                "200".into(),
+                "--quiet".into(),
+            ];
+            if let Some(page) = page {
+                args.extend(["--page".into(), page.into()]);
+            }
+            let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+            let (code, _, err) = scribgen(&argv);
+            assert_eq!(code, 0, "{err}");
+            let svg = std::fs::read_to_string(&out).unwrap();
+            let (w, h, pen) = page_and_pen(&svg);
+            assert_eq!(
+                (w.as_str(), h.as_str()),
+                expected,
+                "{image} at {resolution}"
+            );
+            assert_eq!(pen, "1", "{image} at {resolution}: the default pen is 1 mm");
+            seen.push(drawing_box(&svg));
+        }
+        // The raster's rounding moves the drawing's edge by at most half a
+        // working pixel of the coarsest run (1 mm at 128 px on 256 mm).
+        for b in &seen[1..] {
+            for (x, y) in b.iter().zip(&seen[0]) {
+                assert!((x - y).abs() <= 1.0, "{image}: {b:?} vs {:?}", seen[0]);
+            }
+        }
+    }
+}
+
+/// What happens to pens and layers that do not pair up is said on stderr,
+/// and a G-code plot pauses wherever the pen changes.
+#[test]
+fn surplus_pens_and_layers_are_reported_and_gcode_pauses_at_pen_changes() {
+    let dir = scratch_dir("plotter-pens");
+    let input = data("horse.png").display().to_string();
+    let run = |outputs: &[&str], extra: &[&str]| {
+        let mut args = vec!["draw".to_string(), input.clone()];
+        for o in outputs {
+            args.extend(["-o".into(), dir.join(o).display().to_string()]);
+        }
+        args.extend(["--points", "240", "--quiet"].map(String::from));
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, _, err) = scribgen(&argv);
+        assert_eq!(code, 0, "{err}");
+        err
+    };
+    let err = run(&["a.svg"], &["--pens", "black:0.3,red:0.5"]);
+    assert!(
+        err.contains(
+            "note: 2 pens for 1 layer: pen 2 is unused (--composite 2 draws one layer per pen)"
+        ),
+        "{err}"
+    );
+    let err = run(
+        &["b.svg"],
+        &["--composite", "4", "--pens", "black:0.3,red:0.5"],
+    );
+    assert!(
+        err.contains(
+            "note: 4 layers share 2 pens in turn: layers 3–4 are drawn with pens 1–2 again"
+        ),
+        "{err}"
+    );
+    let err = run(&["c.hpgl"], &["--composite", "8"]);
+    assert!(
+        err.contains("note: hp7475a holds 6 pens: pens 7–8 are plotted with pens 1, 2"),
+        "{err}"
+    );
+    let hpgl = std::fs::read_to_string(dir.join("c.hpgl")).unwrap();
+    assert!(
+        hpgl.contains("SP6;") && !hpgl.contains("SP7;"),
+        "slots wrap at 6"
+    );
+    let err = run(
+        &["d.gcode"],
+        &[
+            "--composite",
+            "3",
+            "--pens",
+            "black:0.3,#c02020:0.5,#2060c0:0.7",
+        ],
+    );
+    assert!(
+        err.contains("note: the G-code for grbl-pen pauses (M0) at each of its 2 pen changes"),
+        "{err}"
+    );
+    let gcode = std::fs::read_to_string(dir.join("d.gcode")).unwrap();
+    assert_eq!(gcode.matches("\nM0 ").count(), 2, "{gcode}");
+    assert!(gcode.contains("M0 ; put in pen 2 #c02020 0.5 mm, then resume"));
+    assert!(gcode.contains("M0 ; put in pen 3 #2060c0 0.7 mm, then resume"));
+    // Every layer with its own pen and slot: nothing to say.
+    let err = run(&["e.hpgl", "e.svg"], &["--composite", "2"]);
+    assert!(!err.contains("note:"), "{err}");
+}
