@@ -27,6 +27,11 @@ use std::str::FromStr;
 /// The margin used unless one is asked for, in millimetres.
 pub const DEFAULT_MARGIN_MM: f64 = 10.0;
 
+/// How far the drawing keeps inside a plottable area's limits, mm: two
+/// HP-GL units, so that rounding to a plotter's grid never lands a point on
+/// the limit itself (where a crop, vpype's for one, would cut a line).
+pub const PLOTTABLE_INSET_MM: f64 = 0.05;
+
 /// The long side of the `image` page, mm (its short side follows the
 /// photo's aspect). 256 mm is one millimetre per working pixel at the
 /// default resolution of 256 px.
@@ -268,7 +273,7 @@ impl Layout {
         for (profile, paper) in plotters {
             let area = PlotterFrame::new(profile, paper, Size::new(width_mm, height_mm))
                 .plottable_mm(paper);
-            room = room.intersect(area);
+            room = room.intersect(area.inset(-PLOTTABLE_INSET_MM));
             if room.width() <= 0.0 || room.height() <= 0.0 {
                 return Err(Error::usage(format!(
                     "on a {width_mm} × {height_mm} mm page, a margin of {margin_mm} mm and the \
@@ -467,8 +472,8 @@ mod tests {
                 let page = Size::new(layout.width_mm(), layout.height_mm());
                 let mut room = Rect::new(10.0, 10.0, page.width - 10.0, page.height - 10.0);
                 for (profile, paper) in &plotters {
-                    room =
-                        room.intersect(PlotterFrame::new(profile, paper, page).plottable_mm(paper));
+                    let area = PlotterFrame::new(profile, paper, page).plottable_mm(paper);
+                    room = room.intersect(area.inset(-PLOTTABLE_INSET_MM));
                 }
                 let eps = 1e-9;
                 assert!(
@@ -498,7 +503,7 @@ mod tests {
             &[(&hp, a4)],
         )
         .unwrap();
-        let top = 206.0 - 7721.0 * 0.02488;
+        let top = 206.0 - 7721.0 * 0.02488 + PLOTTABLE_INSET_MM;
         assert!(
             close(layout.mm_per_px() * 256.0, 200.0 - top),
             "{}",

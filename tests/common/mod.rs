@@ -53,3 +53,13 @@ pub fn written_vs_scored_psnr(d: &scribgen::Drawing) -> f64 {
     let rendered = scribgen::raster::svg_darkness(&svg, w, h, d.document.frame).unwrap();
     scribgen::metrics::psnr_from_mse(scribgen::metrics::mse(&rendered, &d.darkness))
 }
+
+/// `PATH` with the built `scribgen` first, for shell command lines.
+pub fn path_with_scribgen() -> std::ffi::OsString {
+    let bin = Path::new(env!("CARGO_BIN_EXE_scribgen")).parent().unwrap();
+    let mut paths = vec![bin.to_path_buf()];
+    if let Some(old) = std::env::var_os("PATH") {
+        paths.extend(std::env::split_paths(&old));
+    }
+    std::env::join_paths(paths).unwrap()
+}
