@@ -21,8 +21,15 @@ pub struct CompareArgs {
         default_value = "ga,de,pso,gsa,hho"
     )]
     pub backbones: Vec<String>,
+    /// A preset: a TOML file with any draw settings (see examples/presets);
+    /// flags given on the command line win. Its algo is not used: compare
+    /// draws each of --algos.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     #[command(flatten)]
     pub scribble: ScribbleArgs,
+    #[command(flatten)]
+    pub threads: super::ThreadsArgs,
     /// Long side of the PNG outputs, pixels.
     #[arg(long, default_value_t = 1024)]
     pub png_size: u32,
@@ -31,8 +38,17 @@ pub struct CompareArgs {
     pub quiet: bool,
 }
 
-pub fn run(args: &CompareArgs) -> Result<(), Error> {
-    let config = args.scribble.config(None, &[])?;
+pub fn run(args: &CompareArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
+    if matches
+        .is_some_and(|m| m.value_source("algo") == Some(clap::parser::ValueSource::CommandLine))
+    {
+        return Err(Error::usage(format!(
+            "compare draws each backbone of --algos: use --algos {} (--algo is for draw)",
+            args.scribble.algo
+        )));
+    }
+    let flags = args.scribble.config(None, &[])?;
+    let config = super::scribble_args::with_preset(flags, args.config.as_deref(), matches)?;
     check_png_size(args.png_size)?;
     for algo in &args.backbones {
         Config {

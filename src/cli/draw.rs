@@ -19,7 +19,8 @@ pub struct DrawArgs {
     /// The input image (PNG, JPEG or GIF); `-` reads it from stdin.
     pub input: PathBuf,
     /// Output file; the format follows the extension (.svg, .png, .hpgl/.plt,
-    /// .gcode/.nc); `-` writes `--format` to stdout. Repeat for several.
+    /// .gcode/.nc); `-` writes `--format` to stdout. Repeat for several. An
+    /// HP-GL file gets FILE.scribgen.json beside it, its layout for eval.
     #[arg(short, long = "output", required = true)]
     pub outputs: Vec<PathBuf>,
     /// Format of the `-o -` output (stdout): svg, png, hpgl or gcode; files
@@ -37,6 +38,8 @@ pub struct DrawArgs {
     pub algos: Vec<String>,
     #[command(flatten)]
     pub plotter: PlotterArgs,
+    #[command(flatten)]
+    pub threads: super::ThreadsArgs,
     /// Long side of PNG outputs, previews and animations, pixels.
     #[arg(long, default_value_t = 1024)]
     pub png_size: u32,
@@ -102,20 +105,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
     let formats: Vec<Format> = outputs.iter().map(|o| o.1).collect();
     let plotters = Plotters::from_args(&args.plotter, &formats)?;
     let flags = args.scribble.config(plotters.page(), &args.algos)?;
-    let mut config = match &args.config {
-        Some(path) => {
-            let preset = crate::Config::from_file(path)?;
-            let given = |id: &str| {
-                matches.is_some_and(|m| {
-                    m.value_source(id) == Some(clap::parser::ValueSource::CommandLine)
-                })
-            };
-            let merged = super::scribble_args::overlay(preset, flags, &given);
-            merged.validate()?;
-            merged
-        }
-        None => flags,
-    };
+    let mut config = super::scribble_args::with_preset(flags, args.config.as_deref(), matches)?;
     plotters.apply(&mut config)?;
     if let Some(p) = &args.target_out {
         side_output_format(p, "--target-out", &["png"])?;

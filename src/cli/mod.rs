@@ -29,9 +29,9 @@ pub use scribble_args::ScribbleArgs;
     about = "Scribble art for pen plotters from photographs"
 )]
 pub struct Cli {
-    /// Worker threads (default: all cores, or RAYON_NUM_THREADS when set);
-    /// scoring uses at most one per core. Results do not depend on it.
-    #[arg(long, global = true)]
+    /// Worker threads of draw and compare (also accepted after them; see
+    /// `scribgen draw --help`).
+    #[arg(long)]
     pub threads: Option<usize>,
     #[command(subcommand)]
     pub command: Command,
@@ -51,10 +51,39 @@ pub enum Command {
     Batch(BatchArgs),
 }
 
+/// The worker threads of the commands that draw, shared by `draw` and
+/// `compare` (`batch` has `--jobs`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct ThreadsArgs {
+    /// Worker threads [default: all cores, or RAYON_NUM_THREADS when set];
+    /// scoring uses at most one per core. Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
 /// Runs the parsed command line. `matches` (when given) tells which flags
 /// were typed, so that they win over a `--config` preset.
 pub fn run(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
-    if let Some(threads) = cli.threads {
+    let own = match &cli.command {
+        Command::Draw(a) => Some(a.threads.threads),
+        Command::Compare(a) => Some(a.threads.threads),
+        Command::Eval(_) | Command::Profiles(_) | Command::Batch(_) => None,
+    };
+    let threads = match own {
+        Some(own) => own.or(cli.threads),
+        None if cli.threads.is_some() => {
+            let (name, fix) = match &cli.command {
+                Command::Batch(_) => ("batch", "use --jobs"),
+                Command::Eval(_) => ("eval", "drop it"),
+                _ => ("profiles", "drop it"),
+            };
+            return Err(Error::usage(format!(
+                "--threads is for draw and compare; {name} does not use it: {fix}"
+            )));
+        }
+        None => None,
+    };
+    if let Some(threads) = threads {
         if !(1..=1024).contains(&threads) {
             return Err(Error::usage(format!(
                 "--threads {threads} is out of range: use a value from 1 to 1024"
@@ -67,10 +96,14 @@ pub fn run(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
     }
     match cli.command {
         Command::Draw(args) => draw::run(&args, matches.and_then(|m| m.subcommand_matches("draw"))),
-        Command::Compare(args) => compare::run(&args),
+        Command::Compare(args) => {
+            compare::run(&args, matches.and_then(|m| m.subcommand_matches("compare")))
+        }
         Command::Eval(args) => eval::run(&args),
         Command::Profiles(args) => profiles::run(&args),
-        Command::Batch(args) => batch::run(&args),
+        Command::Batch(args) => {
+            batch::run(&args, matches.and_then(|m| m.subcommand_matches("batch")))
+        }
     }
 }
 

@@ -1,0 +1,240 @@
+//! Options agree across subcommands, and the small things a newcomer meets
+//! on the first run (issue 17.10 and 17.12).
+
+mod common;
+
+use common::{data, scratch_dir, scribgen};
+
+fn preset(dir: &std::path::Path, points: usize) -> String {
+    let path = dir.join("preset.toml");
+    std::fs::write(&path, format!("points = {points}\nseed = 7\n")).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn batch_and_compare_take_a_preset_and_flags_win() {
+    let dir = scratch_dir("agree-config");
+    let preset = preset(&dir, 120);
+    let indir = dir.join("in");
+    std::fs::create_dir_all(&indir).unwrap();
+    std::fs::copy(data("horse.png"), indir.join("horse.png")).unwrap();
+    let batch = |out: &str, extra: &[&str]| {
+        let outdir = dir.join(out);
+        let mut args = vec![
+            "batch",
+            indir.to_str().unwrap(),
+            "-o",
+            outdir.to_str().unwrap(),
+            "--config",
+            &preset,
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        let (code, _, err) = scribgen(&args);
+        assert_eq!(code, 0, "{err}");
+        let manifest = std::fs::read_to_string(outdir.join("manifest.jsonl")).unwrap();
+        let line: serde_json::Value =
+            serde_json::from_str(manifest.lines().next().unwrap()).unwrap();
+        line["points"].as_u64().unwrap()
+    };
+    assert_eq!(batch("b1", &[]), 120, "the preset's points");
+    assert_eq!(batch("b2", &["--points", "90"]), 90, "the flag wins");
+    let horse = data("horse.png");
+    let compare = |out: &str, extra: &[&str]| {
+        let outdir = dir.join(out);
+        let mut args = vec![
+            "compare",
+            horse.to_str().unwrap(),
+            "-o",
+            outdir.to_str().unwrap(),
+            "--algos",
+            "ga,pso",
+            "--config",
+            &preset,
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        let (code, _, err) = scribgen(&args);
+        assert_eq!(code, 0, "{err}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(outdir.join("summary.json")).unwrap())
+                .unwrap();
+        (
+            summary["config"]["points"].as_u64().unwrap(),
+            summary["config"]["seed"].as_u64().unwrap(),
+        )
+    };
+    assert_eq!(compare("c1", &[]), (120, 7));
+    assert_eq!(compare("c2", &["--seed", "3"]), (120, 3));
+}
+
+#[test]
+fn flags_that_would_do_nothing_are_refused() {
+    let dir = scratch_dir("agree-refuse");
+    let horse = data("horse.png").display().to_string();
+    let out = dir.join("x.svg").display().to_string();
+    for (args, needle) in [
+        (
+            vec![
+                "compare",
+                &horse,
+                "-o",
+                dir.to_str().unwrap(),
+                "--algo",
+                "pso",
+            ],
+            "compare draws each backbone of --algos: use --algos pso",
+        ),
+        (
+            vec!["draw", &horse, "-o", &out, "--format", "hpgl"],
+            "--format hpgl applies only to '-o -' (stdout)",
+        ),
+        (
+            vec!["--threads", "2", "batch", dir.to_str().unwrap(), "-o", &out],
+            "--threads is for draw and compare; batch does not use it: use --jobs",
+        ),
+        (
+            vec!["draw", &horse, "-o", &out, "--paper", "bed"],
+            "without a plotter profile or output, --paper names the page",
+        ),
+    ] {
+        let (code, _, err) = scribgen(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    assert!(!dir.join("x.svg").exists(), "nothing written");
+    // --threads after draw, and before it, both work.
+    for args in [
+        vec![
+            "draw",
+            &horse,
+            "-o",
+            &out,
+            "--points",
+            "50",
+            "--threads",
+            "1",
+            "--quiet",
+        ],
+        vec![
+            "--threads",
+            "1",
+            "draw",
+            &horse,
+            "-o",
+            &out,
+            "--points",
+            "50",
+            "--quiet",
+        ],
+    ] {
+        let (code, _, err) = scribgen(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn paper_without_a_profile_selects_the_page() {
+    let dir = scratch_dir("agree-paper");
+    let out = dir.join("p.svg");
+    let (code, _, err) = scribgen(&[
+        "draw",
+        data("horse.png").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--paper",
+        "a4",
+        "--points",
+        "100",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let svg = std::fs::read_to_string(&out).unwrap();
+    assert!(svg.contains(r#"width="297mm""#) && svg.contains(r#"height="210mm""#));
+}
+
+#[test]
+fn help_gives_every_default_and_profiles_speak_plainly() {
+    let (code, help, _) = scribgen(&["draw", "--help"]);
+    assert_eq!(code, 0);
+    let flag = |name: &str| {
+        let start = help
+            .find(&format!("      {name} "))
+            .unwrap_or_else(|| panic!("{name}"));
+        let rest = &help[start..];
+        let end = rest[6..].find("\n      -").map_or(rest.len(), |e| e + 6);
+        rest[..end].to_string()
+    };
+    assert!(
+        flag("--page").contains("[default: image"),
+        "{}",
+        flag("--page")
+    );
+    assert!(
+        flag("--margin").contains("[default: 10]"),
+        "{}",
+        flag("--margin")
+    );
+    assert!(
+        flag("--pen-width").contains("[default: 1 mm"),
+        "{}",
+        flag("--pen-width")
+    );
+    assert!(
+        flag("--profile").contains("[default: hp7475a"),
+        "{}",
+        flag("--profile")
+    );
+    assert!(
+        flag("--threads").contains("[default: all cores"),
+        "{}",
+        flag("--threads")
+    );
+    let (code, help, _) = scribgen(&["profiles", "--help"]);
+    assert_eq!(code, 0);
+    assert!(!help.contains("--threads"), "{help}");
+    let (code, list, _) = scribgen(&["profiles"]);
+    assert_eq!(code, 0);
+    assert!(
+        list.contains("hp7475a            HP-GL, 6 pens —"),
+        "{list}"
+    );
+    assert!(
+        list.contains("grbl-pen           G-code, 1 pen —"),
+        "{list}"
+    );
+    assert!(!list.contains("Hpgl") && !list.contains("Gcode") && !list.contains("1 pens"));
+}
+
+/// The library example, run without an output folder, writes nothing
+/// where it runs (it used to leave library.svg and library.hpgl there).
+#[test]
+fn the_library_example_leaves_the_working_folder_alone() {
+    let exe = std::path::Path::new(env!("CARGO_BIN_EXE_scribgen"))
+        .parent()
+        .unwrap()
+        .join("examples/library");
+    let dir = scratch_dir("agree-library");
+    let out = std::process::Command::new(&exe)
+        .arg(data("horse.png"))
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        common::files_in(&dir).is_empty(),
+        "{:?}",
+        common::files_in(&dir)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let written = stdout.rsplit("→ ").next().unwrap().trim();
+    assert!(
+        std::path::Path::new(written).join("library.hpgl").is_file(),
+        "{stdout}"
+    );
+}
