@@ -1,6 +1,8 @@
 //! Using scribgen as a library: image in, plotter files out, no CLI.
 //!
-//! `cargo run --release --example library [IMAGE] [OUT_DIR]`
+//! `cargo run --release --example library [IMAGE] [OUT_DIR]` (OUT_DIR
+//! defaults to `scribgen-library` in the system's temporary folder, so a
+//! run leaves nothing in the repository).
 
 use scribgen::{Config, output};
 
@@ -8,7 +10,16 @@ fn main() -> Result<(), scribgen::Error> {
     let input = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "examples/camera.png".into());
-    let out_dir = std::path::PathBuf::from(std::env::args().nth(2).unwrap_or_else(|| ".".into()));
+    let out_dir = match std::env::args().nth(2) {
+        Some(dir) => std::path::PathBuf::from(dir),
+        None => {
+            let dir = std::env::temp_dir().join("scribgen-library");
+            std::fs::create_dir_all(&dir).map_err(|e| {
+                scribgen::Error::runtime(format!("cannot create '{}': {e}", dir.display()))
+            })?;
+            dir
+        }
+    };
     let image = scribgen::input::open(input.as_ref())?;
 
     // Two pens on A4, composite of two runs, smoothed.
@@ -32,11 +43,12 @@ fn main() -> Result<(), scribgen::Error> {
     )?;
     output::file::write_atomic(&out_dir.join("library.hpgl"), hpgl.as_bytes())?;
     println!(
-        "{} points in {} layers · edge F1 {:.3} · plot ≈ {:.0} s",
+        "{} points in {} layers · edge F1 {:.3} · plot ≈ {:.0} s → {}",
         drawing.point_count(),
         drawing.document.layers.len(),
         drawing.quality.edge_r1.f1,
-        scribgen::profile::plot_time_s(&drawing.document, &profile)
+        scribgen::profile::plot_time_s(&drawing.document, &profile),
+        out_dir.display()
     );
     Ok(())
 }

@@ -23,10 +23,11 @@ pub fn run(args: &ProfilesArgs) -> Result<(), Error> {
             })
             .collect();
         format!(
-            "{:<18} {:?}, {} pens — {}\n{:<18} papers: {}",
+            "{:<18} {}, {} pen{} — {}\n{:<18} papers: {}",
             p.name,
-            p.language,
+            super::plotter::language_name(p.language),
             p.pens,
+            if p.pens == 1 { "" } else { "s" },
             p.info,
             "",
             papers.join(", ")

@@ -1,5 +1,7 @@
 //! The contact sheet of a comparison: the input, its target and one panel
-//! per backbone, side by side, each labelled.
+//! per backbone, side by side, each labelled in full: a label takes a line
+//! per fact, and a column is widened (the panel centred in it) when a line
+//! is wider than the panel.
 
 use crate::Error;
 use crate::compare::Entry;
@@ -7,10 +9,30 @@ use image::{Rgba, RgbaImage, imageops};
 use kurbo::Affine;
 use resvg::tiny_skia;
 
-/// Height of the label strip under each panel, pixels.
-const LABEL_HEIGHT: u32 = 24;
 /// Glyph scale of the 8 × 8 bitmap font.
 const GLYPH_SCALE: u32 = 2;
+/// Height of one label line, pixels.
+const LINE_HEIGHT: u32 = 8 * GLYPH_SCALE + 2;
+/// Lines of the label strip under each panel.
+const LABEL_LINES: u32 = 3;
+
+/// The label lines of a backbone's panel.
+fn entry_label(algo: &str, f1: f64, psnr: f64) -> Vec<String> {
+    vec![
+        algo.to_string(),
+        format!("F1 {f1:.3}"),
+        format!("{psnr:.1} dB"),
+    ]
+}
+
+/// The width of a column: the panel's, or the widest label line's.
+fn column_width(panel_w: u32, labels: &[Vec<String>]) -> u32 {
+    labels
+        .iter()
+        .flatten()
+        .map(|line| line.chars().count() as u32 * 8 * GLYPH_SCALE)
+        .fold(panel_w, u32::max)
+}
 
 /// A sheet of panels `panel_height` pixels tall: input, target, then each
 /// entry's drawing as written (rendered from its document by resvg).
@@ -25,9 +47,9 @@ pub fn contact_sheet(
     let target = &first.drawing.target;
     let aspect = target.width() as f64 / target.height() as f64;
     let panel_w = ((panel_height as f64 * aspect).round() as u32).max(1);
-    let mut panels: Vec<(String, RgbaImage)> = vec![
+    let mut panels: Vec<(Vec<String>, RgbaImage)> = vec![
         (
-            "input".into(),
+            vec!["input".into()],
             imageops::resize(
                 &input.to_rgba8(),
                 panel_w,
@@ -36,7 +58,7 @@ pub fn contact_sheet(
             ),
         ),
         (
-            "LoG target".into(),
+            vec!["LoG".into(), "target".into()],
             imageops::resize(
                 &image::DynamicImage::ImageLuma8(target.to_image()).to_rgba8(),
                 panel_w,
@@ -58,20 +80,31 @@ pub fn contact_sheet(
         )?;
         let img = RgbaImage::from_raw(panel_w, panel_height, pixmap.data().to_vec())
             .expect("pixmap size");
-        let label = format!(
-            "{} F1 {:.3} {:.1} dB",
-            e.algo, e.drawing.quality.edge_r1.f1, e.drawing.quality.psnr
+        let label = entry_label(
+            &e.algo,
+            e.drawing.quality.edge_r1.f1,
+            e.drawing.quality.psnr,
         );
         panels.push((label, img));
     }
+    let labels: Vec<Vec<String>> = panels.iter().map(|p| p.0.clone()).collect();
+    let column_w = column_width(panel_w, &labels);
     let gap = 8;
-    let sheet_w = panels.len() as u32 * (panel_w + gap) + gap;
-    let sheet_h = panel_height + LABEL_HEIGHT + 2 * gap;
+    let sheet_w = panels.len() as u32 * (column_w + gap) + gap;
+    let sheet_h = panel_height + LABEL_LINES * LINE_HEIGHT + 4 + 2 * gap;
     let mut sheet = RgbaImage::from_pixel(sheet_w, sheet_h, Rgba([255, 255, 255, 255]));
     for (i, (label, img)) in panels.iter().enumerate() {
-        let x = gap + i as u32 * (panel_w + gap);
-        imageops::overlay(&mut sheet, img, x as i64, gap as i64);
-        draw_text(&mut sheet, label, x, gap + panel_height + 4, panel_w);
+        let x = gap + i as u32 * (column_w + gap);
+        imageops::overlay(
+            &mut sheet,
+            img,
+            (x + (column_w - panel_w) / 2) as i64,
+            gap as i64,
+        );
+        for (k, line) in label.iter().enumerate() {
+            let y = gap + panel_height + 4 + k as u32 * LINE_HEIGHT;
+            draw_text(&mut sheet, line, x, y, column_w);
+        }
     }
     Ok(sheet)
 }
@@ -106,5 +139,49 @@ fn draw_text(img: &mut RgbaImage, text: &str, x: u32, y: u32, max_width: u32) {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every label line fits its column, for the longest backbone name and
+    /// the widest numbers, on a square and on a very narrow (1:4) panel.
+    #[test]
+    fn labels_are_never_cut() {
+        for panel_w in [256, 64] {
+            let labels: Vec<Vec<String>> = ["random", "hho", "pso"]
+                .iter()
+                .map(|algo| entry_label(algo, 0.903, -99.94))
+                .chain([vec!["LoG".to_string(), "target".to_string()]])
+                .collect();
+            let column = column_width(panel_w, &labels);
+            assert!(column >= panel_w);
+            for line in labels.iter().flatten() {
+                assert!(
+                    line.chars().count() as u32 * 8 * GLYPH_SCALE <= column,
+                    "'{line}' is cut in a {column} px column"
+                );
+            }
+            assert!(labels.iter().all(|l| l.len() as u32 <= LABEL_LINES));
+        }
+        // What the old one-line label needed: wider than a 256 px panel.
+        assert!("random F1 0.903 -99.9 dB".len() as u32 * 8 * GLYPH_SCALE > 256);
+    }
+
+    /// draw_text writes every glyph of a line that fits.
+    #[test]
+    fn a_line_that_fits_is_drawn_whole() {
+        let line = "F1 0.903";
+        let width = line.len() as u32 * 8 * GLYPH_SCALE;
+        let mut img = RgbaImage::from_pixel(width, LINE_HEIGHT, Rgba([255, 255, 255, 255]));
+        draw_text(&mut img, line, 0, 0, width);
+        // The last glyph ('3') has ink in its cell.
+        let cell = (line.len() as u32 - 1) * 8 * GLYPH_SCALE;
+        let inked = (cell..width)
+            .flat_map(|x| (0..LINE_HEIGHT).map(move |y| (x, y)))
+            .any(|(x, y)| img.get_pixel(x, y).0[0] == 0);
+        assert!(inked);
     }
 }
