@@ -14,15 +14,12 @@ const GLYPH_SCALE: u32 = 2;
 /// Height of one label line, pixels.
 const LINE_HEIGHT: u32 = 8 * GLYPH_SCALE + 2;
 /// Lines of the label strip under each panel.
-const LABEL_LINES: u32 = 3;
+const LABEL_LINES: u32 = 2;
 
-/// The label lines of a backbone's panel.
+/// The label lines of a backbone's panel: at most 15 characters each, so
+/// they fit a 256 px panel.
 fn entry_label(algo: &str, f1: f64, psnr: f64) -> Vec<String> {
-    vec![
-        algo.to_string(),
-        format!("F1 {f1:.3}"),
-        format!("{psnr:.1} dB"),
-    ]
+    vec![format!("{algo} F1 {f1:.3}"), format!("{psnr:.1} dB")]
 }
 
 /// The width of a column: the panel's, or the widest label line's.
@@ -58,7 +55,7 @@ pub fn contact_sheet(
             ),
         ),
         (
-            vec!["LoG".into(), "target".into()],
+            vec!["LoG target".into()],
             imageops::resize(
                 &image::DynamicImage::ImageLuma8(target.to_image()).to_rgba8(),
                 panel_w,
@@ -154,10 +151,13 @@ mod tests {
             let labels: Vec<Vec<String>> = ["random", "hho", "pso"]
                 .iter()
                 .map(|algo| entry_label(algo, 0.903, -99.94))
-                .chain([vec!["LoG".to_string(), "target".to_string()]])
+                .chain([vec!["LoG target".to_string()]])
                 .collect();
             let column = column_width(panel_w, &labels);
             assert!(column >= panel_w);
+            if panel_w == 256 {
+                assert_eq!(column, 256, "a square panel needs no widening");
+            }
             for line in labels.iter().flatten() {
                 assert!(
                     line.chars().count() as u32 * 8 * GLYPH_SCALE <= column,
