@@ -178,6 +178,9 @@ pub struct Layout {
     scale: f64,
     /// Where the raster's top-left corner lands on the page, in mm.
     offset: Vec2,
+    /// Where the drawing must stay, page mm: inside the margins and the
+    /// plottable areas (the whole page for the `image` page).
+    room: Rect,
 }
 
 impl Layout {
@@ -296,7 +299,56 @@ impl Layout {
             height_mm,
             scale,
             offset,
+            room,
         }
+    }
+
+    /// Where the drawing must stay, page mm: inside the margins and every
+    /// plotter's plottable area.
+    pub fn room(&self) -> Rect {
+        self.room
+    }
+
+    /// This layout shrunk about the room's centre just enough that `bounds`
+    /// (page mm, drawn with this layout) lie inside the room, or `None` when
+    /// they already do. Smoothed curves can bulge a fraction of a pixel past
+    /// the raster's frame; where a plotter cannot reach that, the drawing is
+    /// made that much smaller rather than refused or clipped.
+    pub fn shrunk_to_hold(&self, bounds: Rect) -> Option<Layout> {
+        let (r, c) = (self.room, self.room.center());
+        let eps = 1e-9;
+        if bounds.x0 >= r.x0 - eps
+            && bounds.y0 >= r.y0 - eps
+            && bounds.x1 <= r.x1 + eps
+            && bounds.y1 <= r.y1 + eps
+        {
+            return None;
+        }
+        // The largest factor f ≤ 1 with c + f·(b − c) inside the room on
+        // every side; a little under it, so that rounding stays inside.
+        let limit = |room_side: f64, bound: f64, centre: f64| {
+            let reach = bound - centre;
+            let room = room_side - centre;
+            if reach * room > 0.0 && reach.abs() > room.abs() {
+                room / reach
+            } else {
+                1.0
+            }
+        };
+        let f = [
+            limit(r.x0, bounds.x0, c.x),
+            limit(r.x1, bounds.x1, c.x),
+            limit(r.y0, bounds.y0, c.y),
+            limit(r.y1, bounds.y1, c.y),
+        ]
+        .into_iter()
+        .fold(1.0, f64::min)
+            * (1.0 - 1e-9);
+        Some(Layout {
+            scale: self.scale * f,
+            offset: c.to_vec2() + (self.offset - c.to_vec2()) * f,
+            ..*self
+        })
     }
 
     /// The page's width in millimetres.
@@ -509,6 +561,38 @@ mod tests {
             "{}",
             layout.mm_per_px() * 256.0
         );
+    }
+
+    /// A drawing that bulges past the room is shrunk about the room's
+    /// centre until it fits, touching it; one inside is left alone.
+    #[test]
+    fn a_bulging_drawing_is_shrunk_into_the_room() {
+        let layout = Layout::fit(100, 100, PageSize::A4, Orientation::Portrait, 10.0).unwrap();
+        let room = layout.room();
+        assert_eq!(room, Rect::new(10.0, 10.0, 200.0, 287.0));
+        let drawn = drawing_area(&layout, 100, 100);
+        assert_eq!(layout.shrunk_to_hold(drawn), None);
+        let bulging = Rect::new(drawn.x0 - 0.5, drawn.y0, drawn.x1, drawn.y1 + 0.2);
+        let shrunk = layout.shrunk_to_hold(bulging).unwrap();
+        let f = shrunk.mm_per_px() / layout.mm_per_px();
+        assert!(f < 1.0 && f > 0.99, "{f}");
+        let c = room.center();
+        let moved = Rect::new(
+            c.x + f * (bulging.x0 - c.x),
+            c.y + f * (bulging.y0 - c.y),
+            c.x + f * (bulging.x1 - c.x),
+            c.y + f * (bulging.y1 - c.y),
+        );
+        assert!(moved.x0 >= room.x0 && moved.x1 <= room.x1, "{moved:?}");
+        assert!(moved.y0 >= room.y0 && moved.y1 <= room.y1, "{moved:?}");
+        assert!(
+            close(moved.x0, room.x0) || (moved.x0 - room.x0).abs() < 1e-6,
+            "{moved:?}"
+        );
+        // The frame moves the same way.
+        let corner = shrunk.frame() * kurbo::Point::ZERO;
+        let old = layout.frame() * kurbo::Point::ZERO;
+        assert!((corner.x - (c.x + f * (old.x - c.x))).abs() < 1e-9);
     }
 
     #[test]

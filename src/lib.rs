@@ -424,6 +424,26 @@ pub fn draw(
     let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
     let darkness = composition.canvas.darkness();
     let mut document = scribble::document(&composition.runs, &layout, config, &specs)?;
+    // Smoothed curves may bulge a fraction of a pixel past the raster's
+    // frame; a plotter's limit there would refuse the file, so the drawing
+    // is made that much smaller instead (a curve refitted at a fixed
+    // tolerance may need a second look).
+    let mut layout = layout;
+    for _ in 0..3 {
+        let bounds = document
+            .layers
+            .iter()
+            .flat_map(|l| &l.paths)
+            .map(kurbo::Shape::bounding_box)
+            .reduce(|a, b| a.union(b));
+        match bounds.and_then(|b| layout.shrunk_to_hold(b)) {
+            Some(shrunk) if !config.plotters.is_empty() => {
+                layout = shrunk;
+                document = scribble::document(&composition.runs, &layout, config, &specs)?;
+            }
+            _ => break,
+        }
+    }
     let smoothed = config.smoothing(layout.mm_per_px())? != Smoothing::None;
     // The optimiser's own drawing and the smoothed one as resvg renders it
     // are scored independently, so on two threads at once.

@@ -370,3 +370,43 @@ fn surplus_pens_and_layers_are_reported_and_gcode_pauses_at_pen_changes() {
     let err = run(&["e.hpgl", "e.svg"], &["--composite", "2"]);
     assert!(!err.contains("note:"), "{err}");
 }
+
+/// Smoothed curves bulge a fraction of a pixel past the raster's frame;
+/// where the plottable area is the limit (no margin here), the drawing is
+/// made that much smaller instead of refused, and every coordinate is
+/// inside.
+#[test]
+fn smoothed_drawings_stay_inside_the_plottable_area() {
+    let dir = scratch_dir("plotter-smooth");
+    for image in ["astronaut.png", "coffee.png"] {
+        for smooth in ["catmull-rom", "fit"] {
+            let (hpgl, gcode) = (dir.join("s.hpgl"), dir.join("s.gcode"));
+            let (code, _, err) = scribgen(&[
+                "draw",
+                data(image).to_str().unwrap(),
+                "-o",
+                hpgl.to_str().unwrap(),
+                "-o",
+                gcode.to_str().unwrap(),
+                "--smooth",
+                smooth,
+                "--margin",
+                "0",
+                "--quiet",
+            ]);
+            assert_eq!(code, 0, "{image} {smooth}: {err}");
+            for (path, profile, paper) in [(&hpgl, "hp7475a", "a4"), (&gcode, "grbl-pen", "bed")] {
+                let profile = Profile::builtin(profile).unwrap();
+                let paper = profile.paper(paper).unwrap();
+                let text = std::fs::read_to_string(path).unwrap();
+                for (x, y) in coordinates(&text, profile.language) {
+                    assert!(
+                        (paper.x_range[0]..=paper.x_range[1]).contains(&x)
+                            && (paper.y_range[0]..=paper.y_range[1]).contains(&y),
+                        "{image} {smooth}: ({x}, {y})"
+                    );
+                }
+            }
+        }
+    }
+}
