@@ -5,69 +5,6 @@ mod common;
 
 use common::{data, scratch_dir, scribgen};
 
-fn preset(dir: &std::path::Path, points: usize) -> String {
-    let path = dir.join("preset.toml");
-    std::fs::write(&path, format!("points = {points}\nseed = 7\n")).unwrap();
-    path.display().to_string()
-}
-
-#[test]
-fn batch_and_compare_take_a_preset_and_flags_win() {
-    let dir = scratch_dir("agree-config");
-    let preset = preset(&dir, 120);
-    let indir = dir.join("in");
-    std::fs::create_dir_all(&indir).unwrap();
-    std::fs::copy(data("horse.png"), indir.join("horse.png")).unwrap();
-    let batch = |out: &str, extra: &[&str]| {
-        let outdir = dir.join(out);
-        let mut args = vec![
-            "batch",
-            indir.to_str().unwrap(),
-            "-o",
-            outdir.to_str().unwrap(),
-            "--config",
-            &preset,
-            "--quiet",
-        ];
-        args.extend_from_slice(extra);
-        let (code, _, err) = scribgen(&args);
-        assert_eq!(code, 0, "{err}");
-        let manifest = std::fs::read_to_string(outdir.join("manifest.jsonl")).unwrap();
-        let line: serde_json::Value =
-            serde_json::from_str(manifest.lines().next().unwrap()).unwrap();
-        line["points"].as_u64().unwrap()
-    };
-    assert_eq!(batch("b1", &[]), 120, "the preset's points");
-    assert_eq!(batch("b2", &["--points", "90"]), 90, "the flag wins");
-    let horse = data("horse.png");
-    let compare = |out: &str, extra: &[&str]| {
-        let outdir = dir.join(out);
-        let mut args = vec![
-            "compare",
-            horse.to_str().unwrap(),
-            "-o",
-            outdir.to_str().unwrap(),
-            "--algos",
-            "ga,pso",
-            "--config",
-            &preset,
-            "--quiet",
-        ];
-        args.extend_from_slice(extra);
-        let (code, _, err) = scribgen(&args);
-        assert_eq!(code, 0, "{err}");
-        let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(outdir.join("summary.json")).unwrap())
-                .unwrap();
-        (
-            summary["config"]["points"].as_u64().unwrap(),
-            summary["config"]["seed"].as_u64().unwrap(),
-        )
-    };
-    assert_eq!(compare("c1", &[]), (120, 7));
-    assert_eq!(compare("c2", &["--seed", "3"]), (120, 3));
-}
-
 #[test]
 fn flags_that_would_do_nothing_are_refused() {
     let dir = scratch_dir("agree-refuse");

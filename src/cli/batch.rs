@@ -38,10 +38,6 @@ pub struct BatchArgs {
     /// manifest line.
     #[arg(long)]
     pub resume: bool,
-    /// A preset: a TOML file with any draw settings (see examples/presets);
-    /// flags given on the command line win.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
     #[command(flatten)]
     pub scribble: ScribbleArgs,
     /// Backbones of the composite runs, used in turn (e.g. ga,de,pso,hho).
@@ -82,7 +78,7 @@ impl Render for Files {
     }
 }
 
-pub fn run(args: &BatchArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
+pub fn run(args: &BatchArgs) -> Result<(), Error> {
     check_png_size(args.png_size)?;
     let mut formats = Vec::new();
     for name in &args.formats {
@@ -96,8 +92,7 @@ pub fn run(args: &BatchArgs, matches: Option<&clap::ArgMatches>) -> Result<(), E
         }
     }
     let plotters = Plotters::from_args(&args.plotter, &formats)?;
-    let flags = args.scribble.config(plotters.page(), &args.algos)?;
-    let mut config = super::scribble_args::with_preset(flags, args.config.as_deref(), matches)?;
+    let mut config = args.scribble.config(plotters.page(), &args.algos)?;
     plotters.apply(&mut config)?;
     for note in pen_notes(&config, &plotters, &formats) {
         eprintln!("scribgen: note: {note}");

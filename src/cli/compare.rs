@@ -21,11 +21,6 @@ pub struct CompareArgs {
         default_value = "ga,de,pso,gsa,hho"
     )]
     pub backbones: Vec<String>,
-    /// A preset: a TOML file with any draw settings (see examples/presets);
-    /// flags given on the command line win. Its algo is not used: compare
-    /// draws each of --algos.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
     #[command(flatten)]
     pub scribble: ScribbleArgs,
     #[command(flatten)]
@@ -47,8 +42,7 @@ pub fn run(args: &CompareArgs, matches: Option<&clap::ArgMatches>) -> Result<(),
             args.scribble.algo
         )));
     }
-    let flags = args.scribble.config(None, &[])?;
-    let config = super::scribble_args::with_preset(flags, args.config.as_deref(), matches)?;
+    let config = args.scribble.config(None, &[])?;
     check_png_size(args.png_size)?;
     for algo in &args.backbones {
         Config {

@@ -105,7 +105,20 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
     let formats: Vec<Format> = outputs.iter().map(|o| o.1).collect();
     let plotters = Plotters::from_args(&args.plotter, &formats)?;
     let flags = args.scribble.config(plotters.page(), &args.algos)?;
-    let mut config = super::scribble_args::with_preset(flags, args.config.as_deref(), matches)?;
+    let mut config = match &args.config {
+        Some(path) => {
+            let preset = crate::Config::from_file(path)?;
+            let given = |id: &str| {
+                matches.is_some_and(|m| {
+                    m.value_source(id) == Some(clap::parser::ValueSource::CommandLine)
+                })
+            };
+            let merged = super::scribble_args::overlay(preset, flags, &given);
+            merged.validate()?;
+            merged
+        }
+        None => flags,
+    };
     plotters.apply(&mut config)?;
     if let Some(p) = &args.target_out {
         side_output_format(p, "--target-out", &["png"])?;

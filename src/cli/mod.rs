@@ -101,9 +101,7 @@ pub fn run(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
         }
         Command::Eval(args) => eval::run(&args),
         Command::Profiles(args) => profiles::run(&args),
-        Command::Batch(args) => {
-            batch::run(&args, matches.and_then(|m| m.subcommand_matches("batch")))
-        }
+        Command::Batch(args) => batch::run(&args),
     }
 }
 

@@ -135,31 +135,6 @@ impl ScribbleArgs {
     }
 }
 
-/// `flags` over the preset at `preset` (when given): the settings whose
-/// flags were typed (as `matches` tells) win, the rest come from the
-/// preset. Shared by `draw`, `compare` and `batch`.
-pub fn with_preset(
-    flags: Config,
-    preset: Option<&std::path::Path>,
-    matches: Option<&clap::ArgMatches>,
-) -> Result<Config, Error> {
-    let Some(path) = preset else {
-        return Ok(flags);
-    };
-    let preset = Config::from_file(path)?;
-    // Only ids the command has (compare has no `algos`: its list is
-    // `backbones`); asking clap for another panics in debug builds.
-    let given = |id: &str| {
-        matches.is_some_and(|m| {
-            m.ids().any(|i| i.as_str() == id)
-                && m.value_source(id) == Some(clap::parser::ValueSource::CommandLine)
-        })
-    };
-    let merged = overlay(preset, flags, &given);
-    merged.validate()?;
-    Ok(merged)
-}
-
 /// `preset` with every setting whose flag was typed (`given(id)`, the flag's
 /// field name) taken from `flags`: a `--config` file under command-line
 /// flags.
