@@ -41,7 +41,7 @@ fn run_once(target: &Target, algo: &str, grow: Grow, threads: usize) -> (f64, Ve
     let params = ProgressiveParams {
         points: config.points,
         // The default pen on the default `image` page (1 mm = 1 px at 256).
-        pen_radius: scribgen::DEFAULT_PEN_WIDTH_MM / 2.0,
+        pen_radius: Config::default().pen_width_mm / 2.0,
         grow,
         max_jump: None,
         lookahead: config.lookahead,
@@ -119,7 +119,7 @@ fn main() {
 
     // Kernel side by side: incremental ΔE vs a full-frame recompute.
     let (_, points, evaluations) = run_once(&target, "ga", Grow::Append, 1);
-    let radius = scribgen::DEFAULT_PEN_WIDTH_MM / 2.0;
+    let radius = Config::default().pen_width_mm / 2.0;
     let mut canvas = InkCanvas::new(&target);
     let mut stamp = Stamp::new();
     for w in points[..1000].windows(2) {

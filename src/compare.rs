@@ -97,7 +97,7 @@ pub fn summary_markdown(input: &str, config: &Config, entries: &[Entry]) -> Stri
         entries
             .first()
             .and_then(|e| e.drawing.document.layers.first())
-            .map_or(crate::DEFAULT_PEN_WIDTH_MM, |l| l.pen.width_mm),
+            .map_or(config.pen_width_mm, |l| l.pen.width_mm),
         config.target.resolution
     );
     out.push_str("| backbone | PSNR (dB) | SSIM | edge P | edge R | edge F1 (r=1) | edge F1 (r=2) | ink | evaluations | seconds |\n");

@@ -72,10 +72,9 @@ pub struct Config {
     pub backbone: BackboneParams,
     /// Generations, and so points of the scribble (shared by composite runs).
     pub points: usize,
-    /// Pen width in working pixels, used when no `pens` are given; it
-    /// scales with the resolution. `None` (the default): the default pens
-    /// are [`DEFAULT_PEN_WIDTH_MM`] wide on the page, whatever the
-    /// resolution.
+    /// Pen width in mm when no `pens` are given.
+    pub pen_width_mm: f64,
+    /// Pen width in working pixels, when given: wins over `pen_width_mm`.
     pub pen_width_px: Option<f64>,
     pub grow: Grow,
     /// Lookahead weight (see [`optimize::ProgressiveParams::lookahead`]).
@@ -94,7 +93,7 @@ pub struct Config {
     pub orientation: String,
     pub margin_mm: f64,
     /// Pens (colour, width in mm) the layers take in turn; empty = default
-    /// colours at `pen_width_px` (or [`DEFAULT_PEN_WIDTH_MM`]).
+    /// colours at `pen_width_mm`.
     pub pens: Vec<PenSpec>,
     /// The plotters the drawing is made for: it is laid out inside the
     /// margins and every one's plottable area (see
@@ -123,6 +122,10 @@ impl Default for Config {
             algos: Vec::new(),
             backbone: BackboneParams::default(),
             points: 2000,
+            // The default pen, in mm on the page so it does not depend on
+            // the resolution: 1 mm is one working pixel on the default
+            // `image` page (256 mm long) at the default 256 px.
+            pen_width_mm: 1.0,
             pen_width_px: None,
             grow: Grow::Append,
             lookahead: 0.1,
@@ -179,6 +182,7 @@ impl Config {
         if let Some(px) = self.pen_width_px {
             range("--pen-width", px, 0.05, 64.0)?;
         }
+        range("pen_width_mm", self.pen_width_mm, 0.01, 50.0)?;
         range("--lookahead", self.lookahead, 0.0, 100.0)?;
         range("--immigrants", self.immigrants, 0.0, 1.0)?;
         range(
@@ -314,7 +318,7 @@ impl Config {
     }
 
     /// The pen of layer `k` on `layout`: the given pens in turn, else the
-    /// default colours at `pen_width_px` (or [`DEFAULT_PEN_WIDTH_MM`]).
+    /// default colours at `pen_width_px` (if given) or `pen_width_mm`.
     pub fn pen_of_layer(&self, k: usize, layout: &Layout) -> document::Pen {
         match self.pens.len() {
             0 => document::Pen {
@@ -322,7 +326,7 @@ impl Config {
                 color: document::DEFAULT_COLORS[k % document::DEFAULT_COLORS.len()].into(),
                 width_mm: self
                     .pen_width_px
-                    .map_or(DEFAULT_PEN_WIDTH_MM, |px| px * layout.mm_per_px()),
+                    .map_or(self.pen_width_mm, |px| px * layout.mm_per_px()),
             },
             n => document::Pen {
                 number: (k % n) as u32 + 1,
@@ -389,12 +393,6 @@ impl Drawing {
             .sum()
     }
 }
-
-/// The width of the default pens (no `pens`, no `pen_width_px`), mm on the
-/// page: the one place the default line width is set. 1 mm is one working
-/// pixel on the default `image` page (256 mm long) at the default
-/// resolution of 256 px.
-pub const DEFAULT_PEN_WIDTH_MM: f64 = 1.0;
 
 /// Turns `image` into a scribble. `progress` sees every generation.
 pub fn draw(

@@ -45,7 +45,7 @@ pub struct EvalArgs {
     #[arg(long)]
     pub paper: Option<String>,
     /// The pens given to draw, colour:width_mm in turn (HP-GL has pen
-    /// numbers, not widths) [default: the record's, else 1 mm each].
+    /// numbers, not widths) [default: the record's, else the default pen's].
     #[arg(long)]
     pub pens: Option<String>,
     /// Print one JSON object on stdout instead of a table.
@@ -264,7 +264,7 @@ fn evaluate_hpgl(
             _ => slot_pens
                 .iter()
                 .find(|p| p.0 == slot)
-                .map_or(crate::DEFAULT_PEN_WIDTH_MM, |p| p.1),
+                .map_or(crate::Config::default().pen_width_mm, |p| p.1),
         };
     }
     doc.width_mm = place.page_mm.0;
