@@ -276,3 +276,52 @@ fn eval_of_a_scribgen_hpgl_file_needs_no_flags() {
     let flagged: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!((q(&flagged, "psnr") - q(&from_hpgl, "psnr")).abs() < 1e-9);
 }
+
+/// A profile given as a file is recorded by its full path, so eval finds it
+/// from any folder.
+#[test]
+fn a_profile_file_is_found_again_from_another_folder() {
+    let dir = scratch_dir("eval-profile-file");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/plotter-profiles/hp7550a.toml"),
+        dir.join("mine.toml"),
+    )
+    .unwrap();
+    let input = data("horse.png");
+    let run = |args: &[&str], cwd: &std::path::Path| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_scribgen"))
+            .args(args)
+            .current_dir(cwd)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(
+        &[
+            "draw",
+            input.to_str().unwrap(),
+            "-o",
+            "mine.hpgl",
+            "--profile",
+            "mine.toml",
+            "--points",
+            "200",
+            "--quiet",
+        ],
+        &dir,
+    );
+    let elsewhere = scratch_dir("eval-profile-file-elsewhere");
+    run(
+        &[
+            "eval",
+            dir.join("mine.hpgl").to_str().unwrap(),
+            "--target",
+            input.to_str().unwrap(),
+        ],
+        &elsewhere,
+    );
+}

@@ -147,7 +147,18 @@ impl Plotters {
         for language in languages {
             match &given {
                 Some(p) if p.language == language => {
-                    list.push((p.clone(), args.profile.clone(), true));
+                    // A profile file is named by its full path, so that the
+                    // layout record finds it again from any folder.
+                    let typed = args.profile.clone().map(|name| {
+                        let path = std::path::Path::new(&name);
+                        if path.is_file() {
+                            path.canonicalize()
+                                .map_or(name, |full| full.display().to_string())
+                        } else {
+                            name
+                        }
+                    });
+                    list.push((p.clone(), typed, true));
                 }
                 _ => list.push((
                     Profile::builtin(default_profile(language))?,
