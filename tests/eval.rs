@@ -242,6 +242,37 @@ fn eval_of_a_scribgen_hpgl_file_needs_no_flags() {
         err.contains("--margin disagrees with the layout recorded"),
         "{err}"
     );
+    // A record beside a file written again (here through stdout, which
+    // writes no record) is refused, not believed.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_scribgen"))
+        .args([
+            "draw",
+            input.to_str().unwrap(),
+            "-o",
+            "-",
+            "--format",
+            "hpgl",
+            "--points",
+            "300",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let drawn = std::fs::read(&hpgl).unwrap();
+    std::fs::write(&hpgl, &out.stdout).unwrap();
+    let (code, _, err) = scribgen(&[
+        "eval",
+        &hpgl.display().to_string(),
+        "--target",
+        &input.display().to_string(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("is the layout record of another plot"),
+        "{err}"
+    );
+    std::fs::write(&hpgl, drawn).unwrap();
     // Without the record, eval names the flags it needs...
     std::fs::remove_file(&record).unwrap();
     let (code, _, err) = scribgen(&[

@@ -210,7 +210,9 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         if format == Format::Hpgl && !is_stdio(path) {
             files.push((
                 crate::output::record::path_for(path),
-                plotters.record(&drawing.document, format).into_bytes(),
+                plotters
+                    .record(&drawing.document, format, &bytes)
+                    .into_bytes(),
             ));
         }
         files.push((path.to_path_buf(), bytes));

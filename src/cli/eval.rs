@@ -205,6 +205,11 @@ fn evaluate_hpgl(
     }
     let (profile, paper, target, place, slot_pens) = match record {
         Some(r) => {
+            r.check_belongs_to(
+                text.as_bytes(),
+                &args.file.display().to_string(),
+                &record_path.display().to_string(),
+            )?;
             let (profile, paper) = PlotterChoice {
                 profile: r.profile.clone(),
                 paper: r.paper.clone(),

@@ -334,9 +334,9 @@ impl Plotters {
 
     /// The layout record written beside a file in `format` (HP-GL), for
     /// `eval` ([`crate::output::record`]).
-    pub fn record(&self, doc: &crate::document::Document, format: Format) -> String {
+    pub fn record(&self, doc: &crate::document::Document, format: Format, file: &[u8]) -> String {
         let p = self.for_format(format);
-        crate::output::record::to_json(doc, &p.choice.profile, &p.profile, &p.paper)
+        crate::output::record::to_json(doc, file, &p.choice.profile, &p.profile, &p.paper)
     }
 
     /// The profile and paper of `format`'s plotter.

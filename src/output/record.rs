@@ -3,7 +3,9 @@
 //! without the draw flags. HP-GL has no comment a pen plotter ignores (an
 //! HP 7475A lights its error lamp at an unknown instruction), so the record
 //! is a sidecar: the SVG metadata's facts (working size, frame, resolution,
-//! sigma, the config) plus the plotter, the page and the pen of each slot.
+//! sigma, the config) plus the plotter, the page, the pen of each slot, and
+//! a checksum of the file it belongs to, so a record left beside a file
+//! written again (through stdout, say) is refused, not believed.
 
 use crate::Error;
 use crate::document::Document;
@@ -46,11 +48,31 @@ pub struct Record {
     pub sigma: f64,
     /// The pen in each slot the file uses.
     pub pens: Vec<SlotPen>,
+    /// The FNV-1a 64 checksum of the file the record was written with.
+    pub file_fnv1a64: String,
 }
 
-/// The record of `doc` written for `profile` on `paper`; `profile_name` is
-/// how draw was given the profile, so eval can load it again.
-pub fn to_json(doc: &Document, profile_name: &str, profile: &Profile, paper: &Paper) -> String {
+/// FNV-1a, 64 bits, as 16 hex digits: a checksum to tell a record's file
+/// from another, not a defence against forgery.
+pub fn fnv1a64(bytes: &[u8]) -> String {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        hash ^= u64::from(b);
+        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{hash:016x}")
+}
+
+/// The record of `doc` written as `file` (the plotter file's bytes) for
+/// `profile` on `paper`; `profile_name` is how draw was given the profile,
+/// so eval can load it again.
+pub fn to_json(
+    doc: &Document,
+    file: &[u8],
+    profile_name: &str,
+    profile: &Profile,
+    paper: &Paper,
+) -> String {
     let mut facts: Map<String, Value> = doc
         .metadata
         .iter()
@@ -73,6 +95,7 @@ pub fn to_json(doc: &Document, profile_name: &str, profile: &Profile, paper: &Pa
     facts.insert("plotter_paper".into(), json!(paper.name));
     facts.insert("page_mm".into(), json!([doc.width_mm, doc.height_mm]));
     facts.insert("pens".into(), Value::Array(pens));
+    facts.insert("file_fnv1a64".into(), json!(fnv1a64(file)));
     let mut text = serde_json::to_string_pretty(&Value::Object(facts)).expect("JSON");
     text.push('\n');
     text
@@ -133,7 +156,27 @@ pub fn parse(text: &str, source: &str) -> Result<Record, Error> {
         resolution,
         sigma,
         pens,
+        file_fnv1a64: text_of("file_fnv1a64")?.to_string(),
     })
+}
+
+impl Record {
+    /// Refuses a record that was written with other bytes than `file`'s.
+    pub fn check_belongs_to(
+        &self,
+        file: &[u8],
+        file_name: &str,
+        source: &str,
+    ) -> Result<(), Error> {
+        if fnv1a64(file) == self.file_fnv1a64 {
+            Ok(())
+        } else {
+            Err(Error::usage(format!(
+                "'{source}' is the layout record of another plot ('{file_name}' was written again since): \
+                 delete it and give eval the draw flags, or draw again"
+            )))
+        }
+    }
 }
 
 #[cfg(test)]
@@ -174,8 +217,22 @@ mod tests {
                 ("sigma".into(), "1".into()),
             ],
         };
-        let text = to_json(&doc, "hp7475a", &hp, a4);
+        let text = to_json(&doc, b"IN;SP1;", "hp7475a", &hp, a4);
         let record = parse(&text, "r.json").unwrap();
+        assert!(
+            record
+                .check_belongs_to(b"IN;SP1;", "p.hpgl", "r.json")
+                .is_ok()
+        );
+        let err = record
+            .check_belongs_to(b"IN;SP2;", "p.hpgl", "r.json")
+            .unwrap_err();
+        assert!(
+            err.message.contains("layout record of another plot"),
+            "{err}"
+        );
+        // FNV-1a 64 of "a" (the published test vector).
+        assert_eq!(fnv1a64(b"a"), "af63dc4c8601ec8c");
         assert_eq!(record.profile, "hp7475a");
         assert_eq!(record.paper, "a4");
         assert_eq!(record.page_mm, (297.0, 210.0));
