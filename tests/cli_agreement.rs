@@ -34,6 +34,10 @@ fn flags_that_would_do_nothing_are_refused() {
             vec!["draw", &horse, "-o", &out, "--paper", "bed"],
             "without a plotter profile or output, --paper names the page",
         ),
+        (
+            vec!["draw", &horse, "-o", &out, "--paper", "a4", "--page", "a3"],
+            "--paper a4 and --page a3 both name the page: give one",
+        ),
     ] {
         let (code, _, err) = scribgen(&args);
         assert_eq!(code, 2, "{args:?}: {err}");

@@ -104,6 +104,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
     }
     let formats: Vec<Format> = outputs.iter().map(|o| o.1).collect();
     let plotters = Plotters::from_args(&args.plotter, &formats)?;
+    plotters.check_page(args.scribble.page.as_deref())?;
     let flags = args.scribble.config(plotters.page(), &args.algos)?;
     let mut config = match &args.config {
         Some(path) => {

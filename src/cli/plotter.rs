@@ -209,6 +209,17 @@ impl Plotters {
         })
     }
 
+    /// Refuses `--paper` naming the page beside a `--page` (one would be
+    /// ignored).
+    pub fn check_page(&self, page: Option<&str>) -> Result<(), Error> {
+        match (&self.paper_page, page) {
+            (Some(paper), Some(page)) => Err(Error::usage(format!(
+                "--paper {paper} and --page {page} both name the page: give one"
+            ))),
+            _ => Ok(()),
+        }
+    }
+
     /// The plotters, in order.
     pub fn list(&self) -> &[Plotter] {
         &self.list
