@@ -25,6 +25,8 @@ use std::time::Instant;
 
 /// Timed runs per job and thread count, after one warm-up run.
 const RUNS: usize = 15;
+/// The default pen (1 mm) on the default page (256 mm for 256 px).
+const DEFAULT_PEN_PX: f64 = 1.0;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -40,8 +42,7 @@ fn run_once(target: &Target, algo: &str, grow: Grow, threads: usize) -> (f64, Ve
     let mut rng = Rng::seed_from_u64(config.seed);
     let params = ProgressiveParams {
         points: config.points,
-        // The default pen on the default `image` page (1 mm = 1 px at 256).
-        pen_radius: Config::default().pen_width_mm / 2.0,
+        pen_radius: DEFAULT_PEN_PX / 2.0,
         grow,
         max_jump: None,
         lookahead: config.lookahead,
@@ -119,7 +120,7 @@ fn main() {
 
     // Kernel side by side: incremental ΔE vs a full-frame recompute.
     let (_, points, evaluations) = run_once(&target, "ga", Grow::Append, 1);
-    let radius = Config::default().pen_width_mm / 2.0;
+    let radius = DEFAULT_PEN_PX / 2.0;
     let mut canvas = InkCanvas::new(&target);
     let mut stamp = Stamp::new();
     for w in points[..1000].windows(2) {

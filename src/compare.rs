@@ -90,15 +90,8 @@ pub fn summary_markdown(input: &str, config: &Config, entries: &[Entry]) -> Stri
         .max_by(|a, b| a.1.edge_f1.total_cmp(&b.1.edge_f1).then(b.0.cmp(&a.0)))
         .map(|(i, _)| i);
     let mut out = format!(
-        "# Backbone comparison: {input}\n\n{} points, population {}, seed {}, pen {} mm, {} px working raster.\n\n",
-        config.points,
-        config.backbone.population,
-        config.seed,
-        entries
-            .first()
-            .and_then(|e| e.drawing.document.layers.first())
-            .map_or(config.pen_width_mm, |l| l.pen.width_mm),
-        config.target.resolution
+        "# Backbone comparison: {input}\n\n{} points, population {}, seed {}, {} px working raster.\n\n",
+        config.points, config.backbone.population, config.seed, config.target.resolution
     );
     out.push_str("| backbone | PSNR (dB) | SSIM | edge P | edge R | edge F1 (r=1) | edge F1 (r=2) | ink | evaluations | seconds |\n");
     out.push_str("|---|---|---|---|---|---|---|---|---|---|\n");

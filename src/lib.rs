@@ -401,16 +401,14 @@ pub fn draw(
     progress: &mut dyn FnMut(&GenerationStats),
 ) -> Result<Drawing, Error> {
     config.validate()?;
+    let (w, h) = target::working_size(image.width(), image.height(), config.target.resolution);
+    let layout = config.layout((w, h), (image.width(), image.height()))?;
     let target = Target::from_image(image, &config.target);
     if target.is_blank() {
         return Err(Error::runtime(
             "nothing to draw: the image has no edges (it is flat or fully transparent)",
         ));
     }
-    let layout = config.layout(
-        (target.width() as u32, target.height() as u32),
-        (image.width(), image.height()),
-    )?;
     let specs = run_specs(config, &layout);
     let common = Common {
         backbone: config.backbone.clone(),

@@ -16,10 +16,11 @@ fn every_backbone_beats_a_same_ink_random_walk_threefold() {
                 ..Config::default()
             };
             let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+            let pen_px = d.layout.pen_width_px(d.document.layers[0].pen.width_mm);
             let walk = scribgen::baseline::random_walk_with_ink(
                 &d.target,
                 d.point_count(),
-                scribgen::run_specs(&config, &d.layout)[0].pen_radius,
+                pen_px / 2.0,
                 d.quality.ink,
                 99,
             );

@@ -24,10 +24,11 @@ fn default_drawings_beat_a_same_ink_random_walk_threefold() {
     for name in ["camera.png", "chelsea.png"] {
         let d = default_drawing(name);
         let f1 = d.quality.edge_r1.f1;
+        let pen_px = d.layout.pen_width_px(d.document.layers[0].pen.width_mm);
         let walk = scribgen::baseline::random_walk_with_ink(
             &d.target,
             d.point_count(),
-            scribgen::run_specs(&Config::default(), &d.layout)[0].pen_radius,
+            pen_px / 2.0,
             d.quality.ink,
             99,
         );
