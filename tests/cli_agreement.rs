@@ -93,6 +93,35 @@ fn paper_without_a_profile_selects_the_page() {
     assert_eq!(code, 0, "{err}");
     let svg = std::fs::read_to_string(&out).unwrap();
     assert!(svg.contains(r#"width="297mm""#) && svg.contains(r#"height="210mm""#));
+    // eval reads --paper the same way.
+    let png = dir.join("p.png");
+    let (code, _, err) = scribgen(&[
+        "draw",
+        data("horse.png").to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+        "--paper",
+        "a4",
+        "--points",
+        "100",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let eval = |flag: &str| {
+        let (code, out, err) = scribgen(&[
+            "eval",
+            png.to_str().unwrap(),
+            "--target",
+            data("horse.png").to_str().unwrap(),
+            flag,
+            "a4",
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        v["quality"]["psnr"].as_f64().unwrap()
+    };
+    assert_eq!(eval("--paper"), eval("--page"));
 }
 
 #[test]

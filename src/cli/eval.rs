@@ -108,7 +108,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             let params = crate::eval::target_params_from_svg(&text, &fallback)?;
             let target = Target::from_image(&image, &params);
             let plotter = plotter_of(args, None)?;
-            let placement = match (&args.page, &plotter) {
+            let placement = match (args.page.as_ref().or(args.paper.as_ref()), &plotter) {
                 (None, None) => None,
                 _ => Some(placement(args, &target, &image, plotter.as_ref())?),
             };
@@ -155,11 +155,7 @@ fn plotter_of(
     default: Option<&str>,
 ) -> Result<Option<(Profile, Paper, PlotterChoice)>, Error> {
     let Some(name) = args.profile.as_deref().or(default) else {
-        if args.paper.is_some() {
-            return Err(Error::usage(
-                "--paper needs --profile (the plotter the file was drawn for)",
-            ));
-        }
+        // Without a plotter, --paper names the page, as for draw.
         return Ok(None);
     };
     let profile = Profile::load(name)?;
@@ -350,7 +346,15 @@ fn placement(
     image: &image::DynamicImage,
     plotter: Option<&(Profile, Paper, PlotterChoice)>,
 ) -> Result<Placement, Error> {
-    let paper_page = plotter.map(|(_, p, _)| format!("{}x{}mm", p.size_mm[0], p.size_mm[1]));
+    let paper_page = match plotter {
+        Some((_, p, _)) => Some(format!("{}x{}mm", p.size_mm[0], p.size_mm[1])),
+        None => args.paper.clone(),
+    };
+    if let (None, Some(paper), Some(page)) = (plotter, &args.paper, &args.page) {
+        return Err(Error::usage(format!(
+            "--paper {paper} and --page {page} both name the page: give one"
+        )));
+    }
     let config = crate::Config {
         page: args
             .page
