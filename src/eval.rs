@@ -31,50 +31,56 @@ pub struct Placement {
 }
 
 impl Placement {
-    /// The `image` page: the page is the working raster at
-    /// [`crate::IMAGE_PAGE_MM_PER_PX`].
+    /// The `image` page of the target's raster: its aspect, the long side
+    /// [`crate::layout::IMAGE_PAGE_LONG_SIDE_MM`].
     pub fn image_page(target: &Target) -> Self {
-        let s = crate::IMAGE_PAGE_MM_PER_PX;
+        let (w, h) = (target.width() as f64, target.height() as f64);
+        let s = crate::layout::IMAGE_PAGE_LONG_SIDE_MM / w.max(h).max(1.0);
         Self {
             frame: Affine::scale(s),
-            page_mm: (target.width() as f64 * s, target.height() as f64 * s),
+            page_mm: (w * s, h * s),
         }
     }
 }
 
 /// Target parameters recorded by `draw` in an SVG's metadata, else `fallback`.
 pub fn target_params_from_svg(text: &str, fallback: &TargetParams) -> Result<TargetParams, Error> {
+    Ok(match svg_reader::metadata(text)? {
+        Some(meta) => target_params_from_metadata(&meta, fallback),
+        None => fallback.clone(),
+    })
+}
+
+/// Target parameters recorded by `draw` among a drawing's facts (an SVG's
+/// metadata, a plotter file's layout record), else `fallback`'s.
+pub fn target_params_from_metadata(
+    meta: &serde_json::Map<String, serde_json::Value>,
+    fallback: &TargetParams,
+) -> TargetParams {
     let mut params = fallback.clone();
-    if let Some(meta) = svg_reader::metadata(text)? {
-        let num = |k: &str| {
-            meta.get(k)
-                .and_then(|v| v.as_str())
-                .and_then(|s| s.parse::<f64>().ok())
-        };
-        if let Some(r) = num("resolution") {
-            params.resolution = r as u32;
-        }
-        if let Some(s) = num("sigma") {
-            params.sigma = s;
-        }
-        // The demand the drawing was made for: its style's, at the peak
-        // the pen gave it (MSE and PSNR compare with it; the other
-        // measures need only the LoG).
-        if let Some(style) = meta.get("style").and_then(|v| v.as_str()) {
-            if let Ok(style) = serde_json::from_value(style.into()) {
-                let recorded = crate::Config::for_style(style).target;
-                params = TargetParams {
-                    resolution: params.resolution,
-                    sigma: params.sigma,
-                    ..recorded
-                };
-            }
-        }
-        if let Some(peak) = num("peak").filter(|p| *p > 0.0 && *p <= 1.0) {
-            params.peak = Some(peak);
+    let num = |k: &str| {
+        meta.get(k)
+            .and_then(|v| v.as_str())
+            .and_then(|s| s.parse::<f64>().ok())
+    };
+    // The demand the drawing was made for: its style's, at the peak the
+    // pen gave it (MSE and PSNR compare with it; the other measures need
+    // only the LoG).
+    if let Some(style) = meta.get("style").and_then(|v| v.as_str()) {
+        if let Ok(style) = serde_json::from_value(style.into()) {
+            params = crate::Config::for_style(style).target;
         }
     }
-    Ok(params)
+    if let Some(r) = num("resolution") {
+        params.resolution = r as u32;
+    }
+    if let Some(s) = num("sigma") {
+        params.sigma = s;
+    }
+    if let Some(peak) = num("peak").filter(|p| *p > 0.0 && *p <= 1.0) {
+        params.peak = Some(peak);
+    }
+    params
 }
 
 /// Evaluates SVG text against `target`. The page is placed by the SVG's

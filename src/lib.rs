@@ -134,6 +134,12 @@ pub struct Config {
     /// Pens (colour, width in mm) the layers take in turn; empty = default
     /// colours at `pen_width_mm`.
     pub pens: Vec<PenSpec>,
+    /// The plotters the drawing is made for: it is laid out inside the
+    /// margins and every one's plottable area (see
+    /// [`layout::Layout::fit_within`]). Set by the CLI from `--profile` and
+    /// `--paper` for plotter outputs.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub plotters: Vec<profile::PlotterChoice>,
     /// `none`, `catmull-rom` or `fit`.
     pub smooth: String,
     /// Tolerance of the `fit` smoothing, mm; `None`: one working pixel on
@@ -172,6 +178,7 @@ impl Default for Config {
             orientation: "auto".into(),
             margin_mm: layout::DEFAULT_MARGIN_MM,
             pens: Vec::new(),
+            plotters: Vec::new(),
             smooth: "none".into(),
             tolerance_mm: None,
             max_jump_mm: Some(12.0),
@@ -313,6 +320,9 @@ impl Config {
         }
         self.page_size()?;
         self.orientation()?;
+        for plotter in &self.plotters {
+            plotter.load()?;
+        }
         // Only the name is checked here; the tolerance needs the layout.
         self.smoothing(1.0)?;
         Ok(())
@@ -372,6 +382,29 @@ impl Config {
 
     pub fn orientation(&self) -> Result<Orientation, Error> {
         self.orientation.parse()
+    }
+
+    /// The layout of a `raster` (working pixels, width and height) made from
+    /// a photo of `photo` pixels: the page, margins and plotters of this
+    /// config ([`Layout::fit_within`]).
+    pub fn layout(&self, raster: (u32, u32), photo: (u32, u32)) -> Result<Layout, Error> {
+        let loaded = self
+            .plotters
+            .iter()
+            .map(profile::PlotterChoice::load)
+            .collect::<Result<Vec<_>, Error>>()?;
+        let plotters: Vec<(&profile::Profile, &profile::Paper)> = loaded
+            .iter()
+            .map(|(profile, paper)| (profile, paper))
+            .collect();
+        Layout::fit_within(
+            raster,
+            photo,
+            self.page_size()?,
+            self.orientation()?,
+            self.margin_mm,
+            &plotters,
+        )
     }
 
     /// The smoothing, for a layout of `mm_per_px` millimetres per working
@@ -493,9 +526,6 @@ impl Drawing {
     }
 }
 
-/// On the `image` page one working pixel is one millimetre.
-pub const IMAGE_PAGE_MM_PER_PX: f64 = 1.0;
-
 /// Turns `image` into a scribble. `progress` sees every generation.
 pub fn draw(
     image: &image::DynamicImage,
@@ -504,13 +534,7 @@ pub fn draw(
 ) -> Result<Drawing, Error> {
     config.validate()?;
     let (w, h) = target::working_size(image.width(), image.height(), config.target.resolution);
-    let layout = Layout::fit(
-        w,
-        h,
-        config.page_size()?,
-        config.orientation()?,
-        config.margin_mm,
-    )?;
+    let layout = config.layout((w, h), (image.width(), image.height()))?;
     // Full demand asks for what one pass of the (first) pen lays, unless
     // the settings say otherwise: more and the line lingers in knots.
     let pen_px = layout.pen_width_px(config.pen_of_layer(0, &layout).width_mm);
@@ -538,6 +562,26 @@ pub fn draw(
     let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
     let darkness = composition.canvas.darkness();
     let mut document = scribble::document(&composition.runs, &layout, config, &specs)?;
+    // Smoothed curves may bulge a fraction of a pixel past the raster's
+    // frame; a plotter's limit there would refuse the file, so the drawing
+    // is made that much smaller instead (a curve refitted at a fixed
+    // tolerance may need a second look).
+    let mut layout = layout;
+    for _ in 0..3 {
+        let bounds = document
+            .layers
+            .iter()
+            .flat_map(|l| &l.paths)
+            .map(kurbo::Shape::bounding_box)
+            .reduce(|a, b| a.union(b));
+        match bounds.and_then(|b| layout.shrunk_to_hold(b)) {
+            Some(shrunk) if !config.plotters.is_empty() => {
+                layout = shrunk;
+                document = scribble::document(&composition.runs, &layout, config, &specs)?;
+            }
+            _ => break,
+        }
+    }
     let smoothed = config.smoothing(layout.mm_per_px())? != Smoothing::None;
     // The optimiser's own drawing and the smoothed one as resvg renders it
     // are scored independently, so on two threads at once.

@@ -198,8 +198,8 @@ struct Reference {
     paths: Vec<String>,
 }
 
-/// What scribgen itself draws for `image` with these flags (the extension
-/// passes the same defaults: ga, seed 1, pen width 1).
+/// What scribgen itself draws for `image` with these flags and the
+/// extension's defaults (ga, seed 1, no pen width: scribgen's own pen).
 fn reference(image: &Path, flags: &[&str], dir: &Path) -> Reference {
     let out = dir.join("reference.svg");
     let mut args = vec![

@@ -23,6 +23,8 @@ pub struct CompareArgs {
     pub backbones: Vec<String>,
     #[command(flatten)]
     pub scribble: ScribbleArgs,
+    #[command(flatten)]
+    pub threads: super::ThreadsArgs,
     /// Long side of the PNG outputs, pixels.
     #[arg(long, default_value_t = 1024)]
     pub png_size: u32,
@@ -32,6 +34,11 @@ pub struct CompareArgs {
 }
 
 pub fn run(args: &CompareArgs) -> Result<(), Error> {
+    if let Some(algo) = &args.scribble.algo {
+        return Err(Error::usage(format!(
+            "compare draws each backbone of --algos: use --algos {algo} (--algo is for draw)"
+        )));
+    }
     let config = args.scribble.config(None, &[])?;
     check_png_size(args.png_size)?;
     for algo in &args.backbones {

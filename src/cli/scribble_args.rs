@@ -31,15 +31,18 @@ pub struct ScribbleArgs {
     /// Seed of the random generator; same seed, same drawing [default: 1].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Long side of the working raster, pixels [default: 256].
+    /// Long side of the working raster, pixels: a computation setting; the
+    /// page, the drawing's size and the pens in mm do not depend on it
+    /// [default: 256].
     #[arg(long)]
     pub resolution: Option<u32>,
     /// Gaussian blur of the LoG the measures use (and the paper style's
     /// target), working pixels [default: 1].
     #[arg(long)]
     pub sigma: Option<f64>,
-    /// Pen width in working pixels, instead of the style's pen in mm
-    /// (contour: 0.3 mm, paper: 0.25 mm) when --pens is not given.
+    /// Pen width in working pixels (it scales with --resolution), instead
+    /// of the style's pen when --pens is not given [default: a 0.3 mm pen;
+    /// paper style: 0.25 mm]; --pens gives widths in mm.
     #[arg(long)]
     pub pen_width: Option<f64>,
     /// Pens as colour:width_mm, taken by the layers in turn, e.g. "black:0.3,#c02020:0.5".
@@ -65,15 +68,16 @@ pub struct ScribbleArgs {
     /// Whether composite runs see each other's ink [default: independent].
     #[arg(long, value_enum)]
     pub composite_mode: Option<CompositeMode>,
-    /// Page: a4, a3, a5, letter, tabloid, WxHmm or image (the image frame,
-    /// 1 working px = 1 mm) [default: image; with a plotter profile, the
-    /// paper's size].
+    /// Page: a4, a3, a5, letter, tabloid, WxHmm or image (the photo's
+    /// aspect, 256 mm on its long side, at any --resolution) [default:
+    /// image; with a plotter output, the plotter paper's size].
     #[arg(long)]
     pub page: Option<String>,
     /// portrait, landscape or auto (the image's own) [default: auto].
     #[arg(long)]
     pub orientation: Option<String>,
-    /// Margin around the drawing on a paper page, mm [default: 10].
+    /// Margin around the drawing on a paper page, mm; with a plotter the
+    /// drawing also stays inside the paper's plottable area [default: 10].
     #[arg(long)]
     pub margin: Option<f64>,
     /// Smoothing of the strokes: none, catmull-rom or fit [default: none].
