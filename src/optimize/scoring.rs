@@ -15,7 +15,10 @@
 //! applies the changes it missed from a log and joins the current batch.
 //! Between batches a helper spins briefly (the caller's own work between
 //! two batches takes microseconds), then sleeps on a condition variable,
-//! so an idle helper does not burn a core another program wants.
+//! so an idle helper does not burn a core another program wants; and when
+//! no helper has contributed to several batches in a row (every core is
+//! busy with other work), the caller scores alone for a while instead of
+//! paying for wake-ups that bring nothing.
 //!
 //! A spinning team that waited for every helper ran 14× slower than one
 //! thread beside four CPU-bound processes on two cores (BENCHMARKS.md).
@@ -84,7 +87,17 @@ pub struct ScoringPool<'a, R: Replica> {
     scratch: R::Scratch,
     scores: Vec<Option<R::Score>>,
     out: Vec<R::Score>,
+    /// Batches in a row to which no helper contributed a score.
+    unhelped: u32,
+    /// Batches still to score alone, without waking the helpers.
+    alone_for: u32,
 }
+
+/// Batches in a row without a helper's score after which the caller scores
+/// alone for a while ([`ALONE_BATCHES`]): on a machine whose cores are all
+/// taken, handing a batch over only costs the wake-up.
+const UNHELPED_LIMIT: u32 = 4;
+const ALONE_BATCHES: u32 = 200;
 
 /// Runs `body` with a pool of the caller plus one helper per replica.
 /// A helper's panic ends the run (it is resumed when `body` returns); the
@@ -141,6 +154,8 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
             scratch: R::Scratch::default(),
             scores: Vec::new(),
             out: Vec::new(),
+            unhelped: 0,
+            alone_for: 0,
         }
     }
 
@@ -156,7 +171,9 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
     /// with every recorded change applied), in order.
     pub fn score(&mut self, state: &R, candidates: &[R::Candidate]) -> &[R::Score] {
         self.out.clear();
-        let Some(shared) = self.shared.filter(|_| candidates.len() > BLOCK) else {
+        let alone = self.alone_for > 0;
+        self.alone_for = self.alone_for.saturating_sub(1);
+        let Some(shared) = self.shared.filter(|_| candidates.len() > BLOCK && !alone) else {
             let scratch = &mut self.scratch;
             self.out
                 .extend(candidates.iter().map(|&c| state.score(c, scratch)));
@@ -190,16 +207,22 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
                 self.scores[i] = Some(state.score(candidates[i], &mut self.scratch));
             }
         }
-        self.gather(shared, state, candidates);
+        let helped = self.gather(shared, state, candidates);
+        self.unhelped = if helped { 0 } else { self.unhelped + 1 };
+        if self.unhelped >= UNHELPED_LIMIT {
+            self.unhelped = 0;
+            self.alone_for = ALONE_BATCHES;
+        }
         self.out
             .extend(self.scores.iter().map(|s| s.expect("gathered")));
         &self.out
     }
 
     /// Fills in the scores the helpers made; after [`CALLER_WAIT`], scores
-    /// the rest here.
-    fn gather(&mut self, shared: &Shared<R>, state: &R, candidates: &[R::Candidate]) {
+    /// the rest here. Whether a helper contributed any.
+    fn gather(&mut self, shared: &Shared<R>, state: &R, candidates: &[R::Candidate]) -> bool {
         let deadline = Instant::now() + CALLER_WAIT;
+        let mut helped = false;
         loop {
             let mut missing = false;
             {
@@ -208,11 +231,12 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
                     if mine.is_none() {
                         *mine = *theirs;
                         missing |= theirs.is_none();
+                        helped |= theirs.is_some();
                     }
                 }
             }
             if !missing {
-                return;
+                return helped;
             }
             if Instant::now() >= deadline {
                 break;
@@ -224,6 +248,7 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
                 *score = Some(state.score(candidates[i], &mut self.scratch));
             }
         }
+        helped
     }
 }
 
