@@ -324,10 +324,7 @@ impl Replica for Drawing<'_> {
     fn score(&self, p: Point, s: &mut Scratch) -> Scored {
         let (delta, placement) = self.best_placement(p, s);
         let end = self.end();
-        let jump = placement == Placement::Append
-            && end
-                .zip(self.params.max_jump)
-                .is_some_and(|(a, j)| a.distance(p) > j);
+        let jump = placement == Placement::Append && end.is_some_and(|a| self.params.is_jump(a, p));
         // The lookahead values moving the path's end towards unmet demand;
         // an insertion leaves the end where it is.
         let moved = match placement {
@@ -438,11 +435,7 @@ impl Drawing<'_> {
 
     /// What the stroke `a → b` would change: nothing for a pen-up jump.
     fn stroke_delta(&self, a: Point, b: Point) -> Delta {
-        if self
-            .params
-            .max_jump
-            .is_some_and(|jump| a.distance(b) > jump)
-        {
+        if self.params.is_jump(a, b) {
             Delta::default()
         } else {
             self.canvas.score_segment(a, b, self.params.pen_radius)
@@ -452,7 +445,7 @@ impl Drawing<'_> {
 
 /// The ink of the stroke `a → b`: none for a pen-up jump.
 fn stroke(canvas: &InkCanvas, a: Point, b: Point, params: &ProgressiveParams, out: &mut Stamp) {
-    if params.max_jump.is_some_and(|jump| a.distance(b) > jump) {
+    if params.is_jump(a, b) {
         out.clear();
     } else {
         canvas.stamp_segment(a, b, params.pen_radius, out);
@@ -707,7 +700,7 @@ mod tests {
 
     #[test]
     fn any_number_of_scoring_threads_gives_the_same_run() {
-        // More threads than cores too: helpers then yield while they wait.
+        // More threads than cores too: helpers then sleep while they wait.
         for (algo, grow) in [
             ("ga", Grow::Append),
             ("hho", Grow::Append),
