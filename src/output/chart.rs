@@ -1,10 +1,12 @@
 //! The convergence chart (the paper's figure of convergence curves): PSNR
-//! per generation for one or more runs, as a small hand-made SVG with axes,
-//! ticks, labels and a legend. Hand-made because a plotting crate would pull
-//! a font stack into every build for one line chart.
+//! per generation for one or more runs, as a small SVG with axes, ticks,
+//! labels and a legend, built with the `svg` crate. Drawn here rather than
+//! with a plotting crate, which would pull a font stack into every build
+//! for one line chart.
 
 use crate::optimize::GenerationStats;
-use std::fmt::Write;
+use svg::Document;
+use svg::node::element::{Path, Rectangle, Text};
 
 /// Colours of the series, in order.
 const PALETTE: [&str; 8] = [
@@ -17,117 +19,133 @@ const LEFT: f64 = 64.0;
 const RIGHT: f64 = 150.0;
 const TOP: f64 = 30.0;
 const BOTTOM: f64 = 50.0;
+const PLOT_W: f64 = WIDTH - LEFT - RIGHT;
+const PLOT_H: f64 = HEIGHT - TOP - BOTTOM;
+
+/// Where values land on the chart.
+struct Axes {
+    max_gen: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Axes {
+    fn of(series: &[(&str, &[GenerationStats])]) -> Self {
+        let max_gen = series
+            .iter()
+            .flat_map(|(_, s)| s.last())
+            .map(|s| s.generation + 1)
+            .max()
+            .unwrap_or(1)
+            .max(1) as f64;
+        let psnrs = || {
+            series
+                .iter()
+                .flat_map(|(_, s)| s.iter().map(|s| s.psnr).filter(|p| p.is_finite()))
+        };
+        let lo = psnrs().fold(f64::INFINITY, f64::min);
+        let hi = psnrs().fold(f64::NEG_INFINITY, f64::max);
+        let (lo, hi) = if lo.is_finite() {
+            nice_range(lo, hi)
+        } else {
+            (0.0, 1.0)
+        };
+        Self { max_gen, lo, hi }
+    }
+
+    fn x(&self, generation: f64) -> f64 {
+        LEFT + PLOT_W * generation / self.max_gen
+    }
+
+    fn y(&self, psnr: f64) -> f64 {
+        TOP + PLOT_H * (1.0 - (psnr - self.lo) / (self.hi - self.lo))
+    }
+}
+
+/// A label at (x, y).
+fn label(x: f64, y: f64, text: &str) -> Text {
+    Text::new(text).set("x", round(x)).set("y", round(y))
+}
+
+/// A path with data `d` stroked in `stroke`.
+fn line(d: String, stroke: &str) -> Path {
+    Path::new()
+        .set("d", d)
+        .set("fill", "none")
+        .set("stroke", stroke)
+}
+
+fn round(v: f64) -> f64 {
+    (v * 10.0).round() / 10.0
+}
 
 /// An SVG line chart of PSNR against generation, one line per named run.
 pub fn convergence_svg(title: &str, series: &[(&str, &[GenerationStats])]) -> String {
-    let finite = |s: &&GenerationStats| s.psnr.is_finite();
-    let max_gen = series
-        .iter()
-        .flat_map(|(_, s)| s.last())
-        .map(|s| s.generation + 1)
-        .max()
-        .unwrap_or(1)
-        .max(1) as f64;
-    let psnrs = || {
-        series
-            .iter()
-            .flat_map(|(_, s)| s.iter().filter(finite).map(|s| s.psnr))
-    };
-    let (lo, hi) = (
-        psnrs().fold(f64::INFINITY, f64::min),
-        psnrs().fold(f64::NEG_INFINITY, f64::max),
-    );
-    let (lo, hi) = if lo.is_finite() {
-        nice_range(lo, hi)
-    } else {
-        (0.0, 1.0)
-    };
-    let plot_w = WIDTH - LEFT - RIGHT;
-    let plot_h = HEIGHT - TOP - BOTTOM;
-    let x_of = |g: f64| LEFT + plot_w * g / max_gen;
-    let y_of = |p: f64| TOP + plot_h * (1.0 - (p - lo) / (hi - lo));
-
-    let mut svg = String::new();
-    let _ = write!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = write!(
-        svg,
-        r#"<rect width="{WIDTH}" height="{HEIGHT}" fill="white"/>"#
-    );
-    let _ = write!(
-        svg,
-        r#"<text x="{}" y="18" text-anchor="middle" font-size="14">{}</text>"#,
-        LEFT + plot_w / 2.0,
-        escape(title)
-    );
-    // Axes with ticks.
-    let _ = write!(
-        svg,
-        r#"<path d="M{LEFT} {TOP}V{}H{}" fill="none" stroke="black"/>"#,
-        TOP + plot_h,
-        LEFT + plot_w
-    );
+    let axes = Axes::of(series);
+    let mut chart = Document::new()
+        .set("width", WIDTH)
+        .set("height", HEIGHT)
+        .set("viewBox", (0.0, 0.0, WIDTH, HEIGHT))
+        .set("font-family", "sans-serif")
+        .set("font-size", 12)
+        .add(
+            Rectangle::new()
+                .set("width", WIDTH)
+                .set("height", HEIGHT)
+                .set("fill", "white"),
+        )
+        .add(
+            label(LEFT + PLOT_W / 2.0, 18.0, title)
+                .set("text-anchor", "middle")
+                .set("font-size", 14),
+        );
+    chart = chart.add(line(
+        format!("M{LEFT} {TOP}V{}H{}", TOP + PLOT_H, LEFT + PLOT_W),
+        "black",
+    ));
     for i in 0..=5 {
-        let g = max_gen * i as f64 / 5.0;
-        let x = x_of(g);
-        let _ = write!(
-            svg,
-            r#"<path d="M{x:.1} {}v5" stroke="black"/><text x="{x:.1}" y="{}" text-anchor="middle">{}</text>"#,
-            TOP + plot_h,
-            TOP + plot_h + 18.0,
-            g.round()
-        );
-        let p = lo + (hi - lo) * i as f64 / 5.0;
-        let y = y_of(p);
-        let _ = write!(
-            svg,
-            r##"<path d="M{LEFT} {y:.1}h-5" stroke="black"/><path d="M{LEFT} {y:.1}h{plot_w}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{p:.1}</text>"##,
-            LEFT - 8.0,
-            y + 4.0
-        );
+        let g = axes.max_gen * i as f64 / 5.0;
+        let x = round(axes.x(g));
+        let p = axes.lo + (axes.hi - axes.lo) * i as f64 / 5.0;
+        let y = round(axes.y(p));
+        chart = chart
+            .add(line(format!("M{x} {}v5", TOP + PLOT_H), "black"))
+            .add(label(x, TOP + PLOT_H + 18.0, &g.round().to_string()).set("text-anchor", "middle"))
+            .add(line(format!("M{LEFT} {y}h-5"), "black"))
+            .add(line(format!("M{LEFT} {y}h{PLOT_W}"), "#ddd"))
+            .add(label(LEFT - 8.0, y + 4.0, &format!("{p:.1}")).set("text-anchor", "end"));
     }
-    let _ = write!(
-        svg,
-        r#"<text x="{}" y="{}" text-anchor="middle">generation</text>"#,
-        LEFT + plot_w / 2.0,
-        HEIGHT - 12.0
-    );
-    let _ = write!(
-        svg,
-        r#"<text transform="translate(16 {}) rotate(-90)" text-anchor="middle">PSNR (dB)</text>"#,
-        TOP + plot_h / 2.0
-    );
-    // Curves and legend.
+    chart = chart
+        .add(label(LEFT + PLOT_W / 2.0, HEIGHT - 12.0, "generation").set("text-anchor", "middle"))
+        .add(
+            Text::new("PSNR (dB)")
+                .set(
+                    "transform",
+                    format!("translate(16 {}) rotate(-90)", TOP + PLOT_H / 2.0),
+                )
+                .set("text-anchor", "middle"),
+        );
     for (k, (name, stats)) in series.iter().enumerate() {
         let color = PALETTE[k % PALETTE.len()];
-        let mut d = String::new();
-        for s in stats.iter().filter(finite) {
-            let cmd = if d.is_empty() { 'M' } else { 'L' };
-            let _ = write!(
-                d,
-                "{cmd}{:.1} {:.1}",
-                x_of((s.generation + 1) as f64),
-                y_of(s.psnr)
-            );
-        }
-        let _ = write!(
-            svg,
-            r#"<path d="{d}" fill="none" stroke="{color}" stroke-width="1.5"/>"#
-        );
-        let ly = TOP + 10.0 + 20.0 * k as f64;
-        let lx = WIDTH - RIGHT + 16.0;
-        let _ = write!(
-            svg,
-            r#"<path d="M{lx} {ly}h24" stroke="{color}" stroke-width="3"/><text x="{}" y="{}">{}</text>"#,
-            lx + 30.0,
-            ly + 4.0,
-            escape(name)
-        );
+        let d: Vec<String> = stats
+            .iter()
+            .filter(|s| s.psnr.is_finite())
+            .enumerate()
+            .map(|(i, s)| {
+                let cmd = if i == 0 { 'M' } else { 'L' };
+                let (x, y) = (axes.x((s.generation + 1) as f64), axes.y(s.psnr));
+                format!("{cmd}{:.1} {:.1}", x, y)
+            })
+            .collect();
+        let (lx, ly) = (WIDTH - RIGHT + 16.0, TOP + 10.0 + 20.0 * k as f64);
+        chart = chart
+            .add(line(d.concat(), color).set("stroke-width", 1.5))
+            .add(line(format!("M{lx} {ly}h24"), color).set("stroke-width", 3))
+            .add(label(lx + 30.0, ly + 4.0, name));
     }
-    svg.push_str("</svg>\n");
-    svg
+    let mut out = chart.to_string();
+    out.push('\n');
+    out
 }
 
 /// A range around [lo, hi] rounded outwards to whole decibels.
@@ -138,12 +156,6 @@ fn nice_range(lo: f64, hi: f64) -> (f64, f64) {
     } else {
         (lo - 1.0, hi + 1.0)
     }
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }
 
 #[cfg(test)]

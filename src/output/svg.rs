@@ -13,6 +13,13 @@ const GRID: f64 = 100.0;
 
 /// The document as an SVG file.
 pub fn to_svg(doc: &Document) -> String {
+    let mut out = svg_document(doc).to_string();
+    out.push('\n');
+    out
+}
+
+/// The document as an SVG tree, for writers that add to it (previews).
+pub fn svg_document(doc: &Document) -> svg::Document {
     let mut root = svg::Document::new()
         .set(
             "xmlns:inkscape",
@@ -53,9 +60,7 @@ pub fn to_svg(doc: &Document) -> String {
         }
         root.append(group);
     }
-    let mut out = root.to_string();
-    out.push('\n');
-    out
+    root
 }
 
 /// Compact path data: an absolute move, then relative commands on a
