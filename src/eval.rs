@@ -66,10 +66,12 @@ pub fn target_params_from_metadata(
     // The demand the drawing was made for: its style's, at the peak the
     // pen gave it (MSE and PSNR compare with it; the other measures need
     // only the LoG).
-    if let Some(style) = meta.get("style").and_then(|v| v.as_str()) {
-        if let Ok(style) = serde_json::from_value(style.into()) {
-            params = crate::Config::for_style(style).target;
-        }
+    if let Some(Ok(style)) = meta
+        .get("style")
+        .and_then(|v| v.as_str())
+        .map(|s| serde_json::from_value(s.into()))
+    {
+        params = crate::Config::for_style(style).target;
     }
     if let Some(r) = num("resolution") {
         params.resolution = r as u32;

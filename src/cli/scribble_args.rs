@@ -155,7 +155,7 @@ impl ScribbleArgs {
             config.tolerance_mm = self.tolerance;
         }
         match self.max_jump {
-            Some(jump) if jump == 0.0 => config.max_jump_mm = None,
+            Some(0.0) => config.max_jump_mm = None,
             Some(jump) => config.max_jump_mm = Some(jump),
             None => {}
         }

@@ -155,26 +155,3 @@ fn blend(a: f64, b: f64, rng: &mut Rng) -> f64 {
 pub(crate) fn gaussian(rng: &mut Rng) -> f64 {
     rng.sample(rand_distr::StandardNormal)
 }
-
-#[cfg(test)]
-mod tests {
-    use super::super::test_functions::*;
-    use super::*;
-    use crate::optimize::random::RandomSearch;
-
-    #[test]
-    fn ga_finds_the_sphere_minimum_and_beats_random() {
-        let params = BackboneParams::default();
-        let ga = minimise(&mut Ga::new(&params), sphere, 100, 7);
-        let random = minimise(&mut RandomSearch::new(&params), sphere, 100, 7);
-        assert!(ga < 1e-3, "GA reached {ga}");
-        assert!(ga < random, "GA {ga} vs random {random}");
-    }
-
-    #[test]
-    fn ga_escapes_rastrigin_local_minima() {
-        let params = BackboneParams::default();
-        let ga = minimise(&mut Ga::new(&params), rastrigin, 200, 11);
-        assert!(ga < 0.05, "GA reached {ga}");
-    }
-}

@@ -231,37 +231,12 @@ impl Backbone for GravitationalSearch {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_functions::{minimise, rastrigin, sphere};
     use super::*;
-    use crate::optimize::random::RandomSearch;
 
     #[test]
     fn masses_are_normalised() {
         assert_eq!(masses(&[-3.0, -1.0, -2.0]), vec![0.0, 2.0 / 3.0, 1.0 / 3.0]);
         assert_eq!(masses(&[2.0, 2.0]), vec![0.5, 0.5]);
-    }
-
-    #[test]
-    fn gsa_finds_the_sphere_minimum_and_beats_random() {
-        let params = BackboneParams::default();
-        // 200 generations: G(t) decays by e^-20 over the run, and in 100
-        // generations 11 of seeds 0..20 stall between 4e-4 and 6.7e-2. In
-        // 200 all 20 reach at most 1.5e-17.
-        let gsa = minimise(&mut GravitationalSearch::new(&params), sphere, 200, 7);
-        let random = minimise(&mut RandomSearch::new(&params), sphere, 200, 7);
-        assert!(gsa < 1e-15, "GSA reached {gsa}");
-        assert!(gsa < random, "GSA {gsa} vs random {random}");
-    }
-
-    #[test]
-    fn gsa_escapes_rastrigin_local_minima() {
-        let params = BackboneParams::default();
-        let gsa = minimise(&mut GravitationalSearch::new(&params), rastrigin, 200, 11);
-        let random = minimise(&mut RandomSearch::new(&params), rastrigin, 200, 11);
-        // Measured: exactly 0 (the global minimum) for this seed and 19 of
-        // seeds 0..20; the other stalls in a local minimum at 0.995.
-        assert!(gsa < 1e-6, "GSA reached {gsa}");
-        assert!(gsa < random, "GSA {gsa} vs random {random}");
     }
 
     #[test]
@@ -285,13 +260,5 @@ mod tests {
             let avx2 = unsafe { accelerations_avx2(&positions, &kbest, &gm, 77) };
             assert_eq!(avx2, portable);
         }
-    }
-
-    #[test]
-    fn gsa_is_deterministic() {
-        let params = BackboneParams::default();
-        let a = minimise(&mut GravitationalSearch::new(&params), rastrigin, 50, 3);
-        let b = minimise(&mut GravitationalSearch::new(&params), rastrigin, 50, 3);
-        assert_eq!(a.to_bits(), b.to_bits());
     }
 }

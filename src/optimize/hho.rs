@@ -274,7 +274,6 @@ impl Backbone for HarrisHawks {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_functions::{minimise, random_search, rastrigin, sphere};
     use super::*;
 
     #[test]
@@ -284,44 +283,5 @@ mod tests {
         assert!((gamma(2.5) - 1.329_340_388_179_137).abs() < 1e-12);
         // σ for β = 1.5, as printed by the usual Cuckoo-search/HHO codes.
         assert!((mantegna_sigma(1.5) - 0.696_574_502_557_696_9).abs() < 1e-9);
-    }
-
-    #[test]
-    fn hho_finds_the_sphere_minimum_and_beats_random() {
-        let params = BackboneParams::default();
-        let hho = minimise(&mut HarrisHawks::new(&params), sphere, 100, 7);
-        let random = minimise(
-            &mut random_search(3 * params.population + 1),
-            sphere,
-            100,
-            7,
-        );
-        // Measured over seeds 0..20: at most 4.0e-10.
-        // Measured: exactly 0 (the global minimum) for every seed in 0..20.
-        assert!(hho < 1e-6, "HHO reached {hho}");
-        assert!(hho < random, "HHO {hho} vs random {random}");
-    }
-
-    #[test]
-    fn hho_escapes_rastrigin_local_minima() {
-        let params = BackboneParams::default();
-        let hho = minimise(&mut HarrisHawks::new(&params), rastrigin, 200, 11);
-        let random = minimise(
-            &mut random_search(3 * params.population + 1),
-            rastrigin,
-            200,
-            11,
-        );
-        // Measured: exactly 0 (the global minimum) for every seed in 0..20.
-        assert!(hho < 1e-6, "HHO reached {hho}");
-        assert!(hho < random, "HHO {hho} vs random {random}");
-    }
-
-    #[test]
-    fn hho_is_deterministic() {
-        let params = BackboneParams::default();
-        let a = minimise(&mut HarrisHawks::new(&params), rastrigin, 50, 3);
-        let b = minimise(&mut HarrisHawks::new(&params), rastrigin, 50, 3);
-        assert_eq!(a.to_bits(), b.to_bits());
     }
 }

@@ -417,6 +417,117 @@ pub(crate) mod test_functions {
     }
 }
 
+/// Every backbone on the static test functions, from one table: each finds
+/// the sphere's minimum and escapes Rastrigin's local minima, better than
+/// the random baseline with its evaluation budget, and is deterministic.
+#[cfg(test)]
+mod backbones_on_test_functions {
+    use super::test_functions::{minimise, random_search, rastrigin, sphere};
+    use super::*;
+
+    /// A backbone's expectations: generations for the sphere, the best
+    /// value it must reach there and on Rastrigin (200 generations), and
+    /// the evaluations a generation its random baseline gets.
+    struct Case {
+        name: &'static str,
+        sphere_generations: usize,
+        sphere_below: f64,
+        rastrigin_below: f64,
+        evaluations: usize,
+    }
+
+    /// Thresholds measured over seeds 0..20 (the tests use seeds 7 and 11):
+    /// GA at most 3e-4 on the sphere and 0.02 on Rastrigin; DE 1.8e-22 and
+    /// 0; PSO 1.5e-12 and 0; GSA 1.5e-17 in 200 generations (in 100, 11 of
+    /// the seeds stall between 4e-4 and 6.7e-2: G(t) decays by e^-20 over
+    /// the run) and 0 for 19 seeds (one stalls at 0.995); HHO 4e-10 and 0.
+    const CASES: [Case; 5] = [
+        Case {
+            name: "ga",
+            sphere_generations: 100,
+            sphere_below: 1e-3,
+            rastrigin_below: 0.05,
+            evaluations: 100,
+        },
+        Case {
+            name: "de",
+            sphere_generations: 100,
+            sphere_below: 1e-15,
+            rastrigin_below: 1e-6,
+            evaluations: 200,
+        },
+        Case {
+            name: "pso",
+            sphere_generations: 100,
+            sphere_below: 1e-9,
+            rastrigin_below: 1e-6,
+            evaluations: 200,
+        },
+        Case {
+            name: "gsa",
+            sphere_generations: 200,
+            sphere_below: 1e-15,
+            rastrigin_below: 1e-6,
+            evaluations: 100,
+        },
+        Case {
+            name: "hho",
+            sphere_generations: 100,
+            sphere_below: 1e-6,
+            rastrigin_below: 1e-6,
+            evaluations: 301,
+        },
+    ];
+
+    fn make(name: &str) -> Box<dyn Backbone> {
+        backbone(name, &BackboneParams::default()).expect("a registered backbone")
+    }
+
+    #[test]
+    fn every_backbone_finds_the_sphere_minimum_and_beats_random() {
+        for c in &CASES {
+            let found = minimise(make(c.name).as_mut(), sphere, c.sphere_generations, 7);
+            let random = minimise(
+                &mut random_search(c.evaluations),
+                sphere,
+                c.sphere_generations,
+                7,
+            );
+            assert!(found < c.sphere_below, "{}: reached {found}", c.name);
+            assert!(found < random, "{}: {found} vs random {random}", c.name);
+        }
+    }
+
+    #[test]
+    fn every_backbone_escapes_rastrigin_local_minima() {
+        for c in &CASES {
+            let found = minimise(make(c.name).as_mut(), rastrigin, 200, 11);
+            let random = minimise(&mut random_search(c.evaluations), rastrigin, 200, 11);
+            assert!(found < c.rastrigin_below, "{}: reached {found}", c.name);
+            assert!(found < random, "{}: {found} vs random {random}", c.name);
+        }
+    }
+
+    #[test]
+    fn every_backbone_is_deterministic() {
+        for name in backbone_names() {
+            let a = minimise(make(name).as_mut(), rastrigin, 50, 3);
+            let b = minimise(make(name).as_mut(), rastrigin, 50, 3);
+            assert_eq!(a.to_bits(), b.to_bits(), "{name}");
+        }
+    }
+
+    #[test]
+    fn the_table_covers_every_backbone_but_the_baseline() {
+        let mut names: Vec<&str> = CASES.iter().map(|c| c.name).collect();
+        names.push("random");
+        names.sort_unstable();
+        let mut registered = backbone_names();
+        registered.sort_unstable();
+        assert_eq!(names, registered);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

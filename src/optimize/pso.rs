@@ -154,33 +154,7 @@ impl Backbone for ParticleSwarm {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_functions::{minimise, random_search, rastrigin, sphere};
     use super::*;
-
-    #[test]
-    fn pso_finds_the_sphere_minimum_and_beats_random() {
-        let params = BackboneParams::default();
-        let pso = minimise(&mut ParticleSwarm::new(&params), sphere, 100, 7);
-        let random = minimise(&mut random_search(2 * params.population), sphere, 100, 7);
-        // Measured over seeds 0..20: at most 1.5e-12.
-        assert!(pso < 1e-9, "PSO reached {pso}");
-        assert!(pso < random, "PSO {pso} vs random {random}");
-    }
-
-    #[test]
-    fn pso_escapes_rastrigin_local_minima() {
-        let params = BackboneParams::default();
-        let pso = minimise(&mut ParticleSwarm::new(&params), rastrigin, 200, 11);
-        let random = minimise(
-            &mut random_search(2 * params.population),
-            rastrigin,
-            200,
-            11,
-        );
-        // Measured: exactly 0 (the global minimum) for every seed in 0..20.
-        assert!(pso < 1e-6, "PSO reached {pso}");
-        assert!(pso < random, "PSO {pso} vs random {random}");
-    }
 
     /// An immigrant sits on its personal best: asked once, and its
     /// personal best gets its position's score; the other personal bests
@@ -215,13 +189,5 @@ mod tests {
         pso.tell(&[0.5, 0.25, 0.0, 0.0, 10.0, 20.0], &generation, &mut rng);
         assert_eq!(pso.personal_fitness, [0.5, 0.25, 10.0, 20.0]);
         assert_eq!(&pso.personal[..2], &immigrants);
-    }
-
-    #[test]
-    fn pso_is_deterministic() {
-        let params = BackboneParams::default();
-        let a = minimise(&mut ParticleSwarm::new(&params), rastrigin, 50, 3);
-        let b = minimise(&mut ParticleSwarm::new(&params), rastrigin, 50, 3);
-        assert_eq!(a.to_bits(), b.to_bits());
     }
 }
