@@ -3,10 +3,15 @@
 //!
 //! Pipeline: grayscale (alpha composited over white) → resize so the long side
 //! is `resolution` px → Gaussian blur (σ = `sigma` px) → 5-point Laplacian →
-//! magnitude `M` → demand `T = clamp((M − lo) / (hi − lo), 0, 1)`, where `hi`
-//! is a high percentile of the non-zero magnitudes (so the result does not
-//! depend on image contrast) and `lo` a fraction of it (so faint texture wants
-//! no ink and the ink goes to the subject's edges).
+//! magnitude `M` (what the quality measures call the subject's edges) → an
+//! edge strength, [`Edges`]: `M` itself (the paper's target), or the LoG's
+//! zero crossings at `contour_sigma` (one line along each edge) weighted by
+//! a coarser gradient and blurred a little (the contour style's) → demand
+//! `T = peak · clamp((s − lo) / (hi − lo), 0, 1)`, where `hi` is a high
+//! percentile of the non-zero strengths (so the result does not depend on
+//! image contrast), `lo` a fraction of it (so faint texture wants no ink),
+//! and `peak` the darkness one pass of the pen lays (so demand met is used
+//! up as it is drawn, instead of keeping the line on one spot).
 
 use image::{DynamicImage, GrayImage, ImageBuffer, Luma, imageops};
 
@@ -22,9 +27,6 @@ pub struct TargetParams {
     pub high_percentile: f64,
     /// Magnitudes below this fraction of the high percentile want no ink.
     pub low_fraction: f64,
-    /// The demand of the weakest wanted pixel, as a fraction of the peak
-    /// (see [`normalise`]).
-    pub floor: f64,
     /// The darkness full demand asks for, in (0, 1]; `None`: what one pass
     /// of the pen lays (its width in working pixels, at most 1), decided by
     /// [`crate::draw`] (1 where no pen is known).
@@ -74,7 +76,6 @@ impl TargetParams {
             sigma: 1.0,
             high_percentile: 0.9,
             low_fraction: 0.35,
-            floor: 0.0,
             peak: None,
             edges: Edges::Contours,
             contour_sigma: 1.5,
@@ -91,7 +92,6 @@ impl TargetParams {
             sigma: 1.0,
             high_percentile: 0.9,
             low_fraction: 0.2,
-            floor: 0.0,
             peak: None,
             edges: Edges::Log,
             contour_sigma: 1.5,
@@ -309,14 +309,7 @@ fn zero_crossings(lap: &[f32], w: usize) -> Vec<f32> {
 
 /// Maps edge strengths to demand 0..=255: strengths at or above the `high`
 /// percentile of the non-zero ones ask for `peak`, those at or below
-/// `low_fraction` of it for nothing, those between for `floor` × `peak`
-/// rising linearly to `peak`.
-///
-/// Why a floor: a pass laying darkness `c` over a pixel that asks for `T`
-/// changes its squared error by `c(c − 2T)`, a gain only where `T > c/2`.
-/// Without a floor (`T` from 0) half the ramp can never be worth a stroke;
-/// with `floor` = ½ and `peak` = `c` the gain is `c²·s` for strength `s`
-/// in (0, 1]: every wanted pixel is worth a pass, the strongest first.
+/// `low_fraction` of it for nothing, those between in proportion.
 fn normalise(strength: &[f32], params: &TargetParams, peak: f64) -> Vec<u8> {
     let nonzero: Vec<f32> = strength.iter().copied().filter(|&m| m > 1e-6).collect();
     if nonzero.is_empty() {
@@ -325,18 +318,9 @@ fn normalise(strength: &[f32], params: &TargetParams, peak: f64) -> Vec<u8> {
     let hi = crate::metrics::percentile(&nonzero, params.high_percentile);
     let lo = hi * params.low_fraction as f32;
     let span = (hi - lo).max(1e-6);
-    let floor = params.floor as f32;
     strength
         .iter()
-        .map(|&m| {
-            let s = ((m - lo) / span).clamp(0.0, 1.0);
-            let t = if s > 0.0 {
-                floor + (1.0 - floor) * s
-            } else {
-                0.0
-            };
-            (t * peak as f32 * 255.0).round() as u8
-        })
+        .map(|&m| (((m - lo) / span).clamp(0.0, 1.0) * peak as f32 * 255.0).round() as u8)
         .collect()
 }
 
