@@ -67,20 +67,33 @@ pub struct EdgeScore {
 pub fn quality(target: &Target, darkness: &[f32], paths: Option<(&Document, Affine)>) -> Quality {
     let demand = target.demand_unit();
     let mse = mse(&demand, darkness);
-    let subject = subject_pixels(target);
     let (w, h) = (target.width(), target.height());
+    // SSIM is half the work: beside the rest, on two threads when there
+    // are two.
+    let (ssim, (coverage, precision, edge_r1, edge_r2)) = rayon::join(
+        || ssim(w, h, &demand, darkness),
+        || {
+            let subject = subject_pixels(target);
+            (
+                coverage(&subject, darkness, w, h),
+                precision(&subject, darkness, w, h),
+                edge_score(target, darkness, 1.0),
+                edge_score(target, darkness, 2.0),
+            )
+        },
+    );
     Quality {
-        coverage: coverage(&subject, darkness, w, h),
-        precision: precision(&subject, darkness, w, h),
+        coverage,
+        precision,
         knots: knots(darkness),
         long_strokes: paths
             .map(|(doc, frame)| long_strokes(doc, w.max(h) as f64 * frame_scale(frame))),
         ink: mean(darkness),
         mse,
         psnr: psnr_from_mse(mse),
-        ssim: ssim(w, h, &demand, darkness),
-        edge_r1: edge_score(target, darkness, 1.0),
-        edge_r2: edge_score(target, darkness, 2.0),
+        ssim,
+        edge_r1,
+        edge_r2,
     }
 }
 

@@ -137,28 +137,21 @@ impl Target {
                 resized.clone()
             }
         };
-        let blurred = blur(params.sigma);
-        let magnitude: Vec<f32> = laplacian(&blurred).iter().map(|l| l.abs()).collect();
-        let strength = match params.edges {
-            Edges::Log => magnitude.clone(),
-            Edges::Contours => {
-                let mut lines = zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize);
-                if params.structure > 0.0 {
-                    let coarse = gradient_magnitude(&blur(params.contour_sigma * 2.0));
-                    let top = coarse.iter().copied().fold(1e-6f32, f32::max);
-                    for (l, g) in lines.iter_mut().zip(&coarse) {
-                        *l *= (g / top).powf(params.structure as f32);
-                    }
-                }
-                if params.contour_spread > 0.0 {
-                    let lines = ImageBuffer::<Luma<f32>, Vec<f32>>::from_raw(w, h, lines)
-                        .expect("one value per pixel");
-                    imageops::blur(&lines, params.contour_spread as f32).into_raw()
-                } else {
-                    lines
-                }
-            }
-        };
+        // The measures' LoG and the contour map are independent: on two
+        // threads when there are two.
+        let (magnitude, contours) = rayon::join(
+            || -> Vec<f32> {
+                laplacian(&blur(params.sigma))
+                    .iter()
+                    .map(|l| l.abs())
+                    .collect()
+            },
+            || match params.edges {
+                Edges::Log => None,
+                Edges::Contours => Some(contour_strength(&blur, params, w, h)),
+            },
+        );
+        let strength = contours.unwrap_or_else(|| magnitude.clone());
         let peak = params.peak.unwrap_or(1.0);
         let demand = normalise(&strength, params, peak);
         Self {
@@ -260,6 +253,34 @@ fn laplacian(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
         }
     }
     out
+}
+
+/// The contour map: the LoG's zero crossings at `contour_sigma`, weighted
+/// by the gradient at twice that scale to the power `structure`, blurred by
+/// `contour_spread`. `blur(σ)` is the working image blurred by σ.
+fn contour_strength(
+    blur: &(dyn Fn(f64) -> ImageBuffer<Luma<f32>, Vec<f32>> + Sync),
+    params: &TargetParams,
+    w: u32,
+    h: u32,
+) -> Vec<f32> {
+    let (mut lines, coarse) = rayon::join(
+        || zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize),
+        || (params.structure > 0.0).then(|| gradient_magnitude(&blur(params.contour_sigma * 2.0))),
+    );
+    if let Some(coarse) = coarse {
+        let top = coarse.iter().copied().fold(1e-6f32, f32::max);
+        for (l, g) in lines.iter_mut().zip(&coarse) {
+            *l *= (g / top).powf(params.structure as f32);
+        }
+    }
+    if params.contour_spread > 0.0 {
+        let lines =
+            ImageBuffer::<Luma<f32>, Vec<f32>>::from_raw(w, h, lines).expect("one value per pixel");
+        imageops::blur(&lines, params.contour_spread as f32).into_raw()
+    } else {
+        lines
+    }
 }
 
 /// |∇I| by central differences, edges replicated.

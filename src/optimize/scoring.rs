@@ -76,6 +76,10 @@ struct Shared<R: Replica> {
     /// the low ones: a claim of an older batch fails.
     claims: AtomicU64,
     results: Mutex<Results<R::Score>>,
+    /// The batch's number in the high 32 bits, the blocks helpers have
+    /// written into `results` in the low ones (changed under its lock): the
+    /// caller spins on this, not on the lock the helpers write under.
+    done: AtomicU64,
 }
 
 /// The calling thread's side of the scoring threads.
@@ -124,6 +128,7 @@ pub fn with_pool<R: Replica, T>(
             number: 0,
             scores: Vec::new(),
         }),
+        done: AtomicU64::new(0),
     };
     std::thread::scope(|scope| {
         for replica in replicas {
@@ -187,6 +192,7 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
             results.number = number;
             results.scores.clear();
             results.scores.resize(candidates.len(), None);
+            shared.done.store(number << 32, Ordering::Release);
         }
         {
             let mut published = lock(&shared.published);
@@ -202,12 +208,19 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
         }
         self.scores.clear();
         self.scores.resize(candidates.len(), None);
+        let mut mine = 0;
         while let Some(block) = claim(&shared.claims, number, blocks) {
             for i in block_range(block, candidates.len()) {
                 self.scores[i] = Some(state.score(candidates[i], &mut self.scratch));
             }
+            mine += 1;
         }
-        let helped = self.gather(shared, state, candidates);
+        let helped = self.gather(
+            shared,
+            state,
+            candidates,
+            (number << 32) + (blocks - mine) as u64,
+        );
         self.unhelped = if helped { 0 } else { self.unhelped + 1 };
         if self.unhelped >= UNHELPED_LIMIT {
             self.unhelped = 0;
@@ -218,30 +231,29 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
         &self.out
     }
 
-    /// Fills in the scores the helpers made; after [`CALLER_WAIT`], scores
+    /// Fills in the scores the helpers made, once `done` reads `all` (every
+    /// block they claimed written) or [`CALLER_WAIT`] has passed; scores
     /// the rest here. Whether a helper contributed any.
-    fn gather(&mut self, shared: &Shared<R>, state: &R, candidates: &[R::Candidate]) -> bool {
+    fn gather(
+        &mut self,
+        shared: &Shared<R>,
+        state: &R,
+        candidates: &[R::Candidate],
+        all: u64,
+    ) -> bool {
         let deadline = Instant::now() + CALLER_WAIT;
+        while shared.done.load(Ordering::Acquire) != all && Instant::now() < deadline {
+            std::hint::spin_loop();
+        }
         let mut helped = false;
-        loop {
-            let mut missing = false;
-            {
-                let results = lock(&shared.results);
-                for (mine, theirs) in self.scores.iter_mut().zip(&results.scores) {
-                    if mine.is_none() {
-                        *mine = *theirs;
-                        missing |= theirs.is_none();
-                        helped |= theirs.is_some();
-                    }
+        {
+            let results = lock(&shared.results);
+            for (mine, theirs) in self.scores.iter_mut().zip(&results.scores) {
+                if mine.is_none() {
+                    *mine = *theirs;
+                    helped |= theirs.is_some();
                 }
             }
-            if !missing {
-                return helped;
-            }
-            if Instant::now() >= deadline {
-                break;
-            }
-            std::hint::spin_loop();
         }
         for (i, score) in self.scores.iter_mut().enumerate() {
             if score.is_none() {
@@ -325,6 +337,7 @@ fn helper<R: Replica>(shared: &Shared<R>, mut replica: R) {
             for (slot, &score) in results.scores[range].iter_mut().zip(&block_scores) {
                 *slot = Some(score);
             }
+            shared.done.fetch_add(1, Ordering::AcqRel);
         }
     }
 }
