@@ -12,6 +12,7 @@ use super::{Backbone, Generation, Rng, SearchSpace, best_index};
 use crate::canvas::{Delta, InkCanvas, Stamp, mse_from_error};
 use crate::metrics::psnr_from_mse;
 use kurbo::{Point, Vec2};
+use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 /// Where a new point may join the path.
@@ -207,11 +208,16 @@ fn generation<'a>(
             scores[best].delta.error,
         )
     });
-    backbone.tell(&fitness, &generation, rng);
+    // The next immigrants' own stream (none for none): a helper draws them
+    // from the new state while the backbone runs here.
+    let immigrant_seed = if state.params.immigrants > 0 {
+        rng.random()
+    } else {
+        0
+    };
     let record = choice.map(|(change, delta)| {
         let before = state.canvas.error();
         state.apply(&change);
-        pool.changed(change);
         debug_assert_eq!(state.canvas.error(), before + delta, "scores are exact");
         let mse = mse_from_error(
             state.canvas.error(),
@@ -226,9 +232,10 @@ fn generation<'a>(
             y: change.point.y,
         }
     });
+    pool.changed(choice.map(|c| c.0), immigrant_seed);
+    backbone.tell(&fitness, &generation, rng);
     if state.params.immigrants > 0 {
-        let immigrants = state.immigrants(rng);
-        backbone.immigrate(&immigrants);
+        backbone.immigrate(pool.prepared(state));
     }
     Step {
         record,
@@ -296,6 +303,14 @@ impl Replica for Drawing<'_> {
     type Candidate = Point;
     type Score = Scored;
     type Scratch = Scratch;
+
+    /// The random immigrants ([`Backbone::immigrate`]) of stream `seed`:
+    /// half near the end of the drawing, half anywhere ink is wanted.
+    fn prepare(&self, seed: u64, out: &mut Vec<Point>) {
+        let mut rng = Rng::seed_from_u64(seed);
+        out.clear();
+        out.extend(self.immigrants(&mut rng));
+    }
 
     fn apply(&mut self, change: &Choice) {
         let from = self.end();
