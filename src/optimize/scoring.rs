@@ -517,7 +517,7 @@ mod tests {
             out.clear();
             out.extend((0..5).map(|k| (self.0 * 7 + seed as i64 + k) % 97));
             // Slow now and then, so that the caller makes it itself.
-            if seed % 3 == 0 {
+            if seed.is_multiple_of(3) {
                 std::thread::sleep(Duration::from_micros(20));
             }
         }
