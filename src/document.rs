@@ -117,7 +117,8 @@ pub struct PenSpec {
 }
 
 impl PenSpec {
-    /// Parses `"black:0.3,#c02020:0.5"`: comma-separated `colour:width_mm`.
+    /// Parses `"black:0.3,#c02020:0.5"`: comma-separated `colour:width_mm`,
+    /// each pen checked by [`PenSpec::check`].
     pub fn parse_list(text: &str) -> Result<Vec<PenSpec>, crate::Error> {
         let bad = |item: &str, why: &str| {
             crate::Error::usage(format!(
@@ -133,17 +134,12 @@ impl PenSpec {
                     .trim()
                     .parse()
                     .map_err(|_| bad(item, "the width is not a number"))?;
-                if !(width_mm.is_finite() && (0.01..=20.0).contains(&width_mm)) {
-                    return Err(bad(item, "the width must be from 0.01 to 20 mm"));
-                }
-                let color = color.trim();
-                if !is_color(color) {
-                    return Err(bad(item, "the colour must be a name like black or #rrggbb"));
-                }
-                Ok(PenSpec {
-                    color: color.to_string(),
+                let pen = PenSpec {
+                    color: color.trim().to_string(),
                     width_mm,
-                })
+                };
+                pen.check()?;
+                Ok(pen)
             })
             .collect::<Result<Vec<_>, _>>()
             .and_then(|pens| {
@@ -154,15 +150,50 @@ impl PenSpec {
                 }
             })
     }
+
+    /// Checks a pen, from `--pens`, a preset or a library call alike: a
+    /// width from [`MIN_PEN_MM`] to [`MAX_PEN_MM`] and a colour of one of
+    /// the accepted forms ([`COLOR_FORMS`]).
+    pub fn check(&self) -> Result<(), crate::Error> {
+        let item = format!("{}:{}", self.color, self.width_mm);
+        let bad = |why: String| crate::Error::usage(format!("--pens '{item}': {why}"));
+        if !(self.width_mm.is_finite() && (MIN_PEN_MM..=MAX_PEN_MM).contains(&self.width_mm)) {
+            return Err(bad(format!(
+                "the width must be from {MIN_PEN_MM} to {MAX_PEN_MM} mm"
+            )));
+        }
+        if !is_color(&self.color) {
+            return Err(bad(format!(
+                "unknown colour '{}': use {COLOR_FORMS}",
+                self.color
+            )));
+        }
+        Ok(())
+    }
 }
 
-/// An SVG colour scribgen writes as is: a CSS name or `#rgb` / `#rrggbb`.
-fn is_color(s: &str) -> bool {
+/// Narrowest and widest pen, mm.
+pub const MIN_PEN_MM: f64 = 0.01;
+pub const MAX_PEN_MM: f64 = 20.0;
+
+/// The colour forms a pen accepts, for messages.
+pub const COLOR_FORMS: &str =
+    "a CSS colour name (such as black, navy or firebrick), #rgb or #rrggbb";
+
+/// An SVG colour scribgen writes as is and every renderer reads alike: a
+/// CSS colour name (the SVG/CSS named colours, any letter case;
+/// `transparent` is no pen) or `#rgb` / `#rrggbb`.
+pub fn is_color(s: &str) -> bool {
     match s.strip_prefix('#') {
         Some(hex) => {
             (hex.len() == 3 || hex.len() == 6) && hex.chars().all(|c| c.is_ascii_hexdigit())
         }
-        None => !s.is_empty() && s.chars().all(|c| c.is_ascii_alphabetic()),
+        None => {
+            !s.is_empty()
+                && s.chars().all(|c| c.is_ascii_alphabetic())
+                && !s.eq_ignore_ascii_case("transparent")
+                && s.parse::<svgtypes::Color>().is_ok()
+        }
     }
 }
 
@@ -181,9 +212,27 @@ mod tests {
                 width_mm: 0.5
             }
         );
-        for bad in ["black", "black:x", "black:-1", "bl@ck:0.3", "#12:0.3", ""] {
+        for bad in [
+            "black",
+            "black:x",
+            "black:-1",
+            "bl@ck:0.3",
+            "#12:0.3",
+            "",
+            "notacolour:0.3",
+            "blak:0.3",
+            "transparent:0.3",
+            ":0.3",
+            "black:nan",
+            "black:1e300",
+        ] {
             let err = PenSpec::parse_list(bad).unwrap_err();
             assert!(err.message.contains("--pens"), "{bad}: {}", err.message);
+        }
+        let err = PenSpec::parse_list("notacolour:0.3").unwrap_err();
+        assert!(err.message.contains(COLOR_FORMS), "{}", err.message);
+        for good in ["black", "Navy", "FIREBRICK", "steelblue", "#abc", "#A0b1C2"] {
+            assert!(is_color(good), "{good}");
         }
     }
 }

@@ -38,6 +38,7 @@ pub mod eval;
 pub mod hpgl_reader;
 pub mod input;
 pub mod layout;
+pub mod limits;
 pub mod metrics;
 pub mod optimize;
 pub mod output;
@@ -140,6 +141,16 @@ pub const MAX_RESOLUTION: u32 = 4096;
 /// Largest `points × population`: the candidate evaluations of one run.
 pub const MAX_EVALUATIONS: usize = 50_000_000;
 pub const MAX_COMPOSITE: usize = 64;
+/// Largest `--sigma`, working pixels.
+pub const MAX_SIGMA: f64 = 20.0;
+/// Most pens a drawing may list.
+pub const MAX_PENS: usize = 64;
+/// Longest side of a `WxHmm` page, mm (10 m).
+pub const MAX_PAGE_MM: f64 = 10_000.0;
+/// Widest pen in working pixels (`--pen-width`, and every `--pens` width
+/// once the layout turns it into pixels): the scorer's work per candidate
+/// grows with it.
+pub const MAX_PEN_WIDTH_PX: f64 = 64.0;
 
 impl Config {
     /// Checks every value, with a message naming the flag and the valid range.
@@ -159,14 +170,8 @@ impl Config {
                 self.points * self.backbone.population
             )));
         }
-        range(
-            "--resolution",
-            self.target.resolution as f64,
-            8.0,
-            MAX_RESOLUTION as f64,
-        )?;
-        range("--sigma", self.target.sigma, 0.0, 20.0)?;
-        range("--pen-width", self.pen_width_px, 0.05, 64.0)?;
+        check_target_params(&self.target)?;
+        range("--pen-width", self.pen_width_px, 0.05, MAX_PEN_WIDTH_PX)?;
         range("--lookahead", self.lookahead, 0.0, 100.0)?;
         range("--immigrants", self.immigrants, 0.0, 1.0)?;
         range(
@@ -209,7 +214,24 @@ impl Config {
                 )));
             }
         }
-        self.page_size()?;
+        if self.pens.len() > MAX_PENS {
+            return Err(Error::usage(format!(
+                "{} pens given: use at most {MAX_PENS}",
+                self.pens.len()
+            )));
+        }
+        for pen in &self.pens {
+            pen.check()?;
+        }
+        if let PageSize::Custom {
+            width_mm,
+            height_mm,
+        } = self.page_size()?
+        {
+            for side in [width_mm, height_mm] {
+                range("--page (side in mm)", side, 1.0, MAX_PAGE_MM)?;
+            }
+        }
         self.orientation()?;
         // Only the name is checked here; the tolerance needs the layout.
         self.smoothing(1.0)?;
@@ -227,9 +249,11 @@ impl Config {
     /// assert_eq!(config.seed, scribgen::Config::default().seed);
     /// ```
     pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            Error::runtime(format!("cannot read --config '{}': {e}", path.display()))
-        })?;
+        let text = limits::read_text(
+            path,
+            limits::MAX_CONFIG_BYTES,
+            &format!("--config '{}'", path.display()),
+        )?;
         toml::from_str(&text).map_err(|e| {
             let line = e
                 .span()
@@ -291,6 +315,20 @@ impl Config {
             },
         }
     }
+}
+
+/// Checks the target's settings (from flags, a preset, a library call or
+/// an SVG's metadata alike), naming the setting and its range.
+pub fn check_target_params(t: &TargetParams) -> Result<(), Error> {
+    range(
+        "--resolution",
+        t.resolution as f64,
+        8.0,
+        MAX_RESOLUTION as f64,
+    )?;
+    range("--sigma", t.sigma, 0.0, MAX_SIGMA)?;
+    range("target.high_percentile", t.high_percentile, 0.01, 1.0)?;
+    range("target.low_fraction", t.low_fraction, 0.0, 0.99)
 }
 
 fn range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {
@@ -374,6 +412,15 @@ pub fn draw(
         config.margin_mm,
     )?;
     let specs = run_specs(config, &layout);
+    if let Some(k) = (0..specs.len()).find(|&k| 2.0 * specs[k].pen_radius > MAX_PEN_WIDTH_PX) {
+        let pen = config.pen_of_layer(k, &layout);
+        return Err(Error::usage(format!(
+            "the pen '{}:{}' is {:.0} working pixels wide on this page, more than the {MAX_PEN_WIDTH_PX} allowed: use a thinner pen, a larger page or a lower --resolution",
+            pen.color,
+            pen.width_mm,
+            2.0 * specs[k].pen_radius
+        )));
+    }
     let common = Common {
         backbone: config.backbone.clone(),
         grow: config.grow,

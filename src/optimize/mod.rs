@@ -237,6 +237,7 @@ fn first_in_order(
 
 /// Settings every backbone understands.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct BackboneParams {
     /// Population size N.
     pub population: usize,
