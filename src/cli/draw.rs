@@ -3,7 +3,7 @@
 use super::progress::Progress;
 use super::{ScribbleArgs, check_png_size, load_image, refuse_input_as_output, side_output_format};
 use crate::output::animation::{self, AnimationFormat};
-use crate::output::file::{Format, check_writable, write_atomic};
+use crate::output::file::{Format, check_writable, write_set};
 use crate::output::plot::{PlotOptions, PlotterFrame};
 use crate::profile::{Paper, Profile};
 use crate::{Config, Drawing, Error};
@@ -254,8 +254,16 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
                     m.value_source(id) == Some(clap::parser::ValueSource::CommandLine)
                 })
             };
-            let merged = super::scribble_args::overlay(preset, flags, &given);
-            merged.validate()?;
+            let merged = super::scribble_args::overlay(preset.clone(), flags, &given);
+            // One validation path whatever a setting's source; a value the
+            // preset gave is named as the preset's.
+            merged.validate().map_err(|e| {
+                if preset.validate().err().as_ref() == Some(&e) {
+                    Error::usage(format!("--config '{}': {}", path.display(), e.message))
+                } else {
+                    e
+                }
+            })?;
             merged
         }
         None => flags,
@@ -292,26 +300,33 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         Vec::new()
     };
     let side = [
-        &args.target_out,
-        &args.stats,
-        &args.convergence,
-        &args.animate,
+        ("--target-out", &args.target_out),
+        ("--stats", &args.stats),
+        ("--convergence", &args.convergence),
+        ("--animate", &args.animate),
     ];
-    let all_outputs = args
+    let all_outputs: Vec<(&str, &Path)> = args
         .outputs
         .iter()
-        .chain(side.iter().copied().flatten())
-        .chain(&previews)
-        .map(PathBuf::as_path)
-        .filter(|p| !is_stdio(p));
-    for path in all_outputs {
+        .map(|p| ("-o", p.as_path()))
+        .chain(
+            side.iter()
+                .filter_map(|(flag, p)| p.as_deref().map(|p| (*flag, p))),
+        )
+        .chain(previews.iter().map(|p| ("--preview", p.as_path())))
+        .filter(|(_, p)| !is_stdio(p))
+        .collect();
+    super::refuse_same_outputs(&all_outputs)?;
+    for &(_, path) in &all_outputs {
         refuse_input_as_output(&args.input, path)?;
         check_writable(path)?;
     }
     let image = if is_stdio(&args.input) {
-        let mut bytes = Vec::new();
-        std::io::Read::read_to_end(&mut std::io::stdin(), &mut bytes)
-            .map_err(|e| Error::runtime(format!("cannot read the image from stdin: {e}")))?;
+        let bytes = crate::limits::read_limited(
+            std::io::stdin().lock(),
+            crate::limits::MAX_STDIN_BYTES,
+            "the image on stdin",
+        )?;
         crate::input::decode(&bytes, "stdin")?
     } else {
         load_image(&args.input)?
@@ -384,16 +399,15 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
             animate(&drawing, &config, format, args.frames, args.png_size)?,
         ));
     }
-    for (path, bytes) in &files {
-        if is_stdio(path) {
-            use std::io::Write;
-            let mut out = std::io::stdout().lock();
-            out.write_all(bytes)
-                .and_then(|_| out.flush())
-                .map_err(|e| Error::runtime(format!("cannot write to stdout: {e}")))?;
-        } else {
-            write_atomic(path, bytes)?;
-        }
+    // Files as a set (all or none changed), then stdout.
+    let set: Vec<(&Path, &[u8])> = files
+        .iter()
+        .filter(|f| !is_stdio(&f.0))
+        .map(|(p, b)| (p.as_path(), b.as_slice()))
+        .collect();
+    write_set(&set)?;
+    if let Some((_, bytes)) = files.iter().find(|f| is_stdio(&f.0)) {
+        super::write_stdout(bytes)?;
     }
 
     let q = &drawing.quality;
@@ -415,7 +429,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
             "catmull_rom_curves": curves.map(|c| c.1),
             "config": &config,
         });
-        println!("{summary}");
+        super::write_stdout(format!("{summary}\n").as_bytes())?;
     }
     if !args.quiet {
         let smoothed = drawing
@@ -434,7 +448,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
                 )
             })
             .unwrap_or_default();
-        eprintln!(
+        log_line!(
             "{} points · PSNR {:.2} dB · edge F1 {:.3}{smoothed} (r=1) · SSIM {:.3} · pen down {:.0} mm, up {:.0} mm{fitted}{plot} · {:.2} s → {}",
             drawing.point_count(),
             q.psnr,

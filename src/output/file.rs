@@ -104,19 +104,82 @@ pub fn check_writable(path: &Path) -> Result<(), Error> {
 
 /// Writes `bytes` to `path` atomically (temporary file + rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    let dir = parent_dir(path);
-    let mut temp = tempfile_in(&dir, path)?;
-    track(&temp.path, true);
-    let result = temp
-        .file
-        .write_all(bytes)
-        .and_then(|_| temp.file.sync_all())
-        .and_then(|_| std::fs::rename(&temp.path, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temp.path);
+    write_set(&[(path, bytes)])
+}
+
+/// Writes several files as a set: every temporary file first (written and
+/// synced), then all renamed into place. When any temporary cannot be
+/// written (a full disk, a missing permission) every temporary is removed
+/// and every old file is kept, so a run never leaves some outputs new and
+/// others old. The renames run under the same lock the signal handler takes
+/// ([`remove_temporaries`]), so an interrupt lands before or after them.
+pub fn write_set(files: &[(&Path, &[u8])]) -> Result<(), Error> {
+    let mut temps: Vec<PathBuf> = Vec::with_capacity(files.len());
+    let discard = |temps: &[PathBuf]| {
+        for t in temps {
+            let _ = std::fs::remove_file(t);
+            track(t, false);
+        }
+    };
+    for &(path, bytes) in files {
+        let dir = parent_dir(path);
+        let mut temp = match tempfile_in(&dir, path) {
+            Ok(t) => t,
+            Err(e) => {
+                discard(&temps);
+                return Err(e);
+            }
+        };
+        track(&temp.path, true);
+        temps.push(temp.path.clone());
+        if let Err(e) = temp
+            .file
+            .write_all(bytes)
+            .and_then(|_| temp.file.sync_all())
+        {
+            discard(&temps);
+            return Err(Error::runtime(format!(
+                "cannot write '{}': {e}; no output was changed",
+                path.display()
+            )));
+        }
     }
-    track(&temp.path, false);
-    result.map_err(|e| Error::runtime(format!("cannot write '{}': {e}", path.display())))
+    let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+    let mut failure = None;
+    for (&(path, _), temp) in files.iter().zip(&temps) {
+        if failure.is_none() {
+            if let Err(e) = std::fs::rename(temp, path) {
+                failure = Some(Error::runtime(format!(
+                    "cannot write '{}': {e}",
+                    path.display()
+                )));
+            }
+        }
+        if failure.is_some() {
+            let _ = std::fs::remove_file(temp);
+        }
+        in_flight.retain(|p| p != temp);
+    }
+    drop(in_flight);
+    match failure {
+        Some(e) => Err(e),
+        None => {
+            sync_dirs(files.iter().map(|f| f.0));
+            Ok(())
+        }
+    }
+}
+
+/// Syncs the folders of `paths`, so that the renames survive a crash.
+fn sync_dirs<'a>(paths: impl Iterator<Item = &'a Path>) {
+    let mut dirs: Vec<PathBuf> = paths.map(parent_dir).collect();
+    dirs.sort();
+    dirs.dedup();
+    for dir in dirs {
+        if let Ok(d) = std::fs::File::open(&dir) {
+            let _ = d.sync_all();
+        }
+    }
 }
 
 /// Registers (or forgets) a temporary file being written.
@@ -141,17 +204,53 @@ struct TempFile {
     path: PathBuf,
 }
 
-/// A new hidden file `.NAME.scribgen-PID-N.tmp` in `dir`.
-fn tempfile_in(dir: &Path, target: &Path) -> Result<TempFile, Error> {
+/// The longest file name most file systems take, bytes.
+const NAME_MAX: usize = 255;
+
+/// The name of temporary file `attempt` for `target`:
+/// `.NAME.scribgen-PID-N.tmp`, with NAME shortened (from its end, never
+/// splitting a character) so the whole name fits in [`NAME_MAX`] bytes
+/// whenever the target's own name does. Non-UTF-8 names keep their bytes.
+fn temp_name(target: &Path, attempt: u32) -> std::ffi::OsString {
+    let suffix = format!(".scribgen-{}-{attempt}.tmp", std::process::id());
     let name = target
         .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "output".into());
+        .unwrap_or_else(|| std::ffi::OsStr::new("output"));
+    let room = NAME_MAX - 1 - suffix.len();
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::{OsStrExt, OsStringExt};
+        let bytes = name.as_bytes();
+        let mut cut = bytes.len().min(room);
+        // Back off to a UTF-8 boundary when the name is UTF-8.
+        if std::str::from_utf8(bytes).is_ok() {
+            while !std::str::from_utf8(&bytes[..cut]).is_ok() {
+                cut -= 1;
+            }
+        }
+        let mut v = b".".to_vec();
+        v.extend_from_slice(&bytes[..cut]);
+        v.extend_from_slice(suffix.as_bytes());
+        std::ffi::OsString::from_vec(v)
+    }
+    #[cfg(not(unix))]
+    {
+        let lossy = name.to_string_lossy();
+        let mut cut = lossy.len().min(room);
+        while !lossy.is_char_boundary(cut) {
+            cut -= 1;
+        }
+        let mut out = std::ffi::OsString::from(".");
+        out.push(&lossy[..cut]);
+        out.push(&suffix);
+        out
+    }
+}
+
+/// A new hidden temporary file beside `target` in `dir` ([`temp_name`]).
+fn tempfile_in(dir: &Path, target: &Path) -> Result<TempFile, Error> {
     for attempt in 0..100u32 {
-        let path = dir.join(format!(
-            ".{name}.scribgen-{}-{attempt}.tmp",
-            std::process::id()
-        ));
+        let path = dir.join(temp_name(target, attempt));
         match std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
@@ -171,4 +270,43 @@ fn tempfile_in(dir: &Path, target: &Path) -> Result<TempFile, Error> {
         "cannot create a temporary file beside '{}'",
         target.display()
     )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temporary_names_fit_whenever_the_target_name_fits() {
+        for len in [5, 200, 233, 234, 240, 254, 255] {
+            let name = "n".repeat(len - 4) + ".svg";
+            let temp = temp_name(Path::new(&name), 99);
+            assert!(temp.len() <= NAME_MAX, "{len}: {}", temp.len());
+            assert!(temp.to_string_lossy().starts_with(".n"));
+        }
+        // A multi-byte name is never cut inside a character.
+        let name = "é".repeat(127) + ".s";
+        let temp = temp_name(Path::new(&name), 0);
+        assert!(temp.len() <= NAME_MAX);
+        assert!(temp.to_str().is_some());
+    }
+
+    #[test]
+    fn a_set_with_an_unwritable_member_changes_no_file() {
+        let dir = std::env::temp_dir().join(format!("scribgen-set-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let a = dir.join("a.svg");
+        std::fs::write(&a, "old").unwrap();
+        let missing = dir.join("no-such-folder").join("b.png");
+        let err = write_set(&[(a.as_path(), b"new"), (missing.as_path(), b"new")]).unwrap_err();
+        assert_eq!(err.kind, crate::ErrorKind::Runtime);
+        assert_eq!(std::fs::read(&a).unwrap(), b"old");
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "only the old file: {names:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
