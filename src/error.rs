@@ -33,6 +33,13 @@ impl Error {
         }
     }
 
+    /// A failure with nothing to say: standard output's reader went away
+    /// (a broken pipe), so the binary exits 1 without a message, as common
+    /// tools do.
+    pub fn quiet() -> Self {
+        Self::runtime(String::new())
+    }
+
     /// The process exit code for this error.
     pub fn exit_code(&self) -> i32 {
         match self.kind {

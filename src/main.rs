@@ -1,19 +1,38 @@
 use clap::{CommandFactory, FromArgMatches};
+use std::io::Write;
 
 fn main() {
-    // Ctrl-C: outputs are only ever renamed into place complete, so all
-    // there is to clean up is a temporary file being written.
-    let _ = ctrlc::set_handler(|| {
-        scribgen::output::file::remove_temporaries();
-        eprintln!(
-            "scribgen: interrupted (files not yet renamed into place were left as they were)"
-        );
-        std::process::exit(130);
-    });
+    // SIGINT, SIGTERM and SIGHUP: outputs are only ever renamed into place
+    // complete, so all there is to clean up is the temporary files being
+    // written; then exit 128 + the signal's number, as shells expect.
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        if let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+            std::thread::spawn(move || {
+                if let Some(signal) = signals.forever().next() {
+                    scribgen::output::file::remove_temporaries();
+                    let name = match signal {
+                        SIGINT => "interrupted",
+                        SIGTERM => "terminated (SIGTERM)",
+                        _ => "hung up (SIGHUP)",
+                    };
+                    let _ = writeln!(
+                        std::io::stderr(),
+                        "scribgen: {name}: files not yet renamed into place were left as they were"
+                    );
+                    std::process::exit(128 + signal);
+                }
+            });
+        }
+    }
     let matches = scribgen::cli::Cli::command().get_matches();
     let cli = scribgen::cli::Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     if let Err(e) = scribgen::cli::run(cli, Some(&matches)) {
-        eprintln!("scribgen: error: {e}");
+        // An empty message is a quiet failure (the reader of stdout left).
+        if !e.message.is_empty() {
+            let _ = writeln!(std::io::stderr(), "scribgen: error: {e}");
+        }
         std::process::exit(e.exit_code());
     }
 }

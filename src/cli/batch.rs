@@ -114,13 +114,13 @@ pub fn run(args: &BatchArgs) -> Result<(), Error> {
     };
     let on_item = |o: &Outcome, done: usize, total: usize| {
         if !args.quiet {
-            eprintln!("[{done}/{total}] {}", describe(o));
+            log_line!("[{done}/{total}] {}", describe(o));
         }
     };
     let report = crate::batch::run(&batch, &files, &on_item)?;
     let n = report.outcomes.len();
     let failed = report.count(Status::Failed);
-    eprintln!(
+    log_line!(
         "{n} image{}: {} drawn, {failed} failed, {} skipped → {}",
         if n == 1 { "" } else { "s" },
         report.count(Status::Drawn),

@@ -85,8 +85,8 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
         crate::compare::summary_json(&config, &entries).as_bytes(),
     )?;
     if !args.quiet {
-        eprint!("{summary}");
-        eprintln!("→ {}", dir.display());
+        log_text!("{summary}");
+        log_line!("→ {}", dir.display());
     }
     Ok(())
 }

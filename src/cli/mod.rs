@@ -1,6 +1,22 @@
 //! The command line: parse flags, call the library, report. All printing
 //! happens here (the library never prints). One module per command.
 
+/// `eprintln!` that never panics: a full or closed stderr loses the line.
+macro_rules! log_line {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
+/// `eprint!` that never panics.
+macro_rules! log_text {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stderr(), $($t)*);
+    }};
+}
+
 mod batch;
 mod compare;
 mod draw;
@@ -66,7 +82,7 @@ pub fn run(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
     match cli.command {
         Command::Draw(args) => draw::run(&args, matches.and_then(|m| m.subcommand_matches("draw"))),
         Command::Compare(args) => compare::run(&args),
-        Command::Eval(args) => eval::run(&args),
+        Command::Eval(args) => eval::run(&args, matches.and_then(|m| m.subcommand_matches("eval"))),
         Command::Profiles(args) => profiles::run(&args),
         Command::Batch(args) => batch::run(&args),
     }
@@ -113,7 +129,57 @@ fn refuse_input_as_output(input: &Path, output: &Path) -> Result<(), Error> {
     Ok(())
 }
 
+/// The file `path` names, as far as it can be told before it exists: the
+/// canonical path when it exists, else its folder's canonical path joined
+/// with its name.
+fn file_identity(path: &Path) -> std::path::PathBuf {
+    if let Ok(p) = path.canonicalize() {
+        return p;
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match (dir.canonicalize(), path.file_name()) {
+        (Ok(d), Some(name)) => d.join(name),
+        _ => path.to_path_buf(),
+    }
+}
+
+/// Refuses two outputs of one run that name the same file (one would
+/// silently replace the other), e.g. `-o d.png --target-out d.png`.
+fn refuse_same_outputs(outputs: &[(&str, &Path)]) -> Result<(), Error> {
+    let ids: Vec<std::path::PathBuf> = outputs.iter().map(|o| file_identity(o.1)).collect();
+    for i in 0..outputs.len() {
+        for j in 0..i {
+            if ids[i] == ids[j] {
+                return Err(Error::usage(format!(
+                    "{} '{}' and {} '{}' name the same file: give each output its own name",
+                    outputs[j].0,
+                    outputs[j].1.display(),
+                    outputs[i].0,
+                    outputs[i].1.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads and decodes an image ([`crate::input::open`]).
 pub fn load_image(path: &Path) -> Result<image::DynamicImage, Error> {
     crate::input::open(path)
+}
+
+/// Writes `bytes` to standard output and flushes. A full or failing stdout
+/// is a runtime error with a message; a reader that went away (broken pipe)
+/// is a quiet failure ([`Error::quiet`]). Never a panic.
+pub fn write_stdout(bytes: &[u8]) -> Result<(), Error> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(bytes).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Error::quiet()),
+        Err(e) => Err(Error::runtime(format!("cannot write to stdout: {e}"))),
+    }
 }

@@ -33,21 +33,25 @@ pub fn run(args: &ProfilesArgs) -> Result<(), Error> {
             papers.join(", ")
         )
     };
+    use std::fmt::Write as _;
+    let mut out = String::new();
     match &args.name {
         None => {
             for name in crate::profile::builtin_names() {
-                println!("{}", describe(&Profile::builtin(name)?));
+                let _ = writeln!(out, "{}", describe(&Profile::builtin(name)?));
             }
         }
         Some(name) => {
             let profile = load_profile(name)?;
-            println!("{}", describe(&profile));
-            println!(
+            let _ = writeln!(out, "{}", describe(&profile));
+            let _ = writeln!(
+                out,
                 "unit {} mm, velocity {} mm/s, pen lift {} s",
                 profile.unit_mm, profile.velocity.mm_s, profile.pen_lift_s
             );
             for paper in &profile.papers {
-                println!(
+                let _ = writeln!(
+                    out,
                     "  {:<10} aliases [{}]  x {}–{}  y {}–{}  origin {:?} mm  y {}{}{}",
                     paper.name,
                     paper.aliases.join(", "),
@@ -67,7 +71,7 @@ pub fn run(args: &ProfilesArgs) -> Result<(), Error> {
             }
         }
     }
-    Ok(())
+    super::write_stdout(out.as_bytes())
 }
 
 /// A built-in profile by name or alias, or a profile TOML file by path.
