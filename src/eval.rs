@@ -44,20 +44,82 @@ impl Placement {
 
 /// Target parameters recorded by `draw` in an SVG's metadata, else `fallback`.
 pub fn target_params_from_svg(text: &str, fallback: &TargetParams) -> Result<TargetParams, Error> {
+    target_params_from_svg_under(text, fallback, Explicit::default())
+}
+
+/// Which target settings the user gave explicitly: those win over an SVG's
+/// metadata, which is then not even read for them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Explicit {
+    pub resolution: bool,
+    pub sigma: bool,
+}
+
+/// Target parameters for an SVG: `fallback`'s where `explicit` says so or
+/// the metadata is silent, else the metadata's. Metadata is untrusted input
+/// (a file can say anything): its values are checked with the same ranges
+/// as the flags ([`crate::check_target_params`]) and a value out of range is
+/// refused, naming the flag that overrides it.
+pub fn target_params_from_svg_under(
+    text: &str,
+    fallback: &TargetParams,
+    explicit: Explicit,
+) -> Result<TargetParams, Error> {
     let mut params = fallback.clone();
-    if let Some(meta) = svg_reader::metadata(text)? {
-        let num = |k: &str| {
-            meta.get(k)
-                .and_then(|v| v.as_str())
-                .and_then(|s| s.parse::<f64>().ok())
-        };
-        if let Some(r) = num("resolution") {
-            params.resolution = r as u32;
+    let Some(meta) = svg_reader::metadata(text)? else {
+        return Ok(params);
+    };
+    let bad = |key: &str, value: &str, e: &str| {
+        Error::runtime(format!(
+            "the SVG's scribgen metadata gives {key} = {value}, which scribgen never writes ({e}): was the file edited? give --{key} to override it"
+        ))
+    };
+    let num = |key: &str| -> Result<Option<f64>, Error> {
+        match meta.get(key) {
+            None => Ok(None),
+            Some(v) => {
+                let text = v
+                    .as_str()
+                    .map(str::to_string)
+                    .unwrap_or_else(|| v.to_string());
+                match text.trim().parse::<f64>() {
+                    Ok(x) => Ok(Some(x)),
+                    Err(_) => Err(bad(key, &text, "not a number")),
+                }
+            }
         }
-        if let Some(s) = num("sigma") {
-            params.sigma = s;
+    };
+    if !explicit.resolution
+        && let Some(r) = num("resolution")?
+    {
+        let max = crate::MAX_RESOLUTION as f64;
+        if !(r.is_finite() && r.fract() == 0.0 && (8.0..=max).contains(&r)) {
+            return Err(bad(
+                "resolution",
+                &r.to_string(),
+                &format!("use a whole number from 8 to {max}"),
+            ));
         }
+        params.resolution = r as u32;
     }
+    if !explicit.sigma
+        && let Some(sigma) = num("sigma")?
+    {
+        params.sigma = sigma;
+    }
+    crate::check_target_params(&params).map_err(|e| {
+        let key = if e.message.starts_with("--sigma") {
+            "sigma"
+        } else {
+            "resolution"
+        };
+        let value = if key == "sigma" {
+            params.sigma.to_string()
+        } else {
+            params.resolution.to_string()
+        };
+        bad(key, &value, &e.message)
+    })?;
     Ok(params)
 }
 

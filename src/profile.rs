@@ -167,12 +167,11 @@ impl Profile {
 
     /// Reads a profile file.
     pub fn from_file(path: &Path) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            Error::runtime(format!(
-                "cannot read plotter profile '{}': {e}",
-                path.display()
-            ))
-        })?;
+        let text = crate::limits::read_text(
+            path,
+            crate::limits::MAX_PROFILE_BYTES,
+            &format!("plotter profile '{}'", path.display()),
+        )?;
         Self::from_toml(&text, &path.display().to_string())
     }
 

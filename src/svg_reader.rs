@@ -41,8 +41,21 @@ pub fn frame_from_metadata(meta: &Map<String, Value>) -> Option<(Affine, (u32, u
         .collect::<Result<_, _>>()
         .ok()?;
     let coeffs: [f64; 6] = coeffs.try_into().ok()?;
+    // Untrusted: a frame scribgen could have written maps pixels to a
+    // page of sane size and can be inverted.
+    let frame = Affine::new(coeffs);
+    if !(coeffs.iter().all(|c| c.is_finite() && c.abs() <= 1e6)
+        && frame.determinant().abs() > 1e-12)
+    {
+        return None;
+    }
     let (w, h) = meta.get("working_size")?.as_str()?.split_once('x')?;
-    Some((Affine::new(coeffs), (w.parse().ok()?, h.parse().ok()?)))
+    let (w, h): (u32, u32) = (w.parse().ok()?, h.parse().ok()?);
+    let max = crate::MAX_RESOLUTION;
+    if !((1..=max).contains(&w) && (1..=max).contains(&h)) {
+        return None;
+    }
+    Some((frame, (w, h)))
 }
 
 /// The stroked paths of an SVG in page millimetres, one layer per distinct

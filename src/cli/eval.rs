@@ -44,7 +44,16 @@ pub struct EvalArgs {
     pub json: bool,
 }
 
-pub fn run(args: &EvalArgs) -> Result<(), Error> {
+/// `matches` (when given) tells which flags were typed: those win over an
+/// SVG's metadata.
+pub fn run(args: &EvalArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
+    let given = |id: &str| {
+        matches.is_some_and(|m| m.value_source(id) == Some(clap::parser::ValueSource::CommandLine))
+    };
+    let explicit = crate::eval::Explicit {
+        resolution: given("resolution"),
+        sigma: given("sigma"),
+    };
     let fallback = TargetParams {
         resolution: args.resolution,
         sigma: args.sigma,
@@ -61,8 +70,11 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     let read_text = || {
-        std::fs::read_to_string(&args.file)
-            .map_err(|e| Error::runtime(format!("cannot read '{}': {e}", args.file.display())))
+        crate::limits::read_text(
+            &args.file,
+            crate::limits::MAX_EVAL_BYTES,
+            &format!("'{}'", args.file.display()),
+        )
     };
     let image = load_image(&args.target)?;
     // With a plotter profile, draw's page defaults to the paper's size.
@@ -85,7 +97,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     let evaluation = match kind.as_deref() {
         Some("svg") => {
             let text = read_text()?;
-            let params = crate::eval::target_params_from_svg(&text, &fallback)?;
+            let params = crate::eval::target_params_from_svg_under(&text, &fallback, explicit)?;
             let target = Target::from_image(&image, &params);
             let placement = match (&args.page, &paper_page) {
                 (None, None) => None,
@@ -144,11 +156,10 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     if args.json {
         let mut value = serde_json::to_value(&evaluation).expect("evaluation serialises");
         value["plot_time_s"] = serde_json::json!(plot_time);
-        println!("{value}");
+        super::write_stdout(format!("{value}\n").as_bytes())
     } else {
-        print!("{}", table(&evaluation, plot_time));
+        super::write_stdout(table(&evaluation, plot_time).as_bytes())
     }
-    Ok(())
 }
 
 /// Where the page of a file without metadata sits on the target: the layout

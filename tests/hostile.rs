@@ -1,0 +1,498 @@
+//! Hostile input and faults (issue 18): every class of defect the outside
+//! test found, each with cases beyond the one reported. A refusal is one
+//! line on stderr with exit 2 (usage) or 1 (runtime), never a panic (101)
+//! or an abort (134), and leaves no file created or changed.
+
+mod common;
+
+use common::{data, files_in, scratch_dir};
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_scribgen"))
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+fn horse() -> String {
+    s(&data("horse.png"))
+}
+
+/// Runs `args` in `dir`; (exit code, stdout, stderr).
+fn run_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
+    let out = bin()
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Checks a refusal: `code`, one stderr line containing `needle`, no panic,
+/// and `dir` unchanged.
+fn refused(dir: &Path, args: &[&str], code: i32, needle: &str) {
+    let before = snapshot(dir);
+    let (status, _, stderr) = run_in(dir, args);
+    assert_eq!(status, code, "{args:?}: exit code; stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr:?}");
+    assert!(
+        stderr.to_lowercase().contains(&needle.to_lowercase()),
+        "{args:?}: {stderr:?} lacks {needle:?}"
+    );
+    assert_eq!(snapshot(dir), before, "{args:?}: files changed");
+}
+
+/// Every file in `dir` with its bytes.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    files_in(dir)
+        .into_iter()
+        .map(|f| {
+            // Links (to /dev/zero, say) are named, not read.
+            let path = dir.join(&f);
+            let link = path
+                .symlink_metadata()
+                .is_ok_and(|m| m.file_type().is_symlink());
+            let bytes = if link {
+                Vec::new()
+            } else {
+                std::fs::read(&path).unwrap_or_default()
+            };
+            (f, bytes)
+        })
+        .collect()
+}
+
+#[test]
+fn preset_values_are_checked_like_their_flags() {
+    let dir = scratch_dir("hostile-presets");
+    let cases: &[(&str, &str)] = &[
+        ("[target]\nhigh_percentile = 2.0\n", "high_percentile"),
+        ("[target]\nhigh_percentile = inf\n", "high_percentile"),
+        ("[target]\nhigh_percentile = 1e20\n", "high_percentile"),
+        ("[target]\nlow_fraction = nan\n", "low_fraction"),
+        ("[target]\nlow_fraction = 1e30\n", "low_fraction"),
+        ("[target]\nsigma = -1.0\n", "--sigma"),
+        ("[target]\nresolution = 100000\n", "--resolution"),
+        ("[target]\nhigh_percentil = 0.5\n", "unknown field"),
+        ("[[pens]]\ncolor = \"black\"\nwidth_mm = nan\n", "width"),
+        ("[[pens]]\ncolor = \"black\"\nwidth_mm = -1.0\n", "width"),
+        ("[[pens]]\ncolor = \"black\"\nwidth_mm = 0.0\n", "width"),
+        ("[[pens]]\ncolor = \"black\"\nwidth_mm = 1e300\n", "width"),
+        ("[[pens]]\ncolor = \"black\"\nwidth_mm = 5000.0\n", "width"),
+        ("[[pens]]\ncolor = \"\"\nwidth_mm = 0.3\n", "colour"),
+        ("[[pens]]\ncolor = \"blak\"\nwidth_mm = 0.3\n", "colour"),
+        ("[[pens]]\ncolor = \"url(#x)\"\nwidth_mm = 0.3\n", "colour"),
+        ("points = 0\n", "--points"),
+        ("lookahead = nan\n", "--lookahead"),
+        ("margin_mm = -5.0\n", "--margin"),
+        ("page = \"1e300x1e300mm\"\n", "--page"),
+        ("[backbone]\npopulation = 1\n", "--population"),
+        ("[backbone.ga]\nmutation_rate = 2.0\n", "--mutation-rate"),
+    ];
+    for (i, (preset, needle)) in cases.iter().enumerate() {
+        let name = format!("p{i}.toml");
+        std::fs::write(dir.join(&name), preset).unwrap();
+        refused(
+            &dir,
+            &[
+                "draw",
+                &horse(),
+                "-o",
+                "out.svg",
+                "--config",
+                &name,
+                "--points",
+                "20",
+            ][..if preset.starts_with("points") { 6 } else { 8 }],
+            2,
+            needle,
+        );
+    }
+    // A flag given on the command line wins over the preset's bad value.
+    std::fs::write(dir.join("bad-sigma.toml"), "[target]\nsigma = -1.0\n").unwrap();
+    let (code, _, err) = run_in(
+        &dir,
+        &[
+            "draw",
+            &horse(),
+            "-o",
+            "ok.svg",
+            "--config",
+            "bad-sigma.toml",
+            "--sigma",
+            "1",
+            "--points",
+            "20",
+            "-q",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn library_calls_are_checked_by_the_same_path() {
+    let image = common::load("horse.png");
+    let mut config = scribgen::Config {
+        points: 20,
+        ..Default::default()
+    };
+    config.target.high_percentile = 2.0;
+    let e = scribgen::draw(&image, &config, &mut |_| {}).unwrap_err();
+    assert!(e.message.contains("high_percentile"), "{e}");
+    config.target.high_percentile = 0.98;
+    config.pens = vec![scribgen::document::PenSpec {
+        color: "notacolour".into(),
+        width_mm: 0.3,
+    }];
+    let e = scribgen::draw(&image, &config, &mut |_| {}).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.message.contains("CSS colour name"), "{e}");
+}
+
+#[test]
+fn unknown_pen_colours_are_usage_errors_naming_the_accepted_forms() {
+    // Issue 17.2.
+    let dir = scratch_dir("hostile-colours");
+    for pens in [
+        "notacolour:0.3",
+        "blak:0.3",
+        "black:0.3,reed:0.5",
+        "#12345:0.3",
+        "#ggg:0.3",
+    ] {
+        refused(
+            &dir,
+            &[
+                "draw",
+                &horse(),
+                "-o",
+                "out.png",
+                "--pens",
+                pens,
+                "--points",
+                "20",
+            ],
+            2,
+            "CSS colour name",
+        );
+    }
+    let (code, _, err) = run_in(
+        &dir,
+        &[
+            "draw",
+            &horse(),
+            "-o",
+            "ok.svg",
+            "--pens",
+            "SteelBlue:0.3,#c02020:0.5,#abc:0.4",
+            "--composite",
+            "3",
+            "--points",
+            "30",
+            "-q",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn a_pen_wider_than_the_scorer_takes_is_refused() {
+    let dir = scratch_dir("hostile-wide-pen");
+    refused(
+        &dir,
+        &[
+            "draw",
+            &horse(),
+            "-o",
+            "out.svg",
+            "--page",
+            "20x20mm",
+            "--margin",
+            "0",
+            "--pens",
+            "black:19",
+        ],
+        2,
+        "working pixels wide",
+    );
+}
+
+/// An SVG drawn by scribgen with `key`'s metadata value replaced.
+fn svg_with(dir: &Path, key: &str, value: &str) -> String {
+    let path = dir.join("h.svg");
+    if !path.exists() {
+        let (code, _, err) = run_in(
+            dir,
+            &["draw", &horse(), "-o", "h.svg", "--points", "50", "-q"],
+        );
+        assert_eq!(code, 0, "{err}");
+    }
+    let text = std::fs::read_to_string(&path).unwrap();
+    let from = format!("\"{key}\":\"");
+    let at = text
+        .find(&from)
+        .unwrap_or_else(|| panic!("{key} in metadata"))
+        + from.len();
+    let end = at + text[at..].find('"').unwrap();
+    let name = format!("edited-{key}-{}.svg", value.replace(['/', '.'], "_"));
+    std::fs::write(
+        dir.join(&name),
+        format!("{}{value}{}", &text[..at], &text[end..]),
+    )
+    .unwrap();
+    name
+}
+
+#[test]
+fn eval_metadata_is_untrusted_and_explicit_flags_win() {
+    let dir = scratch_dir("hostile-eval-meta");
+    let (_, reference, _) = {
+        svg_with(&dir, "sigma", "1");
+        run_in(&dir, &["eval", "h.svg", "--target", &horse(), "--json"])
+    };
+    for (key, value) in [
+        ("sigma", "inf"),
+        ("sigma", "1e9"),
+        ("sigma", "NaN"),
+        ("sigma", "-1"),
+        ("sigma", "x"),
+        ("resolution", "1e30"),
+        ("resolution", "-1"),
+        ("resolution", "NaN"),
+        ("resolution", "4097"),
+        ("resolution", "25.5"),
+    ] {
+        let name = svg_with(&dir, key, value);
+        refused(
+            &dir,
+            &["eval", &name, "--target", &horse()],
+            1,
+            &format!("--{key}"),
+        );
+    }
+    // The flag overrides the metadata, and scores equal the untouched file's.
+    let name = svg_with(&dir, "sigma", "inf");
+    let (code, out, err) = run_in(
+        &dir,
+        &[
+            "eval",
+            &name,
+            "--target",
+            &horse(),
+            "--json",
+            "--sigma",
+            "1",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let quality =
+        |json: &str| serde_json::from_str::<serde_json::Value>(json).unwrap()["quality"].clone();
+    assert_eq!(quality(&out), quality(&reference));
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_or_closed_stdout_is_an_error_not_a_panic() {
+    let dir = scratch_dir("hostile-stdout");
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    let cases: Vec<Vec<String>> = vec![
+        vec![
+            "draw".into(),
+            horse(),
+            "-o".into(),
+            "x.svg".into(),
+            "--points".into(),
+            "20".into(),
+            "--json".into(),
+            "-q".into(),
+        ],
+        vec![
+            "draw".into(),
+            horse(),
+            "-o".into(),
+            "-".into(),
+            "--points".into(),
+            "20".into(),
+            "-q".into(),
+        ],
+        vec!["profiles".into()],
+        vec!["profiles".into(), "hp7475a".into()],
+    ];
+    for args in &cases {
+        let out = bin()
+            .args(args)
+            .current_dir(&dir)
+            .stdout(full())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("cannot write to stdout"), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        // A reader that is gone: a quiet exit 1.
+        let mut child = bin()
+            .args(args)
+            .current_dir(&dir)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?} | true: {err}");
+        assert!(
+            !err.contains("panicked") && !err.contains("error"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn every_read_has_a_size_limit() {
+    let dir = scratch_dir("hostile-read-limits");
+    std::os::unix::fs::symlink("/dev/zero", dir.join("zero.toml")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", dir.join("zero.svg")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", dir.join("zero.hpgl")).unwrap();
+    let started = std::time::Instant::now();
+    refused(
+        &dir,
+        &["draw", &horse(), "-o", "o.svg", "--config", "zero.toml"],
+        1,
+        "1 MiB",
+    );
+    refused(
+        &dir,
+        &["draw", &horse(), "-o", "o.hpgl", "--profile", "zero.toml"],
+        1,
+        "1 MiB",
+    );
+    refused(&dir, &["profiles", "zero.toml"], 1, "1 MiB");
+    refused(
+        &dir,
+        &["eval", "zero.svg", "--target", &horse()],
+        1,
+        "32 MiB",
+    );
+    refused(
+        &dir,
+        &["eval", "zero.hpgl", "--target", &horse()],
+        1,
+        "32 MiB",
+    );
+    let before = snapshot(&dir);
+    let out = bin()
+        .args(["draw", "-", "-o", "o.svg"])
+        .current_dir(&dir)
+        .stdin(std::fs::File::open("/dev/zero").unwrap())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("256 MiB"), "{err}");
+    assert_eq!(snapshot(&dir), before);
+    assert!(started.elapsed().as_secs() < 30, "{:?}", started.elapsed());
+}
+
+#[test]
+fn two_outputs_of_one_run_never_name_the_same_file() {
+    let dir = scratch_dir("hostile-same-output");
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let cases: &[&[&str]] = &[
+        &["-o", "d.png", "--target-out", "d.png"],
+        &["-o", "e.svg", "--convergence", "e.svg"],
+        &["-o", "e.svg", "--convergence", "./e.svg"],
+        &["-o", "sub/f.svg", "--convergence", "sub/../sub/f.svg"],
+        &["-o", "g.svg", "-o", "g.svg"],
+        &["-o", "h.png", "--animate", "h.png"],
+        &[
+            "-o",
+            "i.json.svg",
+            "--stats",
+            "i.json",
+            "--convergence",
+            "i.json.svg",
+        ],
+        &["-o", "j.svg", "-o", "j.svg.preview.png", "--preview"],
+    ];
+    for case in cases {
+        let mut args = vec![
+            "draw",
+            &*Box::leak(horse().into_boxed_str()),
+            "--points",
+            "20",
+        ];
+        args.extend_from_slice(case);
+        refused(&dir, &args, 2, "name the same file");
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_and_sighup_clean_up_and_exit_128_plus_the_signal() {
+    let dir = scratch_dir("hostile-signals");
+    for (signal, number) in [("TERM", 15), ("HUP", 1), ("INT", 2)] {
+        let child = bin()
+            .args([
+                "draw",
+                &horse(),
+                "-o",
+                "out.svg",
+                "--points",
+                "50000",
+                "--population",
+                "1000",
+                "--grow",
+                "insert",
+            ])
+            .current_dir(&dir)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(700));
+        let status = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(128 + number), "SIG{signal}: {err}");
+        assert!(err.contains("scribgen:"), "SIG{signal}: {err}");
+        assert!(
+            files_in(&dir).is_empty(),
+            "SIG{signal}: {:?}",
+            files_in(&dir)
+        );
+    }
+}
+
+#[test]
+fn output_names_of_up_to_255_bytes_can_be_written() {
+    let dir = scratch_dir("hostile-long-names");
+    for len in [234, 250, 255] {
+        let name = "n".repeat(len - 4) + ".svg";
+        let (code, _, err) = run_in(
+            &dir,
+            &["draw", &horse(), "-o", &name, "--points", "20", "-q"],
+        );
+        assert_eq!(code, 0, "{len}: {err}");
+        assert!(dir.join(&name).is_file());
+    }
+    assert_eq!(files_in(&dir).len(), 3, "{:?}", files_in(&dir));
+}
