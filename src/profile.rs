@@ -302,6 +302,52 @@ impl Profile {
             }
             (Language::Hpgl, Some(_), None) => {}
         }
+        // Plausibility: numbers no plotter has make broken plots that exit
+        // 0 (unit_mm = 1e300 puts every point at 0), so each is bounded.
+        let plausible = |field: &str, v: f64, [lo, hi]: [f64; 2], unit: &str| {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err((
+                    root.field(field),
+                    format!(
+                        "{v} is outside the plausible range {lo} to {hi} {unit}: check the number"
+                    ),
+                ))
+            }
+        };
+        plausible("unit_mm", self.unit_mm, UNIT_MM, "mm")?;
+        plausible(
+            "pens",
+            self.pens as f64,
+            [1.0, MAX_PROFILE_PENS as f64],
+            "pen slots",
+        )?;
+        plausible("pen_lift_s", self.pen_lift_s, PEN_LIFT_S, "s")?;
+        if let Err((_, problem)) = plausible("velocity", self.velocity.mm_s, MM_S, "mm/s") {
+            return Err((root.field("velocity").field("mm_s"), problem));
+        }
+        if let Some(vs) = self.velocity.vs
+            && vs > MAX_VS
+        {
+            return Err((
+                root.field("velocity").field("vs"),
+                format!("{vs} is outside the plausible range 1 to {MAX_VS} cm/s: check the number"),
+            ));
+        }
+        if let Some(g) = &self.gcode {
+            for (field, feed) in [("feed_draw", g.feed_draw), ("feed_travel", g.feed_travel)] {
+                if feed.is_finite() && feed > FEED_MM_MIN[1] {
+                    return Err((
+                        root.field("gcode").field(field),
+                        format!(
+                            "{feed} is outside the plausible range 0 to {} mm/min: check the number",
+                            FEED_MM_MIN[1]
+                        ),
+                    ));
+                }
+            }
+        }
         if self.papers.is_empty() {
             return at(
                 "papers",
@@ -351,6 +397,49 @@ impl Profile {
         if !finite(paper.origin_mm) {
             return Err(("origin_mm", "must be two finite numbers (mm)".into()));
         }
+        let [w, h] = paper.size_mm;
+        if !(w.max(h) <= MAX_PAPER_MM && w.min(h) >= MIN_PAPER_MM) {
+            return Err((
+                "size_mm",
+                format!(
+                    "[{w}, {h}] is outside the plausible range {MIN_PAPER_MM} to {MAX_PAPER_MM} mm a side: check the numbers"
+                ),
+            ));
+        }
+        for (field, range) in [("x_range", paper.x_range), ("y_range", paper.y_range)] {
+            let span_mm = (range[1] - range[0]) * self.unit_mm;
+            if range
+                .iter()
+                .any(|v| v.abs() > crate::hpgl_reader::MAX_COORDINATE)
+                || !(1.0..=10.0 * w.max(h)).contains(&span_mm)
+            {
+                return Err((
+                    field,
+                    format!(
+                        "[{}, {}] spans {span_mm:.4} mm: a plottable range spans 1 mm to ten times the paper's long side, within ±2^30 plotter units; check the numbers and unit_mm",
+                        range[0], range[1]
+                    ),
+                ));
+            }
+        }
+        let reach = 10.0 * w.max(h);
+        if paper.origin_mm.iter().any(|v| v.abs() > reach) {
+            return Err((
+                "origin_mm",
+                format!(
+                    "[{}, {}] lies more than {reach} mm (ten times the paper's long side) from the sheet's corner: check the numbers",
+                    paper.origin_mm[0], paper.origin_mm[1]
+                ),
+            ));
+        }
+        if let Some(ps) = paper.ps
+            && ps > MAX_PS
+        {
+            return Err((
+                "ps",
+                format!("{ps} is outside the plausible range 0 to {MAX_PS}: check the number"),
+            ));
+        }
         if let Some([x, y]) = paper.park {
             let inside = |v: f64, r: [f64; 2]| v >= r[0] && v <= r[1];
             if !(inside(x, paper.x_range) && inside(y, paper.y_range)) {
@@ -371,6 +460,19 @@ impl Profile {
         Ok(())
     }
 }
+
+/// Plausible ranges of a profile's numbers (checked by `Profile::check`):
+/// wide enough for every real machine (HP-GL plotters use 0.025 mm, fine
+/// steppers 0.001 mm; G-code 1 mm), narrow enough to refuse nonsense.
+pub const UNIT_MM: [f64; 2] = [0.0001, 1.0];
+pub const MAX_PROFILE_PENS: u32 = 255;
+pub const PEN_LIFT_S: [f64; 2] = [0.0, 60.0];
+pub const MM_S: [f64; 2] = [0.1, 10_000.0];
+pub const MAX_VS: u32 = 1000;
+pub const FEED_MM_MIN: [f64; 2] = [0.0, 1_000_000.0];
+pub const MIN_PAPER_MM: f64 = 10.0;
+pub const MAX_PAPER_MM: f64 = 10_000.0;
+pub const MAX_PS: u32 = 127;
 
 /// Estimated plotting time in seconds: drawn and travelled length at the
 /// profile's average speed, plus one pen lift per path.
@@ -578,6 +680,79 @@ mod tests {
             let e = error_for(&text);
             let line = line_of(&text, to);
             assert!(e.contains(&format!("line {line}, field {expected}")), "{e}");
+        }
+    }
+
+    #[test]
+    fn every_number_has_a_plausible_range() {
+        let cases = [
+            (
+                "origin_mm = [15, 200]",
+                "origin_mm = [1e300, 200]",
+                "papers[0].origin_mm",
+            ),
+            (
+                "origin_mm = [15, 200]",
+                "origin_mm = [15, -1e6]",
+                "papers[0].origin_mm",
+            ),
+            ("unit_mm = 0.02488", "unit_mm = 1e300", "unit_mm"),
+            ("unit_mm = 0.02488", "unit_mm = 1e-300", "unit_mm"),
+            ("pens = 8", "pens = 100000", "pens"),
+            ("pen_lift_s = 0.1", "pen_lift_s = 1e9", "pen_lift_s"),
+            ("mm_s = 150", "mm_s = 1e300", "velocity.mm_s"),
+            ("mm_s = 150", "mm_s = 1e-9", "velocity.mm_s"),
+            ("vs = 20", "vs = 4000000000", "velocity.vs"),
+            (
+                "size_mm = [297, 210]",
+                "size_mm = [1e300, 210]",
+                "papers[0].size_mm",
+            ),
+            (
+                "size_mm = [297, 210]",
+                "size_mm = [0.001, 210]",
+                "papers[0].size_mm",
+            ),
+            (
+                "x_range = [0, 11040]",
+                "x_range = [0, 1e12]",
+                "papers[0].x_range",
+            ),
+            (
+                "x_range = [0, 11040]",
+                "x_range = [0, 1]",
+                "papers[0].x_range",
+            ),
+            (
+                "y_range = [0, 7721]",
+                "y_range = [-1e300, 7721]",
+                "papers[0].y_range",
+            ),
+            (
+                "park = [0, 7721]",
+                "park = [0, 7721]\nps = 100000",
+                "papers[0].ps",
+            ),
+        ];
+        for (from, to, field) in cases {
+            let text = GOOD.replace(from, to);
+            assert_ne!(text, GOOD, "{from}");
+            let e = error_for(&text);
+            assert!(e.contains(&format!("field {field}: ")), "{to}: {e}");
+        }
+        let grbl = include_str!("../plotter-profiles/grbl-pen.toml");
+        for (from, to) in [
+            ("feed_draw = 3000", "feed_draw = 1e300"),
+            ("feed_travel = 6000", "feed_travel = 1e12"),
+        ] {
+            let text = grbl.replace(from, to);
+            assert_ne!(text, grbl);
+            let e = error_for(&text);
+            assert!(e.contains("field gcode.feed_"), "{to}: {e}");
+        }
+        // Every built-in profile lies inside the ranges.
+        for name in builtin_names() {
+            Profile::builtin(name).unwrap();
         }
     }
 
