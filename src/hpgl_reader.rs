@@ -23,25 +23,52 @@ pub struct Plot {
     pub reach: Option<Rect>,
 }
 
-/// Interprets `text`; a malformed program is a runtime error naming the byte
 /// The largest number an HP-GL/2 command may carry (2^30).
 pub const MAX_COORDINATE: f64 = 1_073_741_824.0;
 
-/// offset.
+/// Most points (pen positions while drawing) a program may draw: 64 MB of
+/// points, far beyond any scribgen plot (a 50 000-point drawing flattened
+/// finely has a few hundred thousand).
+pub const MAX_POINTS: usize = 4_000_000;
+/// Most pen-down strokes a program may draw: each becomes a path to render,
+/// about 1 KB each through the SVG renderer (measured: 200 000 strokes,
+/// 211 MB peak for `eval`).
+pub const MAX_STROKES: usize = 200_000;
+
+/// ETX, the default label terminator.
+const ETX: u8 = 0x03;
+/// ESC, which starts device-control sequences.
+const ESC: u8 = 0x1b;
+
+/// Interprets `text`; a malformed program is a runtime error naming the byte
+/// offset. Device-control sequences (`ESC.(`, `ESC.I81;;17:`, PCL's `ESC E`
+/// and `ESC%-1B`), common in real 7475A files, are accepted and ignored,
+/// and `DT` changes the label terminator as plotters do.
 pub fn read_hpgl(text: &str) -> Result<Plot, Error> {
     let mut parser = Parser {
         bytes: text.as_bytes(),
         pos: 0,
+        terminator: ETX,
     };
     let mut pen = PenState::default();
     while let Some(start) = parser.next_command_start() {
+        if parser.peek() == Some(ESC) {
+            parser.skip_escape(start)?;
+            continue;
+        }
         let mnemonic = parser.mnemonic(start)?;
         match &mnemonic {
             b"LB" => parser.skip_label(start)?,
+            b"DT" => parser.label_terminator(),
             b"IN" | b"DF" | b"PS" | b"VS" | b"SP" | b"PU" | b"PD" | b"PA" | b"PR" => {
                 let params = parser.numbers(start)?;
                 pen.apply(&mnemonic, &params)
                     .map_err(|problem| malformed(start, &problem))?;
+                if pen.points > MAX_POINTS || pen.strokes.len() > MAX_STROKES {
+                    return Err(Error::runtime(format!(
+                        "the HP-GL file draws more than {MAX_POINTS} points or {MAX_STROKES} strokes, more than scribgen reads: is it a plot?"
+                    )));
+                }
             }
             _ => parser.skip_to_terminator(),
         }
@@ -108,6 +135,8 @@ struct PenState {
     current: Vec<Point>,
     strokes: Vec<Stroke>,
     reach: Option<Rect>,
+    /// Points drawn so far, over all strokes.
+    points: usize,
 }
 
 impl PenState {
@@ -172,6 +201,7 @@ impl PenState {
             self.reach(self.at);
             if self.down {
                 self.current.push(self.at);
+                self.points += 1;
             }
         }
         Ok(())
@@ -185,9 +215,13 @@ impl PenState {
     /// Lifts the pen, ending the stroke being drawn.
     fn lift(&mut self) {
         if self.down {
+            let mut points = std::mem::take(&mut self.current);
+            // Kept exactly sized: a stroke costs its points, not the slack.
+            points.shrink_to_fit();
+            self.points += 1;
             self.strokes.push(Stroke {
                 pen: self.pen,
-                points: std::mem::take(&mut self.current),
+                points,
             });
         }
         self.down = false;
@@ -197,6 +231,8 @@ impl PenState {
 struct Parser<'a> {
     bytes: &'a [u8],
     pos: usize,
+    /// The byte that ends a label (`DT` changes it).
+    terminator: u8,
 }
 
 impl Parser<'_> {
@@ -293,14 +329,99 @@ impl Parser<'_> {
         }
     }
 
-    /// Skips a label's text, which ends at ETX (byte 3).
+    /// Skips a label's text, which ends at the label terminator (ETX, byte
+    /// 3, unless `DT` chose another).
     fn skip_label(&mut self, start: usize) -> Result<(), Error> {
-        match self.bytes[self.pos..].iter().position(|&b| b == 0x03) {
+        let terminator = self.terminator;
+        match self.bytes[self.pos..].iter().position(|&b| b == terminator) {
             Some(end) => {
                 self.pos += end + 1;
                 Ok(())
             }
-            None => Err(malformed(start, "label (LB) without its ETX terminator")),
+            None if terminator == ETX => {
+                Err(malformed(start, "label (LB) without its ETX terminator"))
+            }
+            None => Err(malformed(
+                start,
+                &format!(
+                    "label (LB) without its terminator {} (set by DT)",
+                    describe(Some(terminator))
+                ),
+            )),
+        }
+    }
+
+    /// `DT t;`: the byte after `DT` becomes the label terminator; `DT;` or
+    /// `DT` at the end restores ETX.
+    fn label_terminator(&mut self) {
+        match self.peek() {
+            None | Some(b';') => self.terminator = ETX,
+            Some(t) => {
+                self.terminator = t;
+                self.pos += 1;
+            }
+        }
+        if self.peek() == Some(b';') {
+            self.pos += 1;
+        }
+    }
+
+    /// Skips a device-control sequence starting at ESC: HP's `ESC . c`
+    /// with optional numeric parameters ended by `:` (`ESC.(`, `ESC.@;0:`,
+    /// `ESC.I81;;17:`), PCL's `ESC E` and `ESC % [-]digits A|B`.
+    fn skip_escape(&mut self, start: usize) -> Result<(), Error> {
+        self.pos += 1;
+        match self.peek() {
+            Some(b'.') => {
+                self.pos += 1;
+                if self.peek().is_none() {
+                    return Err(malformed(
+                        start,
+                        "device-control sequence ESC . without its command",
+                    ));
+                }
+                self.pos += 1;
+                let params = self.pos;
+                let mut end = params;
+                while self
+                    .bytes
+                    .get(end)
+                    .is_some_and(|b| b.is_ascii_digit() || matches!(b, b';' | b' ' | b'-' | b'+'))
+                {
+                    end += 1;
+                }
+                if self.bytes.get(end) == Some(&b':') {
+                    self.pos = end + 1;
+                }
+                Ok(())
+            }
+            Some(b'E') => {
+                self.pos += 1;
+                Ok(())
+            }
+            Some(b'%') => {
+                self.pos += 1;
+                if matches!(self.peek(), Some(b'-' | b'+')) {
+                    self.pos += 1;
+                }
+                while self.peek().is_some_and(|b| b.is_ascii_digit()) {
+                    self.pos += 1;
+                }
+                match self.peek() {
+                    Some(b'A' | b'B') => {
+                        self.pos += 1;
+                        Ok(())
+                    }
+                    other => Err(malformed(
+                        start,
+                        &format!("escape sequence ESC % ended by {}", describe(other)),
+                    )),
+                }
+            }
+            other => Err(malformed(
+                start,
+                &format!("unknown escape sequence: ESC then {}", describe(other)),
+            )),
         }
     }
 
@@ -364,6 +485,37 @@ mod tests {
             plot.strokes,
             vec![stroke(1, &[(1.0, 1.0), (2.0, 2.0), (3.0, 3.0)])]
         );
+    }
+
+    #[test]
+    fn device_control_and_label_terminators_are_accepted() {
+        let text = "\x1b.(\x1b.I81;;17:\x1b.N;19:\x1b.@;0:IN;DT*;LBhello;world*SP1;PU1,1;\
+                    PD2,2;\x1b.)\x1bE\x1b%-1BDT;LBdone\x03PD3,3;PU;\x1b.Y";
+        let plot = read_hpgl(text).unwrap();
+        assert_eq!(
+            plot.strokes,
+            vec![stroke(1, &[(1.0, 1.0), (2.0, 2.0), (3.0, 3.0)])]
+        );
+        for (bad, expected) in [
+            ("DT*;LBno end", "without its terminator '*' (set by DT)"),
+            ("\x1bQ", "unknown escape sequence"),
+            ("\x1b%12Z", "ESC % ended by 'Z'"),
+            ("\x1b.", "without its command"),
+        ] {
+            let e = read_hpgl(bad).unwrap_err();
+            assert!(e.message.contains(expected), "{bad:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn points_and_strokes_are_bounded() {
+        let many = "PD1,1,".to_string() + &"2,2,".repeat(MAX_POINTS) + "3,3;";
+        let e = read_hpgl(&many).unwrap_err();
+        assert!(e.message.contains("more than 4000000 points"), "{e}");
+        let strokes = "PD;PU;".repeat(MAX_STROKES + 1);
+        assert!(read_hpgl(&strokes).is_err());
+        let fine = "PD;PU;".repeat(1000);
+        assert_eq!(read_hpgl(&fine).unwrap().strokes.len(), 1000);
     }
 
     #[test]

@@ -5,10 +5,133 @@ use crate::Error;
 use kurbo::Affine;
 use resvg::tiny_skia;
 
-/// Parses SVG text with usvg.
+/// Most XML nodes an SVG may have (scribgen writes one per stroke, and a
+/// drawing has at most tens of thousands).
+pub const MAX_SVG_NODES: u32 = 500_000;
+/// Most path segments one rendering draws.
+pub const MAX_RENDER_SEGMENTS: usize = 4_000_000;
+/// Most rendering work, as a multiple of the raster's area: the strokes'
+/// device-pixel length × (width + 2), summed, may cover the raster this many
+/// times. Measured: default drawings cover it about once; a 50 000-point
+/// random scribble (`--algo random --lookahead 0`) 104 times, which took
+/// resvg 24 s to render at 256 px.
+pub const MAX_RENDER_COVERS: f64 = 32.0;
+
+/// Elements scribgen never writes whose rendering cost has no useful bound
+/// (filters, masks, patterns), that reach outside the file (images) or that
+/// multiply the tree (`use`): an SVG with any is refused before rendering.
+/// (Text is skipped by usvg as built here, with no fonts.)
+const REFUSED_ELEMENTS: [&str; 7] = [
+    "filter",
+    "mask",
+    "pattern",
+    "image",
+    "use",
+    "foreignObject",
+    "feImage",
+];
+
+/// Parses SVG text with usvg, as untrusted input: at most [`MAX_SVG_NODES`]
+/// nodes, no element of [`REFUSED_ELEMENTS`] (nor any filter primitive),
+/// and no external resource resolved at all (an `<image href>` is never
+/// opened, whatever it names).
 pub fn parse_svg(text: &str) -> Result<usvg::Tree, Error> {
-    usvg::Tree::from_str(text, &usvg::Options::default())
-        .map_err(|e| Error::runtime(format!("cannot parse SVG: {e}")))
+    let xml = roxmltree::Document::parse_with_options(
+        text,
+        roxmltree::ParsingOptions {
+            allow_dtd: true,
+            nodes_limit: MAX_SVG_NODES,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| match e {
+        roxmltree::Error::NodesLimitReached => Error::runtime(format!(
+            "cannot parse SVG: it has more than {MAX_SVG_NODES} XML nodes, more than any scribgen drawing"
+        )),
+        e => Error::runtime(format!("cannot parse SVG: {e}")),
+    })?;
+    if let Some(node) = xml.descendants().find(|n| {
+        n.is_element()
+            && (REFUSED_ELEMENTS.contains(&n.tag_name().name())
+                || n.tag_name().name().starts_with("fe"))
+    }) {
+        return Err(Error::runtime(format!(
+            "cannot render this SVG: it has a <{}> element, which scribgen never writes (only stroked paths are read)",
+            node.tag_name().name()
+        )));
+    }
+    let options = usvg::Options {
+        resources_dir: None,
+        image_href_resolver: usvg::ImageHrefResolver {
+            resolve_data: Box::new(|_, _, _| None),
+            resolve_string: Box::new(|_, _| None),
+        },
+        ..usvg::Options::default()
+    };
+    let tree = usvg::Tree::from_xmltree(&xml, &options)
+        .map_err(|e| Error::runtime(format!("cannot parse SVG: {e}")))?;
+    let segments = segment_count(tree.root());
+    if segments > MAX_RENDER_SEGMENTS {
+        return Err(Error::runtime(format!(
+            "cannot render this SVG: it has {segments} path segments, more than the {MAX_RENDER_SEGMENTS} scribgen renders"
+        )));
+    }
+    Ok(tree)
+}
+
+fn segment_count(group: &usvg::Group) -> usize {
+    group
+        .children()
+        .iter()
+        .map(|node| match node {
+            usvg::Node::Group(g) => segment_count(g),
+            usvg::Node::Path(p) => p.data().verbs().len(),
+            _ => 0,
+        })
+        .sum()
+}
+
+/// The work of rendering `group`'s strokes through `transform`: per
+/// segment, its control polygon's length in device pixels + 1, times the
+/// stroke's device width + 2 (fills count their bounding box's area).
+fn render_work(group: &usvg::Group, transform: Affine) -> f64 {
+    let mut work = 0.0;
+    for node in group.children() {
+        match node {
+            usvg::Node::Group(g) => work += render_work(g, transform),
+            usvg::Node::Path(p) => {
+                let ts = p.abs_transform();
+                let m = transform
+                    * Affine::new([ts.sx, ts.ky, ts.kx, ts.sy, ts.tx, ts.ty].map(f64::from));
+                let scale = m.determinant().abs().sqrt();
+                if let Some(stroke) = p.stroke() {
+                    let width = stroke.width().get() as f64 * scale + 2.0;
+                    let points = p.data().points();
+                    let length: f64 = points
+                        .windows(2)
+                        .map(|w| {
+                            let a = m * kurbo::Point::new(w[0].x as f64, w[0].y as f64);
+                            let b = m * kurbo::Point::new(w[1].x as f64, w[1].y as f64);
+                            a.distance(b) + 1.0
+                        })
+                        .sum();
+                    work += length * width;
+                }
+                if p.fill().is_some() {
+                    let b = p.data().bounds();
+                    let r = m.transform_rect_bbox(kurbo::Rect::new(
+                        b.left() as f64,
+                        b.top() as f64,
+                        b.right() as f64,
+                        b.bottom() as f64,
+                    ));
+                    work += r.area();
+                }
+            }
+            _ => {}
+        }
+    }
+    work
 }
 
 /// Geometry may reach this many raster sizes beyond the raster before a
@@ -45,6 +168,14 @@ pub fn render(
                 "the drawing has coordinates far outside its page: it cannot be rendered (is the file corrupt?)",
             ));
         }
+    }
+    let area = f64::from(width.max(1)) * f64::from(height.max(1));
+    let work = render_work(tree.root(), transform);
+    if !(work <= MAX_RENDER_COVERS * area.max(1e6)) {
+        return Err(Error::runtime(format!(
+            "cannot render this drawing: its strokes would cover the {width}×{height} raster {:.0} times, more than the {MAX_RENDER_COVERS} scribgen renders (is the file corrupt?)",
+            work / area
+        )));
     }
     let mut pixmap = tiny_skia::Pixmap::new(width.max(1), height.max(1))
         .ok_or_else(|| Error::runtime(format!("cannot allocate a {width}×{height} raster")))?;
