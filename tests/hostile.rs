@@ -58,13 +58,14 @@ fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
         .map(|f| {
             // Links (to /dev/zero, say) are named, not read.
             let path = dir.join(&f);
-            let link = path
+            // Only plain files are read (not a FIFO, nor a link to /dev/zero).
+            let plain = path
                 .symlink_metadata()
-                .is_ok_and(|m| m.file_type().is_symlink());
-            let bytes = if link {
-                Vec::new()
-            } else {
+                .is_ok_and(|m| m.file_type().is_file());
+            let bytes = if plain {
                 std::fs::read(&path).unwrap_or_default()
+            } else {
+                Vec::new()
             };
             (f, bytes)
         })
@@ -495,4 +496,139 @@ fn output_names_of_up_to_255_bytes_can_be_written() {
         assert!(dir.join(&name).is_file());
     }
     assert_eq!(files_in(&dir).len(), 3, "{:?}", files_in(&dir));
+}
+
+/// A 100 × 80 mm SVG page with `body`.
+fn page(body: &str) -> String {
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" xmlns:xlink=\"http://www.w3.org/1999/xlink\" width=\"100mm\" height=\"80mm\" viewBox=\"0 0 100 80\">{body}</svg>"
+    )
+}
+
+#[test]
+fn svg_rendering_work_is_bounded_and_nothing_external_is_opened() {
+    let dir = scratch_dir("hostile-svg-work");
+    let crossing: String = (0..100_000)
+        .map(|i| format!("L{} {} ", (i % 2) * 100, (i * 7) % 80))
+        .collect();
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "turbulence",
+            page(
+                "<filter id=\"f\"><feTurbulence baseFrequency=\"0.05\" numOctaves=\"1000000\"/></filter><rect width=\"100\" height=\"80\" filter=\"url(#f)\"/>",
+            ),
+            "<filter>",
+        ),
+        (
+            "morphology",
+            page(
+                "<filter id=\"f\" x=\"-1e6\" y=\"-1e6\" width=\"2e6\" height=\"2e6\"><feMorphology radius=\"1000\"/></filter><path d=\"M1 1L9 9\" stroke=\"black\" filter=\"url(#f)\"/>",
+            ),
+            "<filter>",
+        ),
+        (
+            "bare-primitive",
+            page("<feGaussianBlur stdDeviation=\"9\"/>"),
+            "<feGaussianBlur>",
+        ),
+        (
+            "mask",
+            page(
+                "<mask id=\"m\"><rect width=\"9\" height=\"9\"/></mask><path d=\"M1 1L9 9\" stroke=\"black\" mask=\"url(#m)\"/>",
+            ),
+            "<mask>",
+        ),
+        (
+            "pattern",
+            page(
+                "<pattern id=\"p\" width=\"0.001\" height=\"0.001\"><rect width=\"1\" height=\"1\"/></pattern><rect width=\"100\" height=\"80\" fill=\"url(#p)\"/>",
+            ),
+            "<pattern>",
+        ),
+        (
+            "use",
+            page(
+                "<path id=\"a\" d=\"M1 1L9 9\" stroke=\"black\"/><use href=\"#a\"/><use href=\"#a\"/>",
+            ),
+            "<use>",
+        ),
+        (
+            "image-zero",
+            page("<image href=\"/dev/zero\" width=\"10\" height=\"10\"/>"),
+            "<image>",
+        ),
+        (
+            "image-passwd",
+            page("<image xlink:href=\"/etc/passwd\" width=\"10\" height=\"10\"/>"),
+            "<image>",
+        ),
+        (
+            "image-fifo",
+            page("<image href=\"fifo.png\" width=\"10\" height=\"10\"/>"),
+            "<image>",
+        ),
+        (
+            "crossing",
+            page(&format!(
+                "<path stroke=\"black\" fill=\"none\" d=\"M0 0 {crossing}\"/>"
+            )),
+            "cover the",
+        ),
+        (
+            "paths",
+            page(&"<path d=\"M1 1L2 2\" stroke=\"black\"/>".repeat(600_000)),
+            "XML nodes",
+        ),
+    ];
+    #[cfg(unix)]
+    assert!(
+        Command::new("mkfifo")
+            .arg(dir.join("fifo.png"))
+            .status()
+            .unwrap()
+            .success()
+    );
+    for (name, svg, needle) in cases {
+        let file = format!("{name}.svg");
+        std::fs::write(dir.join(&file), svg).unwrap();
+        let started = std::time::Instant::now();
+        refused(
+            &dir,
+            &["eval", &file, "--target", &horse(), "--page", "image"],
+            1,
+            needle,
+        );
+        assert!(
+            started.elapsed().as_secs() < 10,
+            "{name}: {:?}",
+            started.elapsed()
+        );
+    }
+}
+
+#[test]
+fn hpgl_points_and_strokes_are_bounded() {
+    let dir = scratch_dir("hostile-hpgl-work");
+    std::fs::write(
+        dir.join("points.hpgl"),
+        "IN;SP1;PD".to_string() + &"1,1,".repeat(4_100_000) + "1,1;",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("strokes.hpgl"),
+        "IN;SP1;".to_string() + &"PD;PU;".repeat(250_000),
+    )
+    .unwrap();
+    for file in ["points.hpgl", "strokes.hpgl"] {
+        refused(&dir, &["eval", file, "--target", &horse()], 1, "more than");
+    }
+    // A real 7475A file's device-control prefix and DT are read.
+    std::fs::write(
+        dir.join("real.hpgl"),
+        "\x1b.(\x1b.I81;;17:\x1b.N;19:IN;DT*;LBscribgen*SP1;PU4000,3000;PD5000,4000,6000,3000;PU;SP0;\x1b.)",
+    )
+    .unwrap();
+    let (code, out, err) = run_in(&dir, &["eval", "real.hpgl", "--target", &horse()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("paths                    1"), "{out}");
 }
