@@ -13,27 +13,47 @@
 //!   same file);
 //! - a shard `i/n` takes the images at positions ≡ i − 1 (mod n) of the full
 //!   list, and writes its own manifest, so concurrent shards share no file;
-//! - with `resume`, an image whose outputs all exist is skipped.
+//! - with `resume`, an image is skipped only when its outputs are complete
+//!   (every file's size and SHA-256 match its manifest record) and were
+//!   made with the same settings (the record's settings hash); the rest are
+//!   drawn again, and the report says why;
+//! - each image's record is appended to the manifest (and synced) as soon
+//!   as its outputs are written, so a run stopped in any way (Ctrl-C,
+//!   SIGTERM, kill -9, a full disk) leaves a manifest that agrees with the
+//!   files; a finished run rewrites it sorted by input;
+//! - a run holds a lock on its manifest, so two runs of one shard into one
+//!   folder (two `--resume`s, say) cannot draw every image twice;
+//! - file names are kept byte for byte: a name that is not UTF-8 is also
+//!   recorded in hex (`input_hex`), and its seed comes from its bytes;
+//! - outputs never leave the output folder: a symbolic link to a folder
+//!   inside it is refused, not followed.
 //!
 //! One bad image (corrupt, flat, …) is recorded in the manifest with its
-//! error and never stops the batch.
+//! error and never stops the batch. Images share the process's memory
+//! budget ([`crate::budget`]): with `jobs` > 1 an image waits until the
+//! others leave room for it.
 
 use crate::metrics::Quality;
-use crate::output::file::{Format, check_writable, write_atomic};
+use crate::output::file::{Format, check_writable, write_atomic, write_set};
 use crate::{Config, Drawing, Error};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, HashSet};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// The extensions of the images a batch draws (compared case-insensitively).
-pub const IMAGE_EXTENSIONS: [&str; 4] = ["png", "jpg", "jpeg", "gif"];
+pub const IMAGE_EXTENSIONS: [&str; 9] = [
+    "png", "jpg", "jpeg", "gif", "tif", "tiff", "webp", "bmp", "dib",
+];
 
-/// Largest `jobs`.
-pub const MAX_JOBS: usize = 1024;
+/// Largest `jobs`: images in flight at once (they share one memory budget,
+/// so more only adds waiting threads).
+pub const MAX_JOBS: usize = 64;
 
 /// What a batch does.
 #[derive(Clone, Debug)]
@@ -70,6 +90,16 @@ pub trait Render: Sync {
     /// The bytes of `drawing` in each of `formats`, in order; may add
     /// metadata to the document first.
     fn render(&self, drawing: &mut Drawing, formats: &[Format]) -> Result<Vec<Vec<u8>>, Error>;
+    /// The memory rendering `formats` takes at its peak, bytes (PNG
+    /// rasters), for the memory budget.
+    fn memory(&self, _formats: &[Format]) -> u64 {
+        0
+    }
+    /// Every setting of the rendering that changes the files (PNG size,
+    /// plotter profile, …), for the settings hash `resume` compares.
+    fn settings(&self) -> String {
+        String::new()
+    }
 }
 
 /// Shard `index` of `count` (1-based), written `i/n`.
@@ -118,9 +148,34 @@ pub fn manifest_name(shard: Option<Shard>) -> String {
 /// 64-bit FNV-1a of `text`'s UTF-8 bytes: a fixed, platform-independent
 /// hash (std's hashers are randomised or unspecified).
 pub fn fnv1a64(text: &str) -> u64 {
-    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+    fnv1a64_bytes(text.as_bytes())
+}
+
+/// 64-bit FNV-1a of `bytes`.
+pub fn fnv1a64_bytes(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
         (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
     })
+}
+
+/// SHA-256 of `bytes`, in lower-case hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    hex(&sha2::Sha256::digest(bytes))
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn unhex(text: &str) -> Option<Vec<u8>> {
+    if !text.len().is_multiple_of(2) {
+        return None;
+    }
+    (0..text.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(text.get(i..i + 2)?, 16).ok())
+        .collect()
 }
 
 /// The seed of the image at `rel` (relative to the input folder, `/`
@@ -129,8 +184,14 @@ pub fn fnv1a64(text: &str) -> u64 {
 /// in as two 32-bit halves because [`crate::compose::derive_seed`] takes a
 /// `usize`, which may be 32 bits.
 pub fn item_seed(run_seed: u64, rel: &str) -> u64 {
+    item_seed_bytes(run_seed, rel.as_bytes())
+}
+
+/// [`item_seed`] of a path given as its exact bytes (`/` separated), so
+/// that names that are not UTF-8 keep distinct seeds.
+pub fn item_seed_bytes(run_seed: u64, rel: &[u8]) -> u64 {
     use crate::compose::derive_seed;
-    let h = fnv1a64(rel);
+    let h = fnv1a64_bytes(rel);
     derive_seed(derive_seed(run_seed, (h >> 32) as usize), h as u32 as usize)
 }
 
@@ -143,10 +204,47 @@ pub fn output_rel(rel: &str, format: Format) -> String {
 /// One image found in the input folder.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Image {
-    /// Its path relative to the input folder, `/` separated.
+    /// Its path relative to the input folder, `/` separated (names that are
+    /// not UTF-8 shown with U+FFFD).
     pub rel: String,
+    /// The same path's exact bytes, `/` separated: what seeds, sorting and
+    /// the manifest's keys use.
+    pub rel_bytes: Vec<u8>,
     /// Its path relative to the input folder, as the file system spells it.
     pub rel_path: PathBuf,
+}
+
+/// A file or folder of the input folder that is not drawn, and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Skipped {
+    /// Relative to the input folder, `/` separated.
+    pub rel: String,
+    pub reason: String,
+}
+
+/// The exact bytes of a path's components joined with `/`.
+fn path_bytes(path: &Path) -> Vec<u8> {
+    let mut out = Vec::new();
+    for (i, c) in path.components().enumerate() {
+        if i > 0 {
+            out.push(b'/');
+        }
+        #[cfg(unix)]
+        {
+            use std::os::unix::ffi::OsStrExt;
+            out.extend_from_slice(c.as_os_str().as_bytes());
+        }
+        #[cfg(not(unix))]
+        out.extend_from_slice(c.as_os_str().to_string_lossy().as_bytes());
+    }
+    out
+}
+
+fn lossy(path: &Path) -> String {
+    path.components()
+        .map(|c| c.as_os_str().to_string_lossy())
+        .collect::<Vec<_>>()
+        .join("/")
 }
 
 /// Every image under `indir` (recursively; extensions [`IMAGE_EXTENSIONS`]),
@@ -155,40 +253,81 @@ pub struct Image {
 /// output folder when it is inside `indir`). Symbolic links to files are
 /// followed; links to folders are not, so a cycle cannot trap the walk.
 pub fn list_images(indir: &Path, skip: Option<&Path>) -> Result<Vec<Image>, Error> {
-    let skip = skip.and_then(|p| p.canonicalize().ok());
-    let mut images = Vec::new();
-    walk(indir, Path::new(""), skip.as_deref(), &mut images)?;
-    images.sort_by(|a, b| a.rel.cmp(&b.rel));
-    Ok(images)
+    Ok(list_inputs(indir, skip)?.0)
 }
 
-fn walk(root: &Path, rel: &Path, skip: Option<&Path>, out: &mut Vec<Image>) -> Result<(), Error> {
+/// [`list_images`], and every other entry of the input folder with the
+/// reason it is not drawn (sorted by path).
+pub fn list_inputs(indir: &Path, skip: Option<&Path>) -> Result<(Vec<Image>, Vec<Skipped>), Error> {
+    let skip = skip.and_then(|p| p.canonicalize().ok());
+    let mut images = Vec::new();
+    let mut skipped = Vec::new();
+    walk(
+        indir,
+        Path::new(""),
+        skip.as_deref(),
+        &mut images,
+        &mut skipped,
+    )?;
+    images.sort_by(|a, b| a.rel_bytes.cmp(&b.rel_bytes));
+    skipped.sort_by(|a, b| a.rel.cmp(&b.rel));
+    Ok((images, skipped))
+}
+
+fn walk(
+    root: &Path,
+    rel: &Path,
+    skip: Option<&Path>,
+    out: &mut Vec<Image>,
+    skipped: &mut Vec<Skipped>,
+) -> Result<(), Error> {
     let dir = root.join(rel);
     let cannot =
         |e: std::io::Error| Error::runtime(format!("cannot read folder '{}': {e}", dir.display()));
     for entry in std::fs::read_dir(&dir).map_err(cannot)? {
         let entry = entry.map_err(cannot)?;
         let name = entry.file_name();
-        if name.to_string_lossy().starts_with('.') {
-            continue;
-        }
         let path = entry.path();
         let kind = entry.file_type().map_err(cannot)?;
         let rel_path = rel.join(&name);
+        let mut skip_it = |reason: &str| {
+            skipped.push(Skipped {
+                rel: lossy(&rel_path),
+                reason: reason.into(),
+            })
+        };
+        if name.to_string_lossy().starts_with('.') {
+            skip_it(if kind.is_dir() {
+                "a hidden folder"
+            } else {
+                "a hidden file"
+            });
+            continue;
+        }
         if kind.is_dir() {
-            let skipped = skip.is_some_and(|s| path.canonicalize().is_ok_and(|p| p == s));
-            if !skipped {
-                walk(root, &rel_path, skip, out)?;
+            let skipped_dir = skip.is_some_and(|s| path.canonicalize().is_ok_and(|p| p == s));
+            if !skipped_dir {
+                walk(root, &rel_path, skip, out, skipped)?;
             }
-        } else if (kind.is_file() || (kind.is_symlink() && path.is_file()))
-            && is_image_name(&rel_path)
-        {
-            let rel = rel_path
-                .components()
-                .map(|c| c.as_os_str().to_string_lossy())
-                .collect::<Vec<_>>()
-                .join("/");
-            out.push(Image { rel, rel_path });
+        } else if kind.is_symlink() && path.is_dir() {
+            skip_it("a link to a folder (not followed)");
+        } else if !(kind.is_file() || (kind.is_symlink() && path.is_file())) {
+            skip_it(if kind.is_symlink() {
+                "a broken link"
+            } else {
+                "not a regular file"
+            });
+        } else if is_image_name(&rel_path) {
+            out.push(Image {
+                rel: lossy(&rel_path),
+                rel_bytes: path_bytes(&rel_path),
+                rel_path,
+            });
+        } else {
+            skip_it(&format!(
+                "not an image name (.{})",
+                IMAGE_EXTENSIONS.join(", .")
+            ));
         }
     }
     Ok(())
@@ -226,13 +365,51 @@ impl From<&Quality> for Metrics {
     }
 }
 
+/// Size and SHA-256 of one written output, so `resume` can tell a
+/// complete file from a truncated or replaced one.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileCheck {
+    pub bytes: u64,
+    pub sha256: String,
+}
+
+impl FileCheck {
+    pub fn of(bytes: &[u8]) -> Self {
+        Self {
+            bytes: bytes.len() as u64,
+            sha256: sha256_hex(bytes),
+        }
+    }
+
+    /// Whether the file at `path` is the one recorded.
+    pub fn matches(&self, path: &Path) -> bool {
+        match std::fs::symlink_metadata(path) {
+            Ok(meta) if meta.is_file() && meta.len() == self.bytes => {
+                std::fs::read(path).is_ok_and(|b| sha256_hex(&b) == self.sha256)
+            }
+            _ => false,
+        }
+    }
+}
+
 /// One manifest line: an image and what became of it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Record {
     /// Relative to the input folder, `/` separated.
     pub input: String,
+    /// The same path's exact bytes in hex, when it is not UTF-8 (`input`
+    /// then shows U+FFFD and cannot tell such names apart).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_hex: Option<String>,
     /// Relative to the output folder, `/` separated, one per format.
     pub outputs: Vec<String>,
+    /// Size and hash of each output, in the order of `outputs` (drawn
+    /// images only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub files: Vec<FileCheck>,
+    /// Hash of every setting that decides the files ([`settings_hash`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settings: Option<String>,
     pub seed: u64,
     /// Of what was written: the smoothed document as rendered when the
     /// strokes are smoothed, else the optimiser's canvas. `None` when
@@ -243,6 +420,16 @@ pub struct Record {
     pub seconds: f64,
     /// Why the image failed, on one line.
     pub error: Option<String>,
+}
+
+impl Record {
+    /// The exact bytes of `input`: the key records are matched by.
+    pub fn key(&self) -> Vec<u8> {
+        self.input_hex
+            .as_deref()
+            .and_then(unhex)
+            .unwrap_or_else(|| self.input.as_bytes().to_vec())
+    }
 }
 
 /// What became of an image in this run.
@@ -263,6 +450,9 @@ pub struct Outcome {
     /// line as it was for a skipped image (reserialising could change a
     /// float's last digit).
     pub line: String,
+    /// Why a `resume` drew the image again although it had been drawn
+    /// before (other settings, an incomplete output).
+    pub redrawn: Option<String>,
 }
 
 impl Outcome {
@@ -272,16 +462,53 @@ impl Outcome {
             status,
             record,
             line,
+            redrawn: None,
         }
     }
 }
 
 /// The result of a batch: one outcome per image of the run (its shard),
-/// sorted by input, and the manifest written.
+/// sorted by input, the manifest written, and what in the input folder was
+/// not drawn.
 #[derive(Clone, Debug)]
 pub struct Report {
     pub outcomes: Vec<Outcome>,
     pub manifest: PathBuf,
+    pub skipped: Vec<Skipped>,
+}
+
+/// The settings hash of a batch: SHA-256 (first 16 hex digits) of every
+/// setting that decides an image's files, the run's seed included and the
+/// shard and jobs excluded (they never change a file).
+pub fn settings_hash(config: &Config, formats: &[Format], render_settings: &str) -> String {
+    let formats: Vec<&str> = formats.iter().map(|f| f.extension()).collect();
+    let text = serde_json::json!({
+        "config": config,
+        "formats": formats,
+        "render": render_settings,
+    })
+    .to_string();
+    sha256_hex(text.as_bytes())[..16].to_string()
+}
+
+/// The manifest being appended to, one synced line per finished image.
+struct Journal {
+    file: Mutex<std::fs::File>,
+    path: PathBuf,
+}
+
+impl Journal {
+    fn append(&self, line: &str) -> Result<(), Error> {
+        let mut file = self.file.lock().unwrap_or_else(|e| e.into_inner());
+        file.write_all(format!("{line}\n").as_bytes())
+            .and_then(|_| file.sync_data())
+            .map_err(|e| {
+                Error::runtime(format!(
+                    "cannot append to the manifest '{}': {e}",
+                    self.path.display()
+                ))
+            })
+    }
 }
 
 impl Report {
@@ -298,6 +525,16 @@ struct Planned {
     outputs: Vec<(String, PathBuf)>,
     /// Why the image cannot be drawn without overwriting a file it must not.
     conflict: Option<String>,
+}
+
+/// The run-wide facts every image needs.
+struct Context<'a> {
+    batch: &'a Batch,
+    render: &'a dyn Render,
+    previous: HashMap<Vec<u8>, (Record, String)>,
+    settings: String,
+    outdir: PathBuf,
+    journal: Journal,
 }
 
 /// Runs `batch`: draws every image of its shard, `batch.jobs` at a time,
@@ -328,7 +565,7 @@ pub fn run(
             batch.indir.display()
         )));
     }
-    let images = list_images(&batch.indir, Some(&batch.outdir))?;
+    let (images, skipped) = list_inputs(&batch.indir, Some(&batch.outdir))?;
     if images.is_empty() {
         return Err(Error::runtime(format!(
             "no images in '{}': looked for .{} files",
@@ -350,10 +587,52 @@ pub fn run(
         .filter(|(position, _)| batch.shard.is_none_or(|s| s.takes(*position)))
         .map(|(_, p)| p)
         .collect();
+    // The manifest is the run's lock: a second run of this shard into this
+    // folder is refused while this one works.
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .append(true)
+        .create(true)
+        .open(&manifest)
+        .map_err(|e| Error::runtime(format!("cannot open '{}': {e}", manifest.display())))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(Error::runtime(format!(
+                "another scribgen batch is writing '{}': wait for it to finish (two runs would draw every image twice)",
+                manifest.display()
+            )));
+        }
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(Error::runtime(format!(
+                "cannot lock '{}': {e}",
+                manifest.display()
+            )));
+        }
+    }
     let previous = if batch.resume {
         previous_records(&batch.outdir, &manifest_name(batch.shard))
     } else {
+        // A fresh run: its manifest starts empty and grows image by image.
+        file.set_len(0)
+            .map_err(|e| Error::runtime(format!("cannot write '{}': {e}", manifest.display())))?;
         HashMap::new()
+    };
+    let context = Context {
+        batch,
+        render,
+        previous,
+        settings: settings_hash(&batch.config, &batch.formats, &render.settings()),
+        outdir: batch.outdir.canonicalize().map_err(|e| {
+            Error::runtime(format!(
+                "cannot read folder '{}': {e}",
+                batch.outdir.display()
+            ))
+        })?,
+        journal: Journal {
+            file: Mutex::new(file),
+            path: manifest.clone(),
+        },
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(batch.jobs)
@@ -364,7 +643,7 @@ pub fn run(
         plans
             .par_iter()
             .map(|p| {
-                let outcome = process(p, batch, render, &previous);
+                let outcome = process(p, &context);
                 on_item(
                     &outcome,
                     done.fetch_add(1, Ordering::Relaxed) + 1,
@@ -374,8 +653,13 @@ pub fn run(
             })
             .collect()
     });
+    // Complete: the manifest rewritten in input order, one line per image.
     write_atomic(&manifest, manifest_text(&outcomes).as_bytes())?;
-    Ok(Report { outcomes, manifest })
+    Ok(Report {
+        outcomes,
+        manifest,
+        skipped,
+    })
 }
 
 /// Seeds and output paths of every image (all shards, so that they agree
@@ -414,7 +698,7 @@ fn plan(batch: &Batch, images: Vec<Image>) -> Result<Vec<Planned>, Error> {
             }
         }
         plans.push(Planned {
-            seed: item_seed(batch.config.seed, &image.rel),
+            seed: item_seed_bytes(batch.config.seed, &image.rel_bytes),
             image,
             outputs,
             conflict,
@@ -423,41 +707,56 @@ fn plan(batch: &Batch, images: Vec<Image>) -> Result<Vec<Planned>, Error> {
     Ok(plans)
 }
 
-/// Draws one image, or skips or fails it.
-fn process(
-    p: &Planned,
-    batch: &Batch,
-    render: &dyn Render,
-    previous: &HashMap<String, (Record, String)>,
-) -> Outcome {
+/// Draws one image, or skips or fails it; a drawn or failed image's record
+/// is appended to the manifest at once.
+fn process(p: &Planned, cx: &Context<'_>) -> Outcome {
     let started = Instant::now();
+    let utf8 = std::str::from_utf8(&p.image.rel_bytes).is_ok();
     let mut record = Record {
         input: p.image.rel.clone(),
+        input_hex: (!utf8).then(|| hex(&p.image.rel_bytes)),
         outputs: p.outputs.iter().map(|o| o.0.clone()).collect(),
+        files: Vec::new(),
+        settings: Some(cx.settings.clone()),
         seed: p.seed,
         metrics: None,
         points: None,
         seconds: 0.0,
         error: None,
     };
+    let journal = |outcome: Outcome| -> Outcome {
+        match cx.journal.append(&outcome.line) {
+            Ok(()) => outcome,
+            Err(e) => {
+                let mut record = outcome.record;
+                record.error = Some(e.message);
+                Outcome::new(Status::Failed, record)
+            }
+        }
+    };
     if let Some(conflict) = &p.conflict {
         record.error = Some(conflict.clone());
-        return Outcome::new(Status::Failed, record);
+        return journal(Outcome::new(Status::Failed, record));
     }
-    if batch.resume && p.outputs.iter().all(|o| o.1.is_file()) {
-        return match previous.get(&record.input) {
-            Some((record, line)) => Outcome {
-                status: Status::Skipped,
-                record: record.clone(),
-                line: line.clone(),
-            },
-            None => Outcome::new(Status::Skipped, record),
-        };
+    let mut redrawn = None;
+    if cx.batch.resume {
+        match resumable(p, cx) {
+            Ok((previous, line)) => {
+                return Outcome {
+                    status: Status::Skipped,
+                    record: previous.clone(),
+                    line: line.clone(),
+                    redrawn: None,
+                };
+            }
+            Err(why) => redrawn = why,
+        }
     }
-    let status = match draw_one(p, batch, render) {
-        Ok((metrics, points)) => {
+    let status = match draw_one(p, cx) {
+        Ok((metrics, points, files)) => {
             record.metrics = Some(metrics);
             record.points = Some(points);
+            record.files = files;
             Status::Drawn
         }
         Err(e) => {
@@ -466,33 +765,110 @@ fn process(
         }
     };
     record.seconds = started.elapsed().as_secs_f64();
-    Outcome::new(status, record)
+    let mut outcome = journal(Outcome::new(status, record));
+    outcome.redrawn = redrawn;
+    outcome
 }
 
-/// Reads, draws and writes one image: every output is rendered before any
-/// is written, each atomically.
-fn draw_one(p: &Planned, batch: &Batch, render: &dyn Render) -> Result<(Metrics, usize), Error> {
-    let image = crate::input::open(&batch.indir.join(&p.image.rel_path))?;
+/// The previous record and line of an image `resume` may skip: drawn with
+/// the same settings, every output there, complete and unchanged.
+/// Otherwise why it is drawn (again): `None` when it never was.
+fn resumable<'c>(p: &Planned, cx: &'c Context<'_>) -> Result<&'c (Record, String), Option<String>> {
+    let Some(entry) = cx.previous.get(&p.image.rel_bytes) else {
+        return Err(None);
+    };
+    let record = &entry.0;
+    if record.error.is_some() {
+        return Err(None);
+    }
+    if record.settings.as_deref() != Some(cx.settings.as_str()) {
+        return Err(Some(
+            "drawn before with other settings (or by an older scribgen)".into(),
+        ));
+    }
+    if record.files.len() != p.outputs.len() {
+        return Err(Some("its outputs were not all recorded".into()));
+    }
+    for ((rel, path), check) in p.outputs.iter().zip(&record.files) {
+        if !path.exists() {
+            return Err(Some(format!("'{rel}' is missing")));
+        }
+        if !check.matches(path) {
+            return Err(Some(format!(
+                "'{rel}' is incomplete or changed (size or SHA-256 differ from the manifest)"
+            )));
+        }
+    }
+    Ok(entry)
+}
+
+/// Creates the folders from `outdir` down to `path`'s, refusing any that
+/// is a symbolic link (outputs never land outside `outdir`).
+fn output_folder(outdir: &Path, path: &Path) -> Result<(), Error> {
+    let Some(dir) = path.parent() else {
+        return Ok(());
+    };
+    let rel = dir.strip_prefix(outdir).unwrap_or(Path::new(""));
+    let mut at = outdir.to_path_buf();
+    for part in rel.components() {
+        at.push(part);
+        match std::fs::symlink_metadata(&at) {
+            Ok(meta) if meta.file_type().is_symlink() => {
+                return Err(Error::runtime(format!(
+                    "'{}' is a symbolic link inside the output folder: scribgen writes only inside it, so remove the link or choose another output folder",
+                    at.display()
+                )));
+            }
+            Ok(meta) if meta.is_dir() => {}
+            Ok(_) => {
+                return Err(Error::runtime(format!(
+                    "cannot create folder '{}': a file has that name",
+                    at.display()
+                )));
+            }
+            Err(_) => std::fs::create_dir(&at).map_err(|e| {
+                Error::runtime(format!("cannot create folder '{}': {e}", at.display()))
+            })?,
+        }
+    }
+    Ok(())
+}
+
+/// Reads, draws and writes one image: its memory reserved first (waiting
+/// for other images to leave room), every output rendered before any is
+/// written, and all written as a set.
+fn draw_one(p: &Planned, cx: &Context<'_>) -> Result<(Metrics, usize, Vec<FileCheck>), Error> {
+    let batch = cx.batch;
+    let path = batch.indir.join(&p.image.rel_path);
+    let probe = crate::input::probe_file(&path)?;
     let config = Config {
         seed: p.seed,
         ..batch.config.clone()
     };
-    render.check(&image, &config, &batch.formats)?;
+    let mut estimate = crate::budget::image_estimate(&probe, &config);
+    estimate.add("its outputs", cx.render.memory(&batch.formats));
+    let _memory = crate::budget::reserve(&estimate, &format!("drawing '{}'", p.image.rel), true)?;
+    let image = probe.decode()?;
+    cx.render.check(&image, &config, &batch.formats)?;
     let mut drawing = crate::draw(&image, &config, &mut |_| {})?;
-    let files = render.render(&mut drawing, &batch.formats)?;
-    for ((_, path), bytes) in p.outputs.iter().zip(&files) {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| {
-                Error::runtime(format!("cannot create folder '{}': {e}", dir.display()))
-            })?;
-        }
-        write_atomic(path, bytes)?;
+    drop(image);
+    let files = cx.render.render(&mut drawing, &batch.formats)?;
+    for (_, path) in &p.outputs {
+        output_folder(&cx.outdir, path)?;
     }
+    let set: Vec<(&Path, &[u8])> = p
+        .outputs
+        .iter()
+        .zip(&files)
+        .map(|((_, path), bytes)| (path.as_path(), bytes.as_slice()))
+        .collect();
+    write_set(&set)?;
     let quality = drawing
         .smoothed_quality
         .as_ref()
         .unwrap_or(&drawing.quality);
-    Ok((quality.into(), drawing.point_count()))
+    let checks = files.iter().map(|b| FileCheck::of(b)).collect();
+    Ok((quality.into(), drawing.point_count(), checks))
 }
 
 /// The manifest: one JSON object per line.
@@ -500,12 +876,14 @@ fn manifest_text(outcomes: &[Outcome]) -> String {
     outcomes.iter().map(|o| o.line.clone() + "\n").collect()
 }
 
-/// The records (and lines) of the images that were drawn, from the
-/// manifests already in `outdir`: `own` (this run's) first, then the other
-/// runs' and shards' in name order, the first line of an input winning. Lines that do not parse
-/// are ignored: a manifest is a record of work done, and losing a line only
-/// costs its metrics, never a redrawing.
-fn previous_records(outdir: &Path, own: &str) -> HashMap<String, (Record, String)> {
+/// The records (and lines) of the images of earlier runs, keyed by their
+/// exact input bytes, from the manifests already in `outdir`: `own` (this
+/// run's) first, then the other runs' and shards' in name order. Within one
+/// manifest the last line of an input wins (a stopped `resume` appended
+/// it); across manifests the first manifest that has it. Lines that do not
+/// parse are ignored: a manifest is a record of work done, and losing a
+/// line only costs a redrawing.
+fn previous_records(outdir: &Path, own: &str) -> HashMap<Vec<u8>, (Record, String)> {
     let mut names: Vec<String> = std::fs::read_dir(outdir)
         .into_iter()
         .flatten()
@@ -514,19 +892,24 @@ fn previous_records(outdir: &Path, own: &str) -> HashMap<String, (Record, String
         .collect();
     names.sort();
     names.insert(0, own.to_string());
-    let mut records = HashMap::new();
+    let mut records: HashMap<Vec<u8>, (Record, String)> = HashMap::new();
     for name in names {
-        let Ok(text) = std::fs::read_to_string(outdir.join(name)) else {
+        let Ok(bytes) = crate::limits::read_file(
+            &outdir.join(&name),
+            crate::limits::MAX_MANIFEST_BYTES,
+            &name,
+        ) else {
             continue;
         };
+        let text = String::from_utf8_lossy(&bytes);
+        let mut own_lines: HashMap<Vec<u8>, (Record, String)> = HashMap::new();
         for line in text.lines() {
-            if let Ok(r) = serde_json::from_str::<Record>(line)
-                && r.error.is_none()
-            {
-                records
-                    .entry(r.input.clone())
-                    .or_insert_with(|| (r, line.to_string()));
+            if let Ok(r) = serde_json::from_str::<Record>(line) {
+                own_lines.insert(r.key(), (r, line.to_string()));
             }
+        }
+        for (key, entry) in own_lines {
+            records.entry(key).or_insert(entry);
         }
     }
     records

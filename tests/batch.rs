@@ -135,7 +135,21 @@ fn good_images_are_drawn_into_mirrored_folders_and_bad_ones_recorded() {
     let (code, stderr) = batch(&input, &out, &["--format", "svg,png"]);
     assert_eq!(code, 1, "a failure exits 1: {stderr}");
     let lines: Vec<&str> = stderr.trim_end().lines().collect();
-    assert_eq!(lines.len(), 7, "5 images, summary, error: {stderr}");
+    assert_eq!(
+        lines.len(),
+        10,
+        "5 images, 3 not drawn, summary, error: {stderr}"
+    );
+    // What is not drawn is listed, with the reason (issue 17.11).
+    assert_eq!(
+        lines[5..8],
+        [
+            "not drawn: .cache: a hidden folder",
+            "not drawn: .hidden.png: a hidden file",
+            "not drawn: notes.txt: not an image name (.png, .jpg, .jpeg, .gif, .tif, .tiff, .webp, .bmp, .dib)",
+        ]
+    );
+    let lines = [&lines[..5], &lines[8..]].concat();
     assert_eq!(
         lines[5],
         format!("5 images: 3 drawn, 2 failed, 0 skipped → {}", s(&out))

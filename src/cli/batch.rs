@@ -13,8 +13,9 @@ use std::path::PathBuf;
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct BatchArgs {
-    /// Folder of images (.png, .jpg, .jpeg, .gif), searched recursively;
-    /// hidden files and folders are skipped.
+    /// Folder of images (.png, .jpg, .jpeg, .gif, .tif, .tiff, .webp,
+    /// .bmp), searched recursively; hidden files and folders, links to
+    /// folders and other files are listed as not drawn.
     pub indir: PathBuf,
     /// Output folder (created if missing): INDIR's structure with one file
     /// per image and format, and manifest.jsonl (manifest-I-of-N.jsonl for
@@ -33,8 +34,9 @@ pub struct BatchArgs {
     /// as the whole run.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
-    /// Skip every image whose outputs all exist, keeping its previous
-    /// manifest line.
+    /// Skip every image whose outputs are complete (size and SHA-256 as
+    /// recorded) and made with the same settings, keeping its previous
+    /// manifest line; draw the others again, saying why.
     #[arg(long)]
     pub resume: bool,
     #[command(flatten)]
@@ -69,6 +71,22 @@ impl Render for Files {
             Some(p) => p.preflight(config, image, formats),
             None => Ok(()),
         }
+    }
+
+    fn memory(&self, formats: &[Format]) -> u64 {
+        let pngs = formats.iter().filter(|&&f| f == Format::Png).count() as u64;
+        pngs * crate::budget::png_bytes(self.png_size)
+    }
+
+    fn settings(&self) -> String {
+        format!(
+            "png_size {} plotter {}",
+            self.png_size,
+            self.plotter
+                .as_ref()
+                .map(Plotter::settings)
+                .unwrap_or_default()
+        )
     }
 
     fn render(&self, drawing: &mut Drawing, formats: &[Format]) -> Result<Vec<Vec<u8>>, Error> {
@@ -118,8 +136,32 @@ pub fn run(args: &BatchArgs) -> Result<(), Error> {
         }
     };
     let report = crate::batch::run(&batch, &files, &on_item)?;
+    // What the input folder holds that is not drawn, and why (also with
+    // --quiet: a file silently left out is a surprise).
+    let skipped = &report.skipped;
+    let shown = skipped.len().min(MAX_SKIPPED_SHOWN);
+    for s in &skipped[..shown] {
+        log_line!("not drawn: {}: {}", s.rel, s.reason);
+    }
+    if skipped.len() > shown {
+        log_line!(
+            "not drawn: {} more files and folders",
+            skipped.len() - shown
+        );
+    }
     let n = report.outcomes.len();
     let failed = report.count(Status::Failed);
+    let redrawn = report
+        .outcomes
+        .iter()
+        .filter(|o| o.redrawn.is_some())
+        .count();
+    if redrawn > 0 {
+        log_line!(
+            "{redrawn} image{} drawn again: made with other settings, or outputs missing or incomplete (see each image's line)",
+            if redrawn == 1 { "" } else { "s" }
+        );
+    }
     log_line!(
         "{n} image{}: {} drawn, {failed} failed, {} skipped → {}",
         if n == 1 { "" } else { "s" },
@@ -137,10 +179,18 @@ pub fn run(args: &BatchArgs) -> Result<(), Error> {
     Ok(())
 }
 
+/// Most skipped entries listed one by one.
+const MAX_SKIPPED_SHOWN: usize = 50;
+
 /// One image's line: what became of it.
 fn describe(o: &Outcome) -> String {
     let r = &o.record;
-    match o.status {
+    let again = o
+        .redrawn
+        .as_ref()
+        .map(|why| format!(" (again: {why})"))
+        .unwrap_or_default();
+    let line = match o.status {
         Status::Drawn => {
             let m = r.metrics.expect("a drawn image has metrics");
             format!(
@@ -158,6 +208,7 @@ fn describe(o: &Outcome) -> String {
             r.input,
             r.error.as_deref().expect("a failed image has an error")
         ),
-        Status::Skipped => format!("{}: skipped (outputs exist)", r.input),
-    }
+        Status::Skipped => format!("{}: skipped (outputs complete, same settings)", r.input),
+    };
+    line + &again
 }
