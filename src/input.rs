@@ -3,17 +3,44 @@
 //! orientation applied, and one clear message for every failure.
 
 use crate::Error;
+use image::metadata::Orientation;
 use image::{DynamicImage, ImageDecoder, ImageReader, Limits};
 use std::io::{BufRead, Cursor, Seek};
 use std::path::Path;
 
 /// Largest accepted width or height, pixels.
 pub const MAX_SIDE: u32 = 40_000;
-/// Largest decoded size, bytes (a 100-megapixel 16-bit RGBA photo is 800 MB).
+/// Largest decoded size, bytes, a copy made by the EXIF rotation included
+/// (a 100-megapixel 16-bit RGBA photo is 800 MB). The process budget
+/// ([`crate::budget`]) bounds it further with everything else a run holds.
 pub const MAX_ALLOC: u64 = 2 << 30;
+
+/// The formats read, for messages.
+pub const FORMATS: &str = "PNG, JPEG, GIF, TIFF, WebP or BMP";
 
 /// Reads and decodes the image at `path`.
 pub fn open(path: &Path) -> Result<DynamicImage, Error> {
+    probe_file(path)?.decode()
+}
+
+/// Decodes an image held in memory (e.g. read from stdin); `name` is used in
+/// messages.
+pub fn decode(bytes: &[u8], name: &str) -> Result<DynamicImage, Error> {
+    probe_bytes(bytes, name)?.decode()
+}
+
+/// An image whose header has been read but whose pixels have not: its size
+/// and what decoding it will take are known before anything large is
+/// allocated, so the caller can reserve that memory first
+/// ([`crate::budget`]).
+pub struct Probe<'a> {
+    decoder: Box<dyn ImageDecoder + 'a>,
+    orientation: Orientation,
+    name: String,
+}
+
+/// Opens the image at `path` and reads its header.
+pub fn probe_file(path: &Path) -> Result<Probe<'static>, Error> {
     let name = path.display().to_string();
     if path.is_dir() {
         return Err(Error::runtime(format!(
@@ -22,51 +49,110 @@ pub fn open(path: &Path) -> Result<DynamicImage, Error> {
     }
     let file = std::fs::File::open(path)
         .map_err(|e| Error::runtime(format!("cannot read '{name}': {e}")))?;
-    decode_from(std::io::BufReader::new(file), &name)
+    probe_from(std::io::BufReader::new(file), &name)
 }
 
-/// Decodes an image held in memory (e.g. read from stdin); `name` is used in
-/// messages.
-pub fn decode(bytes: &[u8], name: &str) -> Result<DynamicImage, Error> {
-    decode_from(Cursor::new(bytes), name)
+/// Reads the header of an image held in memory.
+pub fn probe_bytes<'a>(bytes: &'a [u8], name: &str) -> Result<Probe<'a>, Error> {
+    probe_from(Cursor::new(bytes), name)
 }
 
-fn decode_from<R: BufRead + Seek>(reader: R, name: &str) -> Result<DynamicImage, Error> {
+fn limits() -> Limits {
+    let mut limits = Limits::default();
+    limits.max_image_width = Some(MAX_SIDE);
+    limits.max_image_height = Some(MAX_SIDE);
+    limits.max_alloc = Some(MAX_ALLOC);
+    limits
+}
+
+fn failed(name: &str) -> impl Fn(image::ImageError) -> Error + '_ {
+    move |e| match e {
+        image::ImageError::Limits(_) => too_large(name),
+        e => Error::runtime(format!(
+            "cannot decode '{name}': {} (is the file complete and a {FORMATS} image?)",
+            one_line(&e.to_string())
+        )),
+    }
+}
+
+fn too_large(name: &str) -> Error {
+    Error::runtime(format!(
+        "'{name}' is too large to decode: scribgen takes up to {MAX_SIDE} px a side and {} MiB decoded (with any copy its EXIF rotation makes); downscale it first",
+        MAX_ALLOC >> 20
+    ))
+}
+
+fn probe_from<'a, R: BufRead + Seek + 'a>(reader: R, name: &str) -> Result<Probe<'a>, Error> {
     let mut reader = ImageReader::new(reader)
         .with_guessed_format()
         .map_err(|e| Error::runtime(format!("cannot read '{name}': {e}")))?;
     if reader.format().is_none() {
         return Err(Error::runtime(format!(
-            "cannot decode '{name}': not a PNG, JPEG or GIF image"
+            "cannot decode '{name}': not a {FORMATS} image"
         )));
     }
-    let mut limits = Limits::default();
-    limits.max_image_width = Some(MAX_SIDE);
-    limits.max_image_height = Some(MAX_SIDE);
-    limits.max_alloc = Some(MAX_ALLOC);
-    // image 0.25 checks `max_alloc` only in `ImageReader::decode`; with a
-    // decoder of our own (for EXIF orientation) the budget is reserved here.
-    let mut budget = limits.clone();
-    reader.limits(limits);
-    let failed = |e: image::ImageError| match e {
-        image::ImageError::Limits(_) => Error::runtime(format!(
-            "'{name}' is too large to decode: scribgen takes up to {MAX_SIDE} px a side and {} MiB decoded; downscale it first",
-            MAX_ALLOC >> 20
-        )),
-        e => Error::runtime(format!(
-            "cannot decode '{name}': {} (is the file complete and a PNG, JPEG or GIF?)",
-            one_line(&e.to_string())
-        )),
+    reader.limits(limits());
+    let mut decoder: Box<dyn ImageDecoder + 'a> =
+        Box::new(reader.into_decoder().map_err(failed(name))?);
+    let orientation = decoder.orientation().map_err(failed(name))?;
+    let probe = Probe {
+        decoder,
+        orientation,
+        name: name.to_string(),
     };
-    let mut decoder = reader.into_decoder().map_err(failed)?;
-    budget.reserve(decoder.total_bytes()).map_err(failed)?;
-    let orientation = decoder.orientation().map_err(failed)?;
-    let mut image = DynamicImage::from_decoder(decoder).map_err(failed)?;
-    image.apply_orientation(orientation);
-    if image.width() == 0 || image.height() == 0 {
-        return Err(Error::runtime(format!("'{name}' has no pixels")));
+    // image 0.25 checks `max_alloc` only in `ImageReader::decode`; with a
+    // decoder of our own (for EXIF orientation) the budget is checked here,
+    // the rotation's copy included.
+    if probe.decoded_bytes() > MAX_ALLOC {
+        return Err(too_large(name));
     }
-    Ok(image)
+    Ok(probe)
+}
+
+impl Probe<'_> {
+    /// Width and height once the EXIF orientation is applied.
+    pub fn dimensions(&self) -> (u32, u32) {
+        let (w, h) = self.decoder.dimensions();
+        if self.copies() { (h, w) } else { (w, h) }
+    }
+
+    /// Whether applying the orientation makes a second image (a quarter
+    /// turn; flips and half turns are done in place).
+    fn copies(&self) -> bool {
+        matches!(
+            self.orientation,
+            Orientation::Rotate90
+                | Orientation::Rotate270
+                | Orientation::Rotate90FlipH
+                | Orientation::Rotate270FlipH
+        )
+    }
+
+    /// Bytes decoding takes at its peak: the pixels, twice when the
+    /// orientation copies them.
+    pub fn decoded_bytes(&self) -> u64 {
+        let bytes = self.decoder.total_bytes();
+        if self.copies() {
+            bytes.saturating_mul(2)
+        } else {
+            bytes
+        }
+    }
+
+    /// Decodes the pixels and applies the EXIF orientation.
+    pub fn decode(self) -> Result<DynamicImage, Error> {
+        let Probe {
+            decoder,
+            orientation,
+            name,
+        } = self;
+        let mut image = DynamicImage::from_decoder(decoder).map_err(failed(&name))?;
+        image.apply_orientation(orientation);
+        if image.width() == 0 || image.height() == 0 {
+            return Err(Error::runtime(format!("'{name}' has no pixels")));
+        }
+        Ok(image)
+    }
 }
 
 /// A decoder's message on one line (some end in a newline).
@@ -129,11 +215,74 @@ mod tests {
         !crc
     }
 
+    /// A PNG chunk: length, type, data, CRC.
+    fn chunk(kind: &[u8; 4], data: &[u8]) -> Vec<u8> {
+        let mut out = (data.len() as u32).to_be_bytes().to_vec();
+        out.extend_from_slice(kind);
+        out.extend_from_slice(data);
+        let crc = crc32(&out[4..]);
+        out.extend_from_slice(&crc.to_be_bytes());
+        out
+    }
+
+    /// The header of a `side × side` 8-bit gray PNG with EXIF orientation
+    /// `orientation`, and no pixels.
+    fn png_header(side: u32, orientation: u16) -> Vec<u8> {
+        let mut bytes = b"\x89PNG\r\n\x1a\n".to_vec();
+        let mut ihdr = side.to_be_bytes().to_vec();
+        ihdr.extend_from_slice(&side.to_be_bytes());
+        ihdr.extend_from_slice(&[8, 0, 0, 0, 0]);
+        bytes.extend(chunk(b"IHDR", &ihdr));
+        let mut exif = b"MM\0*\0\0\0\x08\0\x01\x01\x12\0\x03\0\0\0\x01".to_vec();
+        exif.extend_from_slice(&orientation.to_be_bytes());
+        exif.extend_from_slice(&[0, 0, 0, 0, 0, 0]);
+        bytes.extend(chunk(b"eXIf", &exif));
+        bytes.extend(chunk(b"IDAT", &[]));
+        bytes.extend(chunk(b"IEND", &[]));
+        bytes
+    }
+
+    #[test]
+    fn the_copy_an_exif_rotation_makes_counts_against_the_decode_budget() {
+        // 33 000² gray is 1.09 GB: within the budget unrotated, twice that
+        // with a quarter turn, which must be refused before decoding.
+        let (turned, upright, small) = (
+            png_header(33_000, 6),
+            png_header(33_000, 1),
+            png_header(300, 6),
+        );
+        let e = probe_bytes(&turned, "turned.png").err().expect("refused");
+        assert!(e.message.contains("too large to decode"), "{e}");
+        let upright = probe_bytes(&upright, "upright.png").unwrap();
+        assert_eq!(upright.decoded_bytes(), 33_000 * 33_000);
+        let small = probe_bytes(&small, "small.png").unwrap();
+        assert_eq!(small.decoded_bytes(), 2 * 300 * 300);
+        assert_eq!(small.dimensions(), (300, 300));
+    }
+
+    #[test]
+    fn tiff_webp_and_bmp_are_read() {
+        let img = DynamicImage::ImageRgb8(image::RgbImage::from_fn(9, 7, |x, y| {
+            image::Rgb([(x * 20) as u8, (y * 30) as u8, 99])
+        }));
+        for format in [
+            image::ImageFormat::Tiff,
+            image::ImageFormat::WebP,
+            image::ImageFormat::Bmp,
+        ] {
+            let mut bytes = Vec::new();
+            img.write_to(&mut Cursor::new(&mut bytes), format).unwrap();
+            let back = decode(&bytes, "x").unwrap();
+            assert_eq!((back.width(), back.height()), (9, 7), "{format:?}");
+        }
+    }
+
     #[test]
     fn garbage_is_a_clear_error() {
         let err = decode(b"hello, not an image", "x.png").unwrap_err();
         assert!(
-            err.message.contains("not a PNG, JPEG or GIF"),
+            err.message
+                .contains("not a PNG, JPEG, GIF, TIFF, WebP or BMP"),
             "{}",
             err.message
         );

@@ -28,6 +28,7 @@
 
 pub mod baseline;
 pub mod batch;
+pub mod budget;
 pub mod canvas;
 pub mod cli;
 pub mod compare;

@@ -10,6 +10,9 @@ use resvg::tiny_skia;
 pub const MAX_SVG_NODES: u32 = 500_000;
 /// Most path segments one rendering draws.
 pub const MAX_RENDER_SEGMENTS: usize = 4_000_000;
+/// Largest raster rendered, pixels (16384², 1 GiB of RGBA: the largest
+/// `--png-size`, and `eval` at `--resolution 4096`).
+pub const MAX_RENDER_PIXELS: u64 = 1 << 28;
 /// Most rendering work, as a multiple of the raster's area: the strokes'
 /// device-pixel length × (width + 2), summed, may cover the raster this many
 /// times. Measured: default drawings cover it about once; a 50 000-point
@@ -170,8 +173,14 @@ pub fn render(
         }
     }
     let area = f64::from(width.max(1)) * f64::from(height.max(1));
+    if area > MAX_RENDER_PIXELS as f64 {
+        return Err(Error::runtime(format!(
+            "cannot render a {width}×{height} raster: scribgen renders at most {MAX_RENDER_PIXELS} pixels (16384 × 16384)"
+        )));
+    }
     let work = render_work(tree.root(), transform);
-    if !(work <= MAX_RENDER_COVERS * area.max(1e6)) {
+    // NaN work (a degenerate transform) is refused too.
+    if work.is_nan() || work > MAX_RENDER_COVERS * area.max(1e6) {
         return Err(Error::runtime(format!(
             "cannot render this drawing: its strokes would cover the {width}×{height} raster {:.0} times, more than the {MAX_RENDER_COVERS} scribgen renders (is the file corrupt?)",
             work / area
@@ -218,11 +227,28 @@ pub fn svg_darkness(text: &str, width: u32, height: u32, frame: Affine) -> Resul
         Affine::scale(k as f64) * frame.inverse(),
         None,
     )?;
-    Ok(box_average(
-        &coverage(&fine),
-        (width * k) as usize,
-        k as usize,
-    ))
+    Ok(box_average_alpha(&fine, k as usize))
+}
+
+/// [`box_average`] of [`coverage`], read straight from the pixmap's alpha
+/// (same sums in the same order, so the same floats) without the
+/// full-size coverage copy.
+fn box_average_alpha(fine: &tiny_skia::Pixmap, k: usize) -> Vec<f32> {
+    let fine_width = fine.width() as usize;
+    let (w, h) = (fine_width / k, fine.height() as usize / k);
+    let mut out = vec![0.0f32; w * h];
+    for (fy, row) in fine.pixels().chunks_exact(fine_width).enumerate() {
+        if fy / k >= h {
+            break;
+        }
+        let out_row = &mut out[(fy / k) * w..(fy / k + 1) * w];
+        for (fx, p) in row.iter().enumerate().take(w * k) {
+            out_row[fx / k] += p.alpha() as f32 / 255.0;
+        }
+    }
+    let norm = 1.0 / (k * k) as f32;
+    out.iter_mut().for_each(|v| *v *= norm);
+    out
 }
 
 /// Supersampling factor of [`svg_darkness`].

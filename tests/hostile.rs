@@ -632,3 +632,250 @@ fn hpgl_points_and_strokes_are_bounded() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("paths                    1"), "{out}");
 }
+
+/// Runs `args` in `dir` with environment `env`; (exit code, stderr).
+fn run_env(dir: &Path, env: &[(&str, &str)], args: &[&str]) -> (i32, String) {
+    let mut cmd = bin();
+    cmd.args(args).current_dir(dir).stdin(Stdio::null());
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    (out.status.code().unwrap_or(-1), err)
+}
+
+#[test]
+fn one_memory_budget_is_enforced_before_allocating() {
+    let dir = scratch_dir("hostile-budget");
+    let small = [("SCRIBGEN_MEMORY_MIB", "100")];
+    // A 2048-px working raster needs about 600 MiB: refused at once, naming
+    // what takes the memory; nothing written.
+    let started = std::time::Instant::now();
+    let (code, err) = run_env(
+        &dir,
+        &small,
+        &[
+            "draw",
+            &horse(),
+            "-o",
+            "o.svg",
+            "--resolution",
+            "2048",
+            "--points",
+            "20",
+        ],
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("needs about") && err.contains("the working raster (--resolution)"),
+        "{err}"
+    );
+    assert!(err.contains("100 MiB of scribgen's memory budget"), "{err}");
+    assert!(started.elapsed().as_secs() < 5);
+    assert!(files_in(&dir).is_empty());
+    // PNG outputs count too.
+    let (code, err) = run_env(
+        &dir,
+        &small,
+        &[
+            "draw",
+            &horse(),
+            "-o",
+            "o.png",
+            "--png-size",
+            "16384",
+            "--points",
+            "20",
+        ],
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("--png-size"), "{err}");
+    // eval reserves its rendering.
+    let (code, err) = run_env(
+        &dir,
+        &small,
+        &[
+            "eval",
+            &horse(),
+            "--target",
+            &horse(),
+            "--resolution",
+            "4096",
+        ],
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("needs about"), "{err}");
+    // Within the budget, the same run works.
+    let (code, err) = run_env(
+        &dir,
+        &small,
+        &["draw", &horse(), "-o", "o.svg", "--points", "20", "-q"],
+    );
+    assert_eq!(code, 0, "{err}");
+    // A budget out of range is a usage error.
+    for bad in ["0", "12", "abc", "99999999999"] {
+        let (code, err) = run_env(&dir, &[("SCRIBGEN_MEMORY_MIB", bad)], &["profiles"]);
+        assert_eq!(code, 2, "{bad}: {err}");
+        assert!(err.contains("SCRIBGEN_MEMORY_MIB"), "{err}");
+    }
+}
+
+#[test]
+fn batch_jobs_share_the_one_budget() {
+    let dir = scratch_dir("hostile-budget-jobs");
+    let input = dir.join("in");
+    std::fs::create_dir_all(&input).unwrap();
+    for i in 0..4 {
+        std::fs::copy(data("camera.png"), input.join(format!("{i}.png"))).unwrap();
+    }
+    // About 60 MiB an image: one at a time fits 100 MiB, two do not, so
+    // four jobs wait for each other and make the bytes of one job.
+    let budget = [("SCRIBGEN_MEMORY_MIB", "100")];
+    let mut outputs = Vec::new();
+    for jobs in ["1", "4"] {
+        let out = dir.join(format!("out{jobs}"));
+        let (code, err) = run_env(
+            &dir,
+            &budget,
+            &[
+                "batch",
+                &s(&input),
+                "-o",
+                &s(&out),
+                "--points",
+                "100",
+                "--jobs",
+                jobs,
+                "-q",
+            ],
+        );
+        assert_eq!(code, 0, "--jobs {jobs}: {err}");
+        outputs.push(
+            (0..4)
+                .map(|i| std::fs::read(out.join(format!("{i}.svg"))).unwrap())
+                .collect::<Vec<_>>(),
+        );
+    }
+    assert_eq!(outputs[0], outputs[1]);
+    // An image too large for the whole budget fails alone, whatever --jobs.
+    let out = dir.join("big");
+    let (code, err) = run_env(
+        &dir,
+        &budget,
+        &[
+            "batch",
+            &s(&input),
+            "-o",
+            &s(&out),
+            "--resolution",
+            "1024",
+            "--jobs",
+            "4",
+            "-q",
+        ],
+    );
+    assert_eq!(code, 1, "{err}");
+    let manifest = std::fs::read_to_string(out.join("manifest.jsonl")).unwrap();
+    assert_eq!(manifest.matches("needs about").count(), 4, "{manifest}");
+}
+
+#[test]
+fn threads_jobs_and_animations_are_bounded() {
+    let dir = scratch_dir("hostile-threads");
+    let h = horse();
+    for (env, args, needle) in [
+        (
+            vec![("RAYON_NUM_THREADS", "100000")],
+            vec!["profiles"],
+            "RAYON_NUM_THREADS=100000",
+        ),
+        (
+            vec![("RAYON_NUM_THREADS", "-3")],
+            vec!["profiles"],
+            "RAYON_NUM_THREADS",
+        ),
+        (
+            vec![("RAYON_NUM_THREADS", "two")],
+            vec!["profiles"],
+            "RAYON_NUM_THREADS",
+        ),
+        (vec![], vec!["--threads", "1025", "profiles"], "--threads"),
+        (
+            vec![],
+            vec!["batch", ".", "-o", "out", "--jobs", "1024"],
+            "--jobs",
+        ),
+        (
+            vec![],
+            vec![
+                "draw",
+                &h,
+                "-o",
+                "o.svg",
+                "--animate",
+                "a.gif",
+                "--frames",
+                "100",
+                "--png-size",
+                "4096",
+            ],
+            "--frames or --png-size",
+        ),
+        (
+            vec![],
+            vec![
+                "draw",
+                &h,
+                "-o",
+                "o.svg",
+                "--animate",
+                "a.png",
+                "--frames",
+                "500",
+                "--png-size",
+                "16384",
+            ],
+            "--frames or --png-size",
+        ),
+    ] {
+        let before = snapshot(&dir);
+        let started = std::time::Instant::now();
+        let (code, err) = run_env(&dir, &env, &args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(started.elapsed().as_secs() < 5, "{args:?}");
+        assert_eq!(snapshot(&dir), before);
+    }
+    // Accepted: a sane thread count from the environment, and rayon's 0.
+    for n in ["1", "0"] {
+        let (code, err) = run_env(
+            &dir,
+            &[("RAYON_NUM_THREADS", n)],
+            &["draw", &h, "-o", "t.svg", "--points", "20", "-q"],
+        );
+        assert_eq!(code, 0, "{n}: {err}");
+    }
+    // An animation is encoded frame by frame: 500 small frames work.
+    let (code, err) = run_env(
+        &dir,
+        &[("SCRIBGEN_MEMORY_MIB", "200")],
+        &[
+            "draw",
+            &h,
+            "-o",
+            "o.svg",
+            "--animate",
+            "a.gif",
+            "--frames",
+            "500",
+            "--png-size",
+            "128",
+            "--points",
+            "500",
+            "-q",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+}

@@ -1,6 +1,6 @@
 //! `scribgen compare`: one image, several backbones, side by side.
 
-use super::{ScribbleArgs, check_png_size, load_image};
+use super::{ScribbleArgs, check_png_size};
 use crate::output::file::{check_writable, write_atomic};
 use crate::{Config, Error, optimize};
 use clap::Args;
@@ -48,7 +48,18 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
         ))
     })?;
     check_writable(&args.out_dir.join("summary.md"))?;
-    let image = load_image(&args.input)?;
+    let probe = crate::input::probe_file(&args.input)?;
+    let mut estimate = crate::budget::image_estimate(&probe, &config);
+    estimate.add(
+        "the PNG outputs (--png-size)",
+        crate::budget::png_bytes(args.png_size),
+    );
+    let _memory = crate::budget::reserve(
+        &estimate,
+        &format!("comparing on '{}'", args.input.display()),
+        false,
+    )?;
+    let image = probe.decode()?;
     let entries = crate::compare::compare(&image, &config, &args.backbones)?;
     let dir = &args.out_dir;
     for e in &entries {

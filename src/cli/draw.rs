@@ -1,7 +1,7 @@
 //! `scribgen draw`: one image to every requested output.
 
 use super::progress::Progress;
-use super::{ScribbleArgs, check_png_size, load_image, refuse_input_as_output, side_output_format};
+use super::{ScribbleArgs, check_png_size, refuse_input_as_output, side_output_format};
 use crate::output::animation::{self, AnimationFormat};
 use crate::output::file::{Format, check_writable, write_set};
 use crate::output::plot::{PlotOptions, PlotterFrame};
@@ -136,6 +136,12 @@ impl Plotter {
             paper,
             options,
         }))
+    }
+
+    /// Everything of the plotter that changes a file (for `batch
+    /// --resume`'s settings hash).
+    pub(super) fn settings(&self) -> String {
+        format!("{:?} {:?} {:?}", self.profile, self.paper, self.options)
     }
 
     /// The page `--page` defaults to: the paper's size.
@@ -286,6 +292,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
                     animation::MAX_FRAMES
                 )));
             }
+            animation::check_size(args.frames, args.png_size)?;
             Some((p.as_path(), AnimationFormat::from_path(p)?))
         }
         None => None,
@@ -321,16 +328,42 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         refuse_input_as_output(&args.input, path)?;
         check_writable(path)?;
     }
-    let image = if is_stdio(&args.input) {
-        let bytes = crate::limits::read_limited(
+    let stdin_bytes = if is_stdio(&args.input) {
+        Some(crate::limits::read_limited(
             std::io::stdin().lock(),
             crate::limits::MAX_STDIN_BYTES,
             "the image on stdin",
-        )?;
-        crate::input::decode(&bytes, "stdin")?
+        )?)
     } else {
-        load_image(&args.input)?
+        None
     };
+    let probe = match &stdin_bytes {
+        Some(bytes) => crate::input::probe_bytes(bytes, "stdin")?,
+        None => crate::input::probe_file(&args.input)?,
+    };
+    // The whole run's memory, reserved before the image is decoded.
+    let mut estimate = crate::budget::image_estimate(&probe, &config);
+    if let Some(bytes) = &stdin_bytes {
+        estimate.add("the image read from stdin", bytes.len() as u64);
+    }
+    let pngs = formats.iter().filter(|&&f| f == Format::Png).count() + previews.len();
+    estimate.add(
+        "the PNG outputs and previews (--png-size)",
+        pngs as u64 * crate::budget::png_bytes(args.png_size),
+    );
+    if animation.is_some() {
+        let frame = crate::budget::png_bytes(args.png_size);
+        estimate.add(
+            "the animation (--frames, --png-size)",
+            2 * frame + args.frames as u64 * frame / 8,
+        );
+    }
+    let _memory = crate::budget::reserve(
+        &estimate,
+        &format!("drawing '{}'", args.input.display()),
+        false,
+    )?;
+    let image = probe.decode()?;
     if let Some(p) = &plotter {
         p.preflight(&config, &image, &formats)?;
     }
@@ -579,13 +612,16 @@ fn animate(
 ) -> Result<Vec<u8>, Error> {
     let specs = crate::run_specs(config, &drawing.layout);
     let total = drawing.point_count();
-    let images = animation::frame_generations(total, frames)
-        .into_iter()
-        .map(|g| {
-            let doc =
-                crate::scribble::document_at(&drawing.runs, g, &drawing.layout, config, &specs)?;
-            crate::output::png::render_rgba(&doc, size)
-        })
-        .collect::<Result<Vec<_>, Error>>()?;
-    animation::encode(&images, format, 80)
+    let generations = animation::frame_generations(total, frames);
+    // One frame at a time: rendered, encoded, dropped.
+    animation::encode_streaming(generations.len(), format, 80, &mut |i| {
+        let doc = crate::scribble::document_at(
+            &drawing.runs,
+            generations[i],
+            &drawing.layout,
+            config,
+            &specs,
+        )?;
+        crate::output::png::render_rgba(&doc, size)
+    })
 }

@@ -1,6 +1,5 @@
 //! `scribgen eval`: a written file measured against its input's target.
 
-use super::load_image;
 use crate::Error;
 use crate::eval::{Evaluation, Placement};
 use crate::target::{Target, TargetParams};
@@ -76,7 +75,52 @@ pub fn run(args: &EvalArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
             &format!("'{}'", args.file.display()),
         )
     };
-    let image = load_image(&args.target)?;
+    // The memory of the whole evaluation is reserved before decoding (see
+    // below): the target image and its working raster, the rendering back
+    // onto it, and a PNG drawing.
+    let probe = crate::input::probe_file(&args.target)?;
+    // An SVG's own target settings (checked, flags winning) decide the
+    // working raster, so they are read first.
+    let text = match kind.as_deref() {
+        Some("svg" | "hpgl" | "plt") => Some(read_text()?),
+        _ => None,
+    };
+    let params = match (&text, kind.as_deref()) {
+        (Some(text), Some("svg")) => {
+            crate::eval::target_params_from_svg_under(text, &fallback, explicit)?
+        }
+        _ => fallback.clone(),
+    };
+    let worst = params.clone();
+    let mut estimate = crate::budget::image_estimate(
+        &probe,
+        &crate::Config {
+            target: worst.clone(),
+            ..Default::default()
+        },
+    );
+    let (w, h) = probe.dimensions();
+    estimate.add(
+        "rendering the drawing onto the working raster",
+        crate::budget::working_px(w, h, worst.resolution) * crate::budget::BYTES_PER_RENDERED_PX,
+    );
+    let drawing_probe = match kind.as_deref() {
+        Some("png") => Some(crate::input::probe_file(&args.file)?),
+        _ => None,
+    };
+    if let Some(p) = &drawing_probe {
+        let (dw, dh) = p.dimensions();
+        estimate.add(
+            "the PNG drawing, decoded and in gray",
+            p.decoded_bytes() + 4 * u64::from(dw) * u64::from(dh),
+        );
+    }
+    let _memory = crate::budget::reserve(
+        &estimate,
+        &format!("evaluating '{}'", args.file.display()),
+        false,
+    )?;
+    let image = probe.decode()?;
     // With a plotter profile, draw's page defaults to the paper's size.
     let profile = match (&args.profile, kind.as_deref()) {
         (Some(name), _) => Some(super::profiles::load_profile(name)?),
@@ -110,7 +154,7 @@ pub fn run(args: &EvalArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
             crate::eval::evaluate_svg(&text, &target, placement)?
         }
         Some("hpgl" | "plt") => {
-            let text = read_text()?;
+            let text = text.expect("read above");
             let profile = profile.expect("HPGL always has a profile");
             let paper = paper.expect("a profile always has a paper");
             let target = Target::from_image(&image, &fallback);
@@ -141,7 +185,7 @@ pub fn run(args: &EvalArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
             crate::eval::with_document(crate::metrics::quality(&target, &darkness), &doc)
         }
         Some("png") => {
-            let drawing = load_image(&args.file)?;
+            let drawing = drawing_probe.expect("probed above").decode()?;
             let target = Target::from_image(&image, &fallback);
             let place = placement(args, &target, paper_page.clone())?;
             crate::eval::evaluate_png(&drawing, &target, place)?

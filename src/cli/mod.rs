@@ -68,23 +68,58 @@ pub enum Command {
 /// Runs the parsed command line. `matches` (when given) tells which flags
 /// were typed, so that they win over a `--config` preset.
 pub fn run(cli: Cli, matches: Option<&clap::ArgMatches>) -> Result<(), Error> {
-    if let Some(threads) = cli.threads {
-        if !(1..=1024).contains(&threads) {
-            return Err(Error::usage(format!(
-                "--threads {threads} is out of range: use a value from 1 to 1024"
-            )));
-        }
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build_global()
-            .map_err(|e| Error::runtime(format!("cannot start {threads} threads: {e}")))?;
-    }
+    crate::budget::check_env()?;
+    // --threads, else RAYON_NUM_THREADS (checked like the flag: rayon would
+    // start 100 000 threads if told to), else all cores.
+    let threads = match cli.threads {
+        Some(n) => Some(check_threads(n as f64, "--threads", &n.to_string())?),
+        None => match std::env::var_os("RAYON_NUM_THREADS") {
+            Some(v) => {
+                let text = v.to_string_lossy().into_owned();
+                match text.trim().parse::<f64>() {
+                    // 0 means "all cores" to rayon.
+                    Ok(0.0) => None,
+                    Ok(n) => Some(check_threads(n, "RAYON_NUM_THREADS", &text)?),
+                    Err(_) => return Err(threads_error("RAYON_NUM_THREADS", &text)),
+                }
+            }
+            None => None,
+        },
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = threads.unwrap_or(cores);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .map_err(|e| Error::runtime(format!("cannot start {threads} threads: {e}")))?;
     match cli.command {
         Command::Draw(args) => draw::run(&args, matches.and_then(|m| m.subcommand_matches("draw"))),
         Command::Compare(args) => compare::run(&args),
         Command::Eval(args) => eval::run(&args, matches.and_then(|m| m.subcommand_matches("eval"))),
         Command::Profiles(args) => profiles::run(&args),
         Command::Batch(args) => batch::run(&args),
+    }
+}
+
+/// Most worker threads (`--threads`, `RAYON_NUM_THREADS`).
+pub const MAX_THREADS: usize = 1024;
+
+fn threads_error(source: &str, text: &str) -> Error {
+    let shown = if source.starts_with("--") {
+        format!("{source} {text}")
+    } else {
+        format!("{source}={text}")
+    };
+    Error::usage(format!(
+        "{shown} is out of range: use a whole number from 1 to {MAX_THREADS}"
+    ))
+}
+
+fn check_threads(n: f64, source: &str, text: &str) -> Result<usize, Error> {
+    if n.fract() == 0.0 && (1.0..=MAX_THREADS as f64).contains(&n) {
+        Ok(n as usize)
+    } else {
+        Err(threads_error(source, text))
     }
 }
 

@@ -44,16 +44,62 @@ pub fn frame_generations(generations: usize, frames: usize) -> Vec<usize> {
         .collect()
 }
 
+/// Most pixels of all frames together (frames × width × height): 2^28,
+/// e.g. 40 frames at 2560², 500 at 724², 100 at 1638², and about 10 s of
+/// rendering and quantising. Frames are encoded as they are rendered, so
+/// only one is held at a time.
+pub const MAX_PIXELS: u64 = 1 << 28;
+
+/// Refuses, before any work, an animation of `frames` frames of at most
+/// `long_side` px a side whose pixels exceed [`MAX_PIXELS`].
+pub fn check_size(frames: usize, long_side: u32) -> Result<(), Error> {
+    let px = frames as u64 * u64::from(long_side) * u64::from(long_side);
+    if px > MAX_PIXELS {
+        return Err(Error::usage(format!(
+            "--animate with {frames} frames of up to {long_side} × {long_side} px is {} megapixels, more than the {} scribgen renders: lower --frames or --png-size",
+            px / 1_000_000,
+            MAX_PIXELS / 1_000_000
+        )));
+    }
+    Ok(())
+}
+
 /// Encodes opaque RGBA frames shown `delay_ms` each (the last one held 2 s).
 pub fn encode(
     frames: &[RgbaImage],
     format: AnimationFormat,
     delay_ms: u16,
 ) -> Result<Vec<u8>, Error> {
-    let first = frames
-        .first()
-        .ok_or_else(|| Error::usage("an animation needs at least one frame"))?;
+    encode_streaming(frames.len(), format, delay_ms, &mut |i| {
+        Ok(frames[i].clone())
+    })
+}
+
+/// Encodes `count` frames made one at a time by `frame(i)` (all of one
+/// size), so that only one is held at a time.
+pub fn encode_streaming(
+    count: usize,
+    format: AnimationFormat,
+    delay_ms: u16,
+    frame: &mut dyn FnMut(usize) -> Result<RgbaImage, Error>,
+) -> Result<Vec<u8>, Error> {
+    if count == 0 {
+        return Err(Error::usage("an animation needs at least one frame"));
+    }
+    let first = frame(0)?;
     let (w, h) = first.dimensions();
+    let mut pending = Some(first);
+    let mut next = |i: usize| -> Result<RgbaImage, Error> {
+        let image = match pending.take() {
+            Some(image) => image,
+            None => frame(i)?,
+        };
+        if image.dimensions() != (w, h) {
+            return Err(Error::runtime("animation frames differ in size"));
+        }
+        Ok(image)
+    };
+    let frames_len = count;
     let mut bytes = Vec::new();
     let fail =
         |e: &dyn std::fmt::Display| Error::runtime(format!("cannot encode the animation: {e}"));
@@ -63,15 +109,12 @@ pub fn encode(
             encoder.set_color(png::ColorType::Rgba);
             encoder.set_depth(png::BitDepth::Eight);
             encoder
-                .set_animated(frames.len() as u32, 0)
+                .set_animated(frames_len as u32, 0)
                 .map_err(|e| fail(&e))?;
             let mut writer = encoder.write_header().map_err(|e| fail(&e))?;
-            for (i, frame) in frames.iter().enumerate() {
-                let delay = if i + 1 == frames.len() {
-                    2000
-                } else {
-                    delay_ms
-                };
+            for i in 0..frames_len {
+                let frame = next(i)?;
+                let delay = if i + 1 == frames_len { 2000 } else { delay_ms };
                 writer.set_frame_delay(delay, 1000).map_err(|e| fail(&e))?;
                 writer
                     .write_image_data(frame.as_raw())
@@ -82,14 +125,15 @@ pub fn encode(
         AnimationFormat::Gif => {
             let mut encoder = GifEncoder::new_with_speed(&mut bytes, 10);
             encoder.set_repeat(Repeat::Infinite).map_err(|e| fail(&e))?;
-            for (i, frame) in frames.iter().enumerate() {
-                let delay = if i + 1 == frames.len() {
+            for i in 0..frames_len {
+                let frame = next(i)?;
+                let delay = if i + 1 == frames_len {
                     2000
                 } else {
                     delay_ms as u32
                 };
                 let frame = image::Frame::from_parts(
-                    frame.clone(),
+                    frame,
                     0,
                     0,
                     image::Delay::from_numer_denom_ms(delay, 1),

@@ -147,13 +147,13 @@ pub fn write_set(files: &[(&Path, &[u8])]) -> Result<(), Error> {
     let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
     let mut failure = None;
     for (&(path, _), temp) in files.iter().zip(&temps) {
-        if failure.is_none() {
-            if let Err(e) = std::fs::rename(temp, path) {
-                failure = Some(Error::runtime(format!(
-                    "cannot write '{}': {e}",
-                    path.display()
-                )));
-            }
+        if failure.is_none()
+            && let Err(e) = std::fs::rename(temp, path)
+        {
+            failure = Some(Error::runtime(format!(
+                "cannot write '{}': {e}",
+                path.display()
+            )));
         }
         if failure.is_some() {
             let _ = std::fs::remove_file(temp);
@@ -224,7 +224,7 @@ fn temp_name(target: &Path, attempt: u32) -> std::ffi::OsString {
         let mut cut = bytes.len().min(room);
         // Back off to a UTF-8 boundary when the name is UTF-8.
         if std::str::from_utf8(bytes).is_ok() {
-            while !std::str::from_utf8(&bytes[..cut]).is_ok() {
+            while std::str::from_utf8(&bytes[..cut]).is_err() {
                 cut -= 1;
             }
         }
