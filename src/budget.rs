@@ -192,10 +192,13 @@ pub fn image_estimate(probe: &crate::input::Probe<'_>, config: &crate::Config) -
     let r = u64::from(config.target.resolution);
     let pixels = u64::from(w) * u64::from(h);
     let per_pixel = probe.decoded_bytes() / pixels.max(1);
-    if pixels > 4 * r * r {
+    if u64::from(w.max(h)) > 2 * r {
+        // image's resize goes through a float intermediate of the old
+        // long side × the new short side (measured: a 40 000² gray PNG
+        // peaks 330 MB above its decoded size).
         estimate.add(
             "the image shrunk for the target",
-            4 * r * r * (per_pixel + 4),
+            u64::from(w.max(h)) * 2 * r * 16 + 4 * r * r * (per_pixel + 4),
         );
     }
     let working = working_px(w, h, config.target.resolution);

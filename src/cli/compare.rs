@@ -1,7 +1,7 @@
 //! `scribgen compare`: one image, several backbones, side by side.
 
 use super::{ScribbleArgs, check_png_size};
-use crate::output::file::{check_writable, write_atomic};
+use crate::output::file::{check_writable, write_set};
 use crate::{Config, Error, optimize};
 use clap::Args;
 use std::path::PathBuf;
@@ -9,7 +9,7 @@ use std::path::PathBuf;
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct CompareArgs {
-    /// The input image (PNG, JPEG or GIF).
+    /// The input image (PNG, JPEG, GIF, TIFF, WebP or BMP).
     pub input: PathBuf,
     /// Output folder (created if missing).
     #[arg(short, long = "output")]
@@ -62,20 +62,22 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
     let image = probe.decode()?;
     let entries = crate::compare::compare(&image, &config, &args.backbones)?;
     let dir = &args.out_dir;
+    // Every file rendered first, then all written as a set.
+    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     for e in &entries {
         let doc = &e.drawing.document;
-        write_atomic(
-            &dir.join(format!("{}.svg", e.algo)),
-            crate::output::svg::to_svg(doc).as_bytes(),
-        )?;
-        write_atomic(
-            &dir.join(format!("{}.png", e.algo)),
-            &crate::output::png::to_png(doc, args.png_size)?,
-        )?;
+        files.push((
+            dir.join(format!("{}.svg", e.algo)),
+            crate::output::svg::to_svg(doc).into_bytes(),
+        ));
+        files.push((
+            dir.join(format!("{}.png", e.algo)),
+            crate::output::png::to_png(doc, args.png_size)?,
+        ));
     }
     let sheet = crate::output::contact_sheet::contact_sheet(&image, &entries, 256)?;
     let bytes = crate::output::png::encode_rgba(sheet.as_raw(), sheet.width(), sheet.height())?;
-    write_atomic(&dir.join("contact-sheet.png"), &bytes)?;
+    files.push((dir.join("contact-sheet.png"), bytes));
     let stats: Vec<Vec<optimize::GenerationStats>> =
         entries.iter().map(|e| e.drawing.stats()).collect();
     let series: Vec<(&str, &[optimize::GenerationStats])> = entries
@@ -84,17 +86,22 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
         .map(|(e, s)| (e.algo.as_str(), s.as_slice()))
         .collect();
     let title = format!("convergence on {}", args.input.display());
-    write_atomic(
-        &dir.join("convergence.svg"),
-        crate::output::chart::convergence_svg(&title, &series).as_bytes(),
-    )?;
+    files.push((
+        dir.join("convergence.svg"),
+        crate::output::chart::convergence_svg(&title, &series).into_bytes(),
+    ));
     let input = args.input.display().to_string();
     let summary = crate::compare::summary_markdown(&input, &config, &entries);
-    write_atomic(&dir.join("summary.md"), summary.as_bytes())?;
-    write_atomic(
-        &dir.join("summary.json"),
-        crate::compare::summary_json(&config, &entries).as_bytes(),
-    )?;
+    files.push((dir.join("summary.md"), summary.clone().into_bytes()));
+    files.push((
+        dir.join("summary.json"),
+        crate::compare::summary_json(&config, &entries).into_bytes(),
+    ));
+    let set: Vec<(&std::path::Path, &[u8])> = files
+        .iter()
+        .map(|(p, b)| (p.as_path(), b.as_slice()))
+        .collect();
+    write_set(&set)?;
     if !args.quiet {
         log_text!("{summary}");
         log_line!("→ {}", dir.display());

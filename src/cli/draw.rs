@@ -16,7 +16,8 @@ use std::time::Instant;
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct DrawArgs {
-    /// The input image (PNG, JPEG or GIF); `-` reads it from stdin.
+    /// The input image (PNG, JPEG, GIF, TIFF, WebP or BMP); `-` reads it
+    /// from stdin.
     pub input: PathBuf,
     /// Output file; the format follows the extension (.svg, .png, .hpgl/.plt,
     /// .gcode/.nc); `-` writes `--format` to stdout. Repeat for several.
