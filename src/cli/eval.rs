@@ -75,9 +75,9 @@ pub fn run(args: &EvalArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
             &format!("'{}'", args.file.display()),
         )
     };
-    // The memory of the whole evaluation is reserved before decoding (see
-    // below): the target image and its working raster, the rendering back
-    // onto it, and a PNG drawing.
+    // The memory of the whole evaluation is reserved before decoding: the
+    // target image and its working raster, the rendering back onto it, and
+    // a PNG drawing.
     let probe = crate::input::probe_file(&args.target)?;
     // An SVG's own target settings (checked, flags winning) decide the
     // working raster, so they are read first.
@@ -91,18 +91,17 @@ pub fn run(args: &EvalArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
         }
         _ => fallback.clone(),
     };
-    let worst = params.clone();
     let mut estimate = crate::budget::image_estimate(
         &probe,
         &crate::Config {
-            target: worst.clone(),
+            target: params.clone(),
             ..Default::default()
         },
     );
     let (w, h) = probe.dimensions();
     estimate.add(
         "rendering the drawing onto the working raster",
-        crate::budget::working_px(w, h, worst.resolution) * crate::budget::BYTES_PER_RENDERED_PX,
+        crate::budget::working_px(w, h, params.resolution) * crate::budget::BYTES_PER_RENDERED_PX,
     );
     let drawing_probe = match kind.as_deref() {
         Some("png") => Some(crate::input::probe_file(&args.file)?),
