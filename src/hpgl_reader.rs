@@ -26,10 +26,12 @@ pub struct Plot {
 /// The largest number an HP-GL/2 command may carry (2^30).
 pub const MAX_COORDINATE: f64 = 1_073_741_824.0;
 
-/// Most points (pen positions while drawing) a program may draw: 64 MB of
-/// points, far beyond any scribgen plot (a 50 000-point drawing flattened
-/// finely has a few hundred thousand).
-pub const MAX_POINTS: usize = 4_000_000;
+/// Most points (pen positions while drawing) a program may draw, far
+/// beyond any scribgen plot (a 50 000-point drawing flattened at the
+/// default 0.1 mm has a few hundred thousand). Each point costs about 250
+/// bytes on its way through `eval` (measured: 3 M points, 759 MB), so this
+/// bounds it near 250 MB.
+pub const MAX_POINTS: usize = 1_000_000;
 /// Most pen-down strokes a program may draw: each becomes a path to render,
 /// about 1 KB each through the SVG renderer (measured: 200 000 strokes,
 /// 211 MB peak for `eval`).
@@ -511,7 +513,7 @@ mod tests {
     fn points_and_strokes_are_bounded() {
         let many = "PD1,1,".to_string() + &"2,2,".repeat(MAX_POINTS) + "3,3;";
         let e = read_hpgl(&many).unwrap_err();
-        assert!(e.message.contains("more than 4000000 points"), "{e}");
+        assert!(e.message.contains("more than 1000000 points"), "{e}");
         let strokes = "PD;PU;".repeat(MAX_STROKES + 1);
         assert!(read_hpgl(&strokes).is_err());
         let fine = "PD;PU;".repeat(1000);

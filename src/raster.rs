@@ -47,12 +47,7 @@ pub fn parse_svg(text: &str) -> Result<usvg::Tree, Error> {
             ..Default::default()
         },
     )
-    .map_err(|e| match e {
-        roxmltree::Error::NodesLimitReached => Error::runtime(format!(
-            "cannot parse SVG: it has more than {MAX_SVG_NODES} XML nodes, more than any scribgen drawing"
-        )),
-        e => Error::runtime(format!("cannot parse SVG: {e}")),
-    })?;
+    .map_err(xml_error)?;
     if let Some(node) = xml.descendants().find(|n| {
         n.is_element()
             && (REFUSED_ELEMENTS.contains(&n.tag_name().name())
@@ -80,6 +75,16 @@ pub fn parse_svg(text: &str) -> Result<usvg::Tree, Error> {
         )));
     }
     Ok(tree)
+}
+
+/// The message of an XML parse failure of an SVG.
+pub(crate) fn xml_error(e: roxmltree::Error) -> Error {
+    match e {
+        roxmltree::Error::NodesLimitReached => Error::runtime(format!(
+            "cannot parse SVG: it has more than {MAX_SVG_NODES} XML nodes, more than any scribgen drawing"
+        )),
+        e => Error::runtime(format!("cannot parse SVG: {e}")),
+    }
 }
 
 fn segment_count(group: &usvg::Group) -> usize {

@@ -13,8 +13,14 @@ const MM_PER_CSS_PX: f64 = 25.4 / 96.0;
 
 /// The facts scribgen keeps in `<metadata id="scribgen">`, if any.
 pub fn metadata(text: &str) -> Result<Option<Map<String, Value>>, Error> {
-    let doc = roxmltree::Document::parse(text)
-        .map_err(|e| Error::runtime(format!("cannot parse SVG: {e}")))?;
+    let doc = roxmltree::Document::parse_with_options(
+        text,
+        roxmltree::ParsingOptions {
+            nodes_limit: crate::raster::MAX_SVG_NODES,
+            ..Default::default()
+        },
+    )
+    .map_err(crate::raster::xml_error)?;
     let Some(node) = doc
         .descendants()
         .find(|n| n.has_tag_name("metadata") && n.attribute("id") == Some("scribgen"))

@@ -611,7 +611,7 @@ fn hpgl_points_and_strokes_are_bounded() {
     let dir = scratch_dir("hostile-hpgl-work");
     std::fs::write(
         dir.join("points.hpgl"),
-        "IN;SP1;PD".to_string() + &"1,1,".repeat(4_100_000) + "1,1;",
+        "IN;SP1;PD".to_string() + &"1,1,".repeat(1_100_000) + "1,1;",
     )
     .unwrap();
     std::fs::write(
