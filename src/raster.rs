@@ -101,12 +101,28 @@ fn segment_count(group: &usvg::Group) -> usize {
 
 /// The work of rendering `group`'s strokes through `transform`: per
 /// segment, its control polygon's length in device pixels + 1, times the
-/// stroke's device width + 2 (fills count their bounding box's area).
+/// stroke's device width + 2 (fills count their bounding box's area, and
+/// groups drawn on a layer of their own the layer's area).
 fn render_work(group: &usvg::Group, transform: Affine) -> f64 {
     let mut work = 0.0;
     for node in group.children() {
         match node {
-            usvg::Node::Group(g) => work += render_work(g, transform),
+            usvg::Node::Group(g) => {
+                // A group with opacity, a clip or a blend mode is drawn on
+                // a layer of its own and composited: its area again.
+                if g.should_isolate()
+                    && let Some(b) = g.abs_layer_bounding_box()
+                {
+                    let r = transform.transform_rect_bbox(kurbo::Rect::new(
+                        b.left() as f64,
+                        b.top() as f64,
+                        b.right() as f64,
+                        b.bottom() as f64,
+                    ));
+                    work += r.area();
+                }
+                work += render_work(g, transform);
+            }
             usvg::Node::Path(p) => {
                 let ts = p.abs_transform();
                 let m = transform

@@ -575,6 +575,15 @@ fn svg_rendering_work_is_bounded_and_nothing_external_is_opened() {
             "cover the",
         ),
         (
+            "nested-layers",
+            page(&format!(
+                "{}<path d=\"M1 1L99 79\" stroke=\"black\" stroke-width=\"200\"/>{}",
+                "<g opacity=\"0.99\">".repeat(1000),
+                "</g>".repeat(1000)
+            )),
+            "cover the",
+        ),
+        (
             "paths",
             page(&"<path d=\"M1 1L2 2\" stroke=\"black\"/>".repeat(600_000)),
             "XML nodes",
