@@ -54,6 +54,38 @@ pub fn document_at(
     document_of(paths, layout, config, specs)
 }
 
+/// Most strokes (paths) a document may have after `--split-dist`.
+pub const MAX_PATHS: usize = 1_000_000;
+
+/// The length of `path`'s control polygon, mm: at least its arc length.
+fn polygon_mm(path: &BezPath) -> f64 {
+    let mut at: Option<Point> = None;
+    let mut length = 0.0;
+    let mut visit = |p: Point, at: &mut Option<Point>| {
+        if let Some(q) = *at {
+            length += q.distance(p);
+        }
+        *at = Some(p);
+    };
+    for el in path.elements() {
+        match *el {
+            kurbo::PathEl::MoveTo(p) => at = Some(p),
+            kurbo::PathEl::LineTo(p) => visit(p, &mut at),
+            kurbo::PathEl::QuadTo(a, b) => {
+                visit(a, &mut at);
+                visit(b, &mut at);
+            }
+            kurbo::PathEl::CurveTo(a, b, c) => {
+                visit(a, &mut at);
+                visit(b, &mut at);
+                visit(c, &mut at);
+            }
+            kurbo::PathEl::ClosePath => {}
+        }
+    }
+    length
+}
+
 fn document_of(
     runs: Vec<Vec<Point>>,
     layout: &Layout,
@@ -67,7 +99,7 @@ fn document_of(
         .iter()
         .zip(specs)
         .enumerate()
-        .map(|(k, (points, _))| {
+        .map(|(k, (points, _))| -> Result<Layer, Error> {
             let strokes: Vec<BezPath> = split_jumps(points, max_jump_px.unwrap_or(f64::INFINITY))
                 .into_iter()
                 .map(|stroke| {
@@ -80,15 +112,26 @@ fn document_of(
             // only then cut them for refills (joining would undo the cuts).
             let ordered = order(join(strokes, JOIN_TOLERANCE_MM));
             let paths = match config.split_dist_mm {
-                Some(d) => ordered.iter().flat_map(|p| split_by_length(p, d)).collect(),
+                Some(d) => {
+                    // Refills cut a stroke every d mm: bound the pieces
+                    // first (by the control polygons, at least the length).
+                    let reach: f64 = ordered.iter().map(polygon_mm).sum();
+                    let pieces = reach / d + ordered.len() as f64;
+                    if pieces > MAX_PATHS as f64 {
+                        return Err(Error::usage(format!(
+                            "--split-dist {d} mm would cut the drawing into about {pieces:.0} strokes, more than the {MAX_PATHS} allowed: use a longer --split-dist"
+                        )));
+                    }
+                    ordered.iter().flat_map(|p| split_by_length(p, d)).collect()
+                }
                 None => ordered,
             };
-            Layer {
+            Ok(Layer {
                 pen: config.pen_of_layer(k, layout),
                 paths,
-            }
+            })
         })
-        .collect();
+        .collect::<Result<Vec<_>, Error>>()?;
     Ok(Document {
         width_mm: layout.width_mm(),
         height_mm: layout.height_mm(),

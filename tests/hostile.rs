@@ -888,3 +888,88 @@ fn threads_jobs_and_animations_are_bounded() {
     );
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn outputs_that_would_replace_a_device_or_repeat_a_file_are_refused() {
+    let dir = scratch_dir("hostile-special-outputs");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        assert!(
+            Command::new("mkfifo")
+                .arg(dir.join("fifo.svg"))
+                .status()
+                .unwrap()
+                .success()
+        );
+        std::os::unix::fs::symlink(dir.join("nowhere"), dir.join("broken.svg")).unwrap();
+        for (link, to) in [
+            ("null.svg", "/dev/null"),
+            ("stdout.png", "/dev/stdout"),
+            ("null.json", "/dev/null"),
+        ] {
+            std::os::unix::fs::symlink(to, dir.join(link)).unwrap();
+        }
+        for args in [
+            vec!["-o", "null.svg"],
+            vec!["-o", "stdout.png"],
+            vec!["-o", "fifo.svg"],
+            vec!["-o", "broken.svg"],
+            vec!["-o", "ok.svg", "--stats", "null.json"],
+        ] {
+            let mut argv = vec![
+                "draw",
+                &*Box::leak(horse().into_boxed_str()),
+                "--points",
+                "20",
+            ];
+            argv.extend(args);
+            refused(&dir, &argv, 2, "not a regular file");
+        }
+        // /dev/null is still the device (as root a rename would replace it).
+        assert!(
+            std::fs::metadata("/dev/null")
+                .unwrap()
+                .file_type()
+                .is_char_device()
+        );
+    }
+    refused(
+        &dir,
+        &[
+            "compare",
+            &horse(),
+            "-o",
+            "cmp",
+            "--algos",
+            "ga,de,GA",
+            "--points",
+            "20",
+        ],
+        2,
+        "twice",
+    );
+    assert!(!dir.join("cmp").exists());
+}
+
+#[test]
+fn split_dist_cannot_multiply_strokes_without_bound() {
+    let dir = scratch_dir("hostile-split");
+    refused(
+        &dir,
+        &[
+            "draw",
+            &horse(),
+            "-o",
+            "s.svg",
+            "--page",
+            "10000x10000mm",
+            "--split-dist",
+            "1",
+            "--points",
+            "5000",
+        ],
+        2,
+        "--split-dist",
+    );
+}

@@ -34,7 +34,17 @@ pub struct CompareArgs {
 pub fn run(args: &CompareArgs) -> Result<(), Error> {
     let config = args.scribble.config(None, &[])?;
     check_png_size(args.png_size)?;
-    for algo in &args.backbones {
+    for (i, algo) in args.backbones.iter().enumerate() {
+        // Each backbone writes ALGO.svg and ALGO.png: a repeated one would
+        // overwrite its own files.
+        if args.backbones[..i]
+            .iter()
+            .any(|a| a.trim().eq_ignore_ascii_case(algo.trim()))
+        {
+            return Err(Error::usage(format!(
+                "--algos names '{algo}' twice: its outputs would overwrite each other; give each backbone once"
+            )));
+        }
         Config {
             algo: algo.clone(),
             ..config.clone()

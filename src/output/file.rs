@@ -96,6 +96,14 @@ pub fn check_writable(path: &Path) -> Result<(), Error> {
             path.display()
         )));
     }
+    // Outputs are renamed into place, which would replace a device or a
+    // FIFO (as root, /dev/null itself) with a plain file.
+    if path.symlink_metadata().is_ok() && !path.metadata().is_ok_and(|m| m.is_file()) {
+        return Err(Error::usage(format!(
+            "cannot write '{}': it is not a regular file (a device, FIFO or broken link); scribgen writes files, use -o - for stdout",
+            path.display()
+        )));
+    }
     let probe = tempfile_in(&dir, path)?;
     drop(probe.file);
     let _ = std::fs::remove_file(&probe.path);
