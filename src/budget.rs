@@ -178,8 +178,18 @@ pub fn drawing_bytes(working_px: u64, threads: usize) -> u64 {
 /// A PNG of `long_side` px a side at most: the RGBA raster and its
 /// encoding.
 pub fn png_bytes(long_side: u32) -> u64 {
+    pngs_bytes(1, long_side)
+}
+
+/// `count` PNGs rendered one after the other: one RGBA raster at a time
+/// (4 B a pixel), and every encoding kept until the files are written (at
+/// most 1 B a pixel each for a drawing on white).
+pub fn pngs_bytes(count: usize, long_side: u32) -> u64 {
+    if count == 0 {
+        return 0;
+    }
     let px = u64::from(long_side) * u64::from(long_side);
-    px * 4 + px
+    4 * px + count as u64 * px
 }
 
 /// The memory a drawing of the image behind `probe` takes with `config`:

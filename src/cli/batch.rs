@@ -74,8 +74,8 @@ impl Render for Files {
     }
 
     fn memory(&self, formats: &[Format]) -> u64 {
-        let pngs = formats.iter().filter(|&&f| f == Format::Png).count() as u64;
-        pngs * crate::budget::png_bytes(self.png_size)
+        let pngs = formats.iter().filter(|&&f| f == Format::Png).count();
+        crate::budget::pngs_bytes(pngs, self.png_size)
     }
 
     fn settings(&self) -> String {

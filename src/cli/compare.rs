@@ -62,7 +62,7 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
     let mut estimate = crate::budget::image_estimate(&probe, &config);
     estimate.add(
         "the PNG outputs (--png-size)",
-        crate::budget::png_bytes(args.png_size),
+        crate::budget::pngs_bytes(args.backbones.len(), args.png_size),
     );
     let _memory = crate::budget::reserve(
         &estimate,

@@ -350,7 +350,7 @@ pub fn run(args: &DrawArgs, matches: Option<&clap::ArgMatches>) -> Result<(), Er
     let pngs = formats.iter().filter(|&&f| f == Format::Png).count() + previews.len();
     estimate.add(
         "the PNG outputs and previews (--png-size)",
-        pngs as u64 * crate::budget::png_bytes(args.png_size),
+        crate::budget::pngs_bytes(pngs, args.png_size),
     );
     if animation.is_some() {
         let frame = crate::budget::png_bytes(args.png_size);
