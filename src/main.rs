@@ -26,7 +26,26 @@ fn main() {
             });
         }
     }
-    let matches = scribgen::cli::Cli::command().get_matches();
+    let matches = match scribgen::cli::Cli::command().try_get_matches() {
+        Ok(m) => m,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version go to stdout, which may be full or closed.
+            let styled = e.render();
+            let text = if std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+                styled.ansi().to_string()
+            } else {
+                styled.to_string()
+            };
+            if let Err(e) = scribgen::cli::write_stdout(text.as_bytes()) {
+                if !e.message.is_empty() {
+                    let _ = writeln!(std::io::stderr(), "scribgen: error: {e}");
+                }
+                std::process::exit(e.exit_code());
+            }
+            std::process::exit(0);
+        }
+        Err(e) => e.exit(),
+    };
     let cli = scribgen::cli::Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     if let Err(e) = scribgen::cli::run(cli, Some(&matches)) {
         // An empty message is a quiet failure (the reader of stdout left).

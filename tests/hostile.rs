@@ -332,6 +332,9 @@ fn a_full_or_closed_stdout_is_an_error_not_a_panic() {
         ],
         vec!["profiles".into()],
         vec!["profiles".into(), "hp7475a".into()],
+        vec!["--help".into()],
+        vec!["draw".into(), "--help".into()],
+        vec!["--version".into()],
     ];
     for args in &cases {
         let out = bin()
@@ -344,16 +347,16 @@ fn a_full_or_closed_stdout_is_an_error_not_a_panic() {
         assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
         assert!(err.contains("cannot write to stdout"), "{args:?}: {err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-        // A reader that is gone: a quiet exit 1.
-        let mut child = bin()
+        // A reader that is gone (closed before the child starts): a quiet
+        // exit 1.
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = bin()
             .args(args)
             .current_dir(&dir)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
+            .stdout(writer)
+            .output()
             .unwrap();
-        drop(child.stdout.take());
-        let out = child.wait_with_output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{args:?} | true: {err}");
         assert!(
