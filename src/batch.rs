@@ -36,7 +36,6 @@
 use crate::metrics::Quality;
 use crate::output::file::{Format, check_writable, write_atomic, write_set};
 use crate::{Config, Drawing, Error};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, HashSet};
 use std::io::Write;
@@ -634,25 +633,45 @@ pub fn run(
             path: manifest.clone(),
         },
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(batch.jobs)
-        .build()
+    // `jobs` workers, each with a one-thread pool of its own: an image's
+    // inner parallel work never steals another image, so a worker holding
+    // one image's memory reservation can never wait on another's (which
+    // would deadlock the shared budget), and each image scores on one
+    // thread whatever `jobs` is.
+    let pools = (0..batch.jobs.min(plans.len()).max(1))
+        .map(|_| rayon::ThreadPoolBuilder::new().num_threads(1).build())
+        .collect::<Result<Vec<_>, _>>()
         .map_err(|e| Error::runtime(format!("cannot start {} threads: {e}", batch.jobs)))?;
     let done = AtomicUsize::new(0);
-    let outcomes: Vec<Outcome> = pool.install(|| {
-        plans
-            .par_iter()
-            .map(|p| {
-                let outcome = process(p, &context);
-                on_item(
-                    &outcome,
-                    done.fetch_add(1, Ordering::Relaxed) + 1,
-                    plans.len(),
-                );
-                outcome
-            })
-            .collect()
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Outcome>>> = plans.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for pool in &pools {
+            scope.spawn(|| {
+                pool.install(|| {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(p) = plans.get(i) else { break };
+                        let outcome = process(p, &context);
+                        on_item(
+                            &outcome,
+                            done.fetch_add(1, Ordering::Relaxed) + 1,
+                            plans.len(),
+                        );
+                        *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
+                    }
+                })
+            });
+        }
     });
+    let outcomes: Vec<Outcome> = slots
+        .into_iter()
+        .map(|slot| {
+            slot.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .expect("every image is processed")
+        })
+        .collect();
     // Complete: the manifest rewritten in input order, one line per image.
     write_atomic(&manifest, manifest_text(&outcomes).as_bytes())?;
     Ok(Report {
