@@ -395,7 +395,14 @@ fn every_read_has_a_size_limit() {
     );
     refused(
         &dir,
-        &["eval", "zero.hpgl", "--target", &horse()],
+        &[
+            "eval",
+            "zero.hpgl",
+            "--target",
+            &horse(),
+            "--profile",
+            "hp7475a",
+        ],
         1,
         "32 MiB",
     );
@@ -632,7 +639,13 @@ fn hpgl_points_and_strokes_are_bounded() {
     )
     .unwrap();
     for file in ["points.hpgl", "strokes.hpgl"] {
-        refused(&dir, &["eval", file, "--target", &horse()], 1, "more than");
+        // The layout given explicitly, as it is where no record says it.
+        refused(
+            &dir,
+            &["eval", file, "--target", &horse(), "--profile", "hp7475a"],
+            1,
+            "more than",
+        );
     }
     // A real 7475A file's device-control prefix and DT are read.
     std::fs::write(
@@ -640,7 +653,17 @@ fn hpgl_points_and_strokes_are_bounded() {
         "\x1b.(\x1b.I81;;17:\x1b.N;19:IN;DT*;LBscribgen*SP1;PU4000,3000;PD5000,4000,6000,3000;PU;SP0;\x1b.)",
     )
     .unwrap();
-    let (code, out, err) = run_in(&dir, &["eval", "real.hpgl", "--target", &horse()]);
+    let (code, out, err) = run_in(
+        &dir,
+        &[
+            "eval",
+            "real.hpgl",
+            "--target",
+            &horse(),
+            "--profile",
+            "hp7475a",
+        ],
+    );
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("paths                    1"), "{out}");
 }
