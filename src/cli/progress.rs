@@ -43,7 +43,7 @@ impl Progress {
             0.0
         };
         let filled = (fraction * 30.0) as usize;
-        log_text!(
+        eprint!(
             "\r[{}{}] {done}/{} · PSNR {:.2} dB · ETA {eta:.1} s ",
             "=".repeat(filled),
             " ".repeat(30 - filled),
@@ -54,7 +54,7 @@ impl Progress {
 
     pub fn finish(&self) {
         if self.enabled && self.last_draw.is_some() {
-            log_text!("\r{}\r", " ".repeat(72));
+            eprint!("\r{}\r", " ".repeat(72));
         }
     }
 }
