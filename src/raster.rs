@@ -23,8 +23,12 @@ pub const MAX_RENDER_COVERS: f64 = 32.0;
 /// Elements scribgen never writes whose rendering cost has no useful bound
 /// (filters, masks, patterns), that reach outside the file (images) or that
 /// multiply the tree (`use`): an SVG with any is refused before rendering.
-/// (Text is skipped by usvg as built here, with no fonts.)
-const REFUSED_ELEMENTS: [&str; 7] = [
+/// Clip paths and markers are refused too: their geometry lies outside
+/// the drawing's bounds, where the reach check cannot see it (a clip path
+/// with an arc of radius 1e30 made resvg run for minutes), and markers
+/// repeat geometry at every vertex. (Text is skipped by usvg as built here,
+/// with no fonts.)
+const REFUSED_ELEMENTS: [&str; 9] = [
     "filter",
     "mask",
     "pattern",
@@ -32,6 +36,8 @@ const REFUSED_ELEMENTS: [&str; 7] = [
     "use",
     "foreignObject",
     "feImage",
+    "clipPath",
+    "marker",
 ];
 
 /// Parses SVG text with usvg, as untrusted input: at most [`MAX_SVG_NODES`]
@@ -58,6 +64,11 @@ pub fn parse_svg(text: &str) -> Result<usvg::Tree, Error> {
             node.tag_name().name()
         )));
     }
+    for node in xml.descendants().filter(|n| n.has_tag_name("path")) {
+        if let Some(d) = node.attribute("d") {
+            check_arcs(d)?;
+        }
+    }
     let options = usvg::Options {
         resources_dir: None,
         image_href_resolver: usvg::ImageHrefResolver {
@@ -66,8 +77,10 @@ pub fn parse_svg(text: &str) -> Result<usvg::Tree, Error> {
         },
         ..usvg::Options::default()
     };
-    let tree = usvg::Tree::from_xmltree(&xml, &options)
-        .map_err(|e| Error::runtime(format!("cannot parse SVG: {e}")))?;
+    let tree = guarded(|| {
+        usvg::Tree::from_xmltree(&xml, &options)
+            .map_err(|e| Error::runtime(format!("cannot parse SVG: {e}")))
+    })?;
     let segments = segment_count(tree.root());
     if segments > MAX_RENDER_SEGMENTS {
         return Err(Error::runtime(format!(
@@ -75,6 +88,82 @@ pub fn parse_svg(text: &str) -> Result<usvg::Tree, Error> {
         )));
     }
     Ok(tree)
+}
+
+/// Largest radius an arc in path data may have, user units, after the SVG
+/// rule that grows radii too small to reach the arc's end. usvg (svgtypes)
+/// turns an arc into about (r / 0.1)^(1/6) cubics per turn, collected with
+/// a quadratic cost: at 1e12 that is 150 cubics, at 1e30 about 150 000,
+/// which ran for minutes.
+pub const MAX_ARC_RADIUS: f64 = 1e12;
+
+/// Refuses path data with an arc whose radius passes [`MAX_ARC_RADIUS`]
+/// (or is not finite); malformed data is left for usvg to report.
+fn check_arcs(d: &str) -> Result<(), Error> {
+    use svgtypes::PathSegment as S;
+    let (mut at, mut start) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
+    for segment in svgtypes::PathParser::from(d) {
+        let Ok(segment) = segment else { break };
+        let to = |abs: bool, x: f64, y: f64| if abs { (x, y) } else { (at.0 + x, at.1 + y) };
+        match segment {
+            S::MoveTo { abs, x, y } => {
+                at = to(abs, x, y);
+                start = at;
+            }
+            S::LineTo { abs, x, y }
+            | S::SmoothQuadratic { abs, x, y }
+            | S::Quadratic { abs, x, y, .. }
+            | S::SmoothCurveTo { abs, x, y, .. }
+            | S::CurveTo { abs, x, y, .. } => at = to(abs, x, y),
+            S::HorizontalLineTo { abs, x } => at.0 = if abs { x } else { at.0 + x },
+            S::VerticalLineTo { abs, y } => at.1 = if abs { y } else { at.1 + y },
+            S::ClosePath { .. } => at = start,
+            S::EllipticalArc {
+                abs, rx, ry, x, y, ..
+            } => {
+                let end = to(abs, x, y);
+                let chord = (end.0 - at.0).hypot(end.1 - at.1);
+                let radius = rx.abs().max(ry.abs()).max(chord / 2.0);
+                if !(radius.is_finite() && radius <= MAX_ARC_RADIUS) {
+                    return Err(Error::runtime(format!(
+                        "cannot render this SVG: it has an arc of radius {radius:e}, more than the {MAX_ARC_RADIUS:e} scribgen renders (is the file corrupt?)"
+                    )));
+                }
+                at = end;
+            }
+        }
+    }
+    Ok(())
+}
+
+thread_local! {
+    /// How deep this thread is in [`guarded`] calls.
+    static GUARDED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Runs `f` (usvg's parsing or resvg's rendering) turning a panic inside
+/// it into an error: upstream panics on hostile geometry (tiny-skia asserts
+/// and unwraps on NaN and huge coordinates, linebender/tiny-skia#167) must
+/// not end the process. The panic's own message is kept off stderr, so the
+/// user sees one line.
+fn guarded<T>(f: impl FnOnce() -> Result<T, Error>) -> Result<T, Error> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if GUARDED.with(|g| g.get()) == 0 {
+                previous(info);
+            }
+        }));
+    });
+    GUARDED.with(|g| g.set(g.get() + 1));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    GUARDED.with(|g| g.set(g.get() - 1));
+    result.unwrap_or_else(|_| {
+        Err(Error::runtime(
+            "cannot render this drawing: the SVG renderer failed on its geometry (is the file corrupt?)",
+        ))
+    })
 }
 
 /// The message of an XML parse failure of an SVG.
@@ -170,6 +259,18 @@ const MM_PER_CSS_PX: f64 = 25.4 / 96.0;
 /// `width × height` pixmap through `mm_to_pixels`, over `background`
 /// (None = transparent).
 pub fn render(
+    tree: &usvg::Tree,
+    width: u32,
+    height: u32,
+    mm_to_pixels: Affine,
+    background: Option<tiny_skia::Color>,
+) -> Result<tiny_skia::Pixmap, Error> {
+    // usvg computes bounding boxes lazily, with tiny-skia's stroker: the
+    // checks below can panic on hostile geometry as the rendering can.
+    guarded(|| render_unguarded(tree, width, height, mm_to_pixels, background))
+}
+
+fn render_unguarded(
     tree: &usvg::Tree,
     width: u32,
     height: u32,

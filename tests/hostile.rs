@@ -585,6 +585,33 @@ fn svg_rendering_work_is_bounded_and_nothing_external_is_opened() {
             "cover the",
         ),
         (
+            // tiny-skia's stroker unwraps a NaN while usvg measures this
+            // (found by a random-SVG sweep): a panic turned into an error.
+            "stroker-nan",
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" height=\"1e9mm\" viewBox=\"0 0 1e-9 1e-9\"><g transform=\"rotate(100)\" stroke=\"black\"><path d=\"M0 0l1 -1e4Q50 1 1e6 -1e4L1e4 nanq1 100 -1e4 3.5\"/></g></svg>".to_string(),
+            "renderer failed",
+        ),
+        (
+            "clip-arc",
+            page("<clipPath id=\"c\"><path d=\"M0.0001 0h-1e9A0.0001 1e30 0 1 1 1e30 1e30Z\"/></clipPath><rect width=\"1\" height=\"100\" clip-path=\"url(#c)\"/>"),
+            "<clipPath>",
+        ),
+        (
+            "huge-arc",
+            page("<path d=\"M1e6 1e9v0A1e30 100 0.0001 0 0 -1 1Zl0.0001 -1e9V1e30h3.5\"/>"),
+            "an arc of radius",
+        ),
+        (
+            "grown-arc",
+            page("<path d=\"M0 0A1 1 0 0 1 1e30 0\" stroke=\"black\"/>"),
+            "an arc of radius",
+        ),
+        (
+            "markers",
+            page("<marker id=\"m\" markerWidth=\"9\" markerHeight=\"9\"><path d=\"M0 0L9 9\" stroke=\"black\"/></marker><path d=\"M1 1L2 2L3 3\" stroke=\"black\" marker-mid=\"url(#m)\"/>"),
+            "<marker>",
+        ),
+        (
             "nested-layers",
             page(&format!(
                 "{}<path d=\"M1 1L99 79\" stroke=\"black\" stroke-width=\"200\"/>{}",
