@@ -92,9 +92,15 @@ fn probe_from<'a, R: BufRead + Seek + 'a>(reader: R, name: &str) -> Result<Probe
         )));
     }
     reader.limits(limits());
-    let mut decoder: Box<dyn ImageDecoder + 'a> =
-        Box::new(reader.into_decoder().map_err(failed(name))?);
-    let orientation = decoder.orientation().map_err(failed(name))?;
+    let broken = format!(
+        "cannot decode '{name}': the image decoder failed on its header (is the file complete?)"
+    );
+    let (decoder, orientation) = crate::limits::no_panic(&broken, || {
+        let mut decoder: Box<dyn ImageDecoder + 'a> =
+            Box::new(reader.into_decoder().map_err(failed(name))?);
+        let orientation = decoder.orientation().map_err(failed(name))?;
+        Ok((decoder, orientation))
+    })?;
     let probe = Probe {
         decoder,
         orientation,
@@ -146,7 +152,12 @@ impl Probe<'_> {
             orientation,
             name,
         } = self;
-        let mut image = DynamicImage::from_decoder(decoder).map_err(failed(&name))?;
+        let mut image = crate::limits::no_panic(
+            &format!(
+                "cannot decode '{name}': the image decoder failed on it (is the file complete?)"
+            ),
+            || DynamicImage::from_decoder(decoder).map_err(failed(&name)),
+        )?;
         image.apply_orientation(orientation);
         if image.width() == 0 || image.height() == 0 {
             return Err(Error::runtime(format!("'{name}' has no pixels")));

@@ -75,9 +75,44 @@ pub fn read_text(path: &Path, limit: u64, what: &str) -> Result<String, Error> {
         .map_err(|_| Error::runtime(format!("cannot read {what}: it is not UTF-8 text")))
 }
 
+thread_local! {
+    /// How deep this thread is in [`no_panic`] calls.
+    static GUARDED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Runs `f`, a call into a third-party decoder or renderer with untrusted
+/// input, turning a panic inside it into a runtime error saying `message`.
+/// The panic's own report is kept off stderr, so the user sees one line.
+pub(crate) fn no_panic<T>(message: &str, f: impl FnOnce() -> Result<T, Error>) -> Result<T, Error> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if GUARDED.with(|g| g.get()) == 0 {
+                previous(info);
+            }
+        }));
+    });
+    GUARDED.with(|g| g.set(g.get() + 1));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    GUARDED.with(|g| g.set(g.get() - 1));
+    result.unwrap_or_else(|_| Err(Error::runtime(message)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_panic_in_a_guarded_call_is_an_error() {
+        let e = no_panic(
+            "cannot decode 'x': the decoder failed",
+            || -> Result<(), Error> { panic!("upstream bug") },
+        )
+        .unwrap_err();
+        assert_eq!(e.message, "cannot decode 'x': the decoder failed");
+        assert_eq!(no_panic("unused", || Ok(7)).unwrap(), 7);
+    }
 
     #[test]
     fn an_endless_source_stops_at_the_limit() {

@@ -136,34 +136,15 @@ fn check_arcs(d: &str) -> Result<(), Error> {
     Ok(())
 }
 
-thread_local! {
-    /// How deep this thread is in [`guarded`] calls.
-    static GUARDED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
-}
-
 /// Runs `f` (usvg's parsing or resvg's rendering) turning a panic inside
-/// it into an error: upstream panics on hostile geometry (tiny-skia asserts
-/// and unwraps on NaN and huge coordinates, linebender/tiny-skia#167) must
-/// not end the process. The panic's own message is kept off stderr, so the
-/// user sees one line.
+/// it into an error ([`crate::limits::no_panic`]): upstream panics on
+/// hostile geometry (tiny-skia asserts and unwraps on NaN and huge
+/// coordinates, linebender/tiny-skia#167) must not end the process.
 fn guarded<T>(f: impl FnOnce() -> Result<T, Error>) -> Result<T, Error> {
-    static HOOK: std::sync::Once = std::sync::Once::new();
-    HOOK.call_once(|| {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            if GUARDED.with(|g| g.get()) == 0 {
-                previous(info);
-            }
-        }));
-    });
-    GUARDED.with(|g| g.set(g.get() + 1));
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
-    GUARDED.with(|g| g.set(g.get() - 1));
-    result.unwrap_or_else(|_| {
-        Err(Error::runtime(
-            "cannot render this drawing: the SVG renderer failed on its geometry (is the file corrupt?)",
-        ))
-    })
+    crate::limits::no_panic(
+        "cannot render this drawing: the SVG renderer failed on its geometry (is the file corrupt?)",
+        f,
+    )
 }
 
 /// The message of an XML parse failure of an SVG.
