@@ -45,44 +45,110 @@ impl Placement {
 
 /// Target parameters recorded by `draw` in an SVG's metadata, else `fallback`.
 pub fn target_params_from_svg(text: &str, fallback: &TargetParams) -> Result<TargetParams, Error> {
-    Ok(match svg_reader::metadata(text)? {
-        Some(meta) => target_params_from_metadata(&meta, fallback),
-        None => fallback.clone(),
-    })
+    target_params_from_svg_under(text, fallback, Explicit::default())
+}
+
+/// Which target settings the user gave explicitly: those win over a
+/// drawing's recorded facts, which are then not even read for them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Explicit {
+    pub resolution: bool,
+    pub sigma: bool,
+}
+
+/// Target parameters for an SVG: `fallback`'s where `explicit` says so or
+/// the metadata is silent, else the metadata's.
+pub fn target_params_from_svg_under(
+    text: &str,
+    fallback: &TargetParams,
+    explicit: Explicit,
+) -> Result<TargetParams, Error> {
+    match svg_reader::metadata(text)? {
+        Some(meta) => target_params_from_metadata(&meta, fallback, explicit),
+        None => Ok(fallback.clone()),
+    }
 }
 
 /// Target parameters recorded by `draw` among a drawing's facts (an SVG's
-/// metadata, a plotter file's layout record), else `fallback`'s.
+/// metadata, a plotter file's layout record), else `fallback`'s. The facts
+/// are untrusted input (a file can say anything): their values are checked
+/// with the same ranges as the flags ([`crate::check_target_params`]) and a
+/// value out of range is refused, naming the flag that overrides it.
 pub fn target_params_from_metadata(
     meta: &serde_json::Map<String, serde_json::Value>,
     fallback: &TargetParams,
-) -> TargetParams {
+    explicit: Explicit,
+) -> Result<TargetParams, Error> {
     let mut params = fallback.clone();
-    let num = |k: &str| {
-        meta.get(k)
-            .and_then(|v| v.as_str())
-            .and_then(|s| s.parse::<f64>().ok())
+    let bad = |key: &str, value: &str, e: &str| {
+        Error::runtime(format!(
+            "the drawing's scribgen metadata gives {key} = {value}, which scribgen never writes ({e}): was the file edited? give --{key} to override it"
+        ))
+    };
+    let num = |key: &str| -> Result<Option<f64>, Error> {
+        match meta.get(key) {
+            None => Ok(None),
+            Some(v) => {
+                let text = v
+                    .as_str()
+                    .map(str::to_string)
+                    .unwrap_or_else(|| v.to_string());
+                match text.trim().parse::<f64>() {
+                    Ok(x) => Ok(Some(x)),
+                    Err(_) => Err(bad(key, &text, "not a number")),
+                }
+            }
+        }
     };
     // The demand the drawing was made for: its style's, at the peak the
     // pen gave it (MSE and PSNR compare with it; the other measures need
-    // only the LoG).
+    // only the LoG). An unknown style is ignored: the measures stand.
     if let Some(Ok(style)) = meta
         .get("style")
         .and_then(|v| v.as_str())
         .map(|s| serde_json::from_value(s.into()))
     {
-        params = crate::Config::for_style(style).target;
+        params = TargetParams {
+            resolution: params.resolution,
+            sigma: params.sigma,
+            ..crate::Config::for_style(style).target
+        };
     }
-    if let Some(r) = num("resolution") {
+    if !explicit.resolution
+        && let Some(r) = num("resolution")?
+    {
+        let max = crate::MAX_RESOLUTION as f64;
+        if !(r.is_finite() && r.fract() == 0.0 && (8.0..=max).contains(&r)) {
+            return Err(bad(
+                "resolution",
+                &r.to_string(),
+                &format!("use a whole number from 8 to {max}"),
+            ));
+        }
         params.resolution = r as u32;
     }
-    if let Some(s) = num("sigma") {
-        params.sigma = s;
+    if !explicit.sigma
+        && let Some(sigma) = num("sigma")?
+    {
+        params.sigma = sigma;
     }
-    if let Some(peak) = num("peak").filter(|p| *p > 0.0 && *p <= 1.0) {
+    if let Some(peak) = num("peak")?.filter(|p| *p > 0.0 && *p <= 1.0) {
         params.peak = Some(peak);
     }
-    params
+    crate::check_target_params(&params).map_err(|e| {
+        let key = if e.message.starts_with("--sigma") {
+            "sigma"
+        } else {
+            "resolution"
+        };
+        let value = if key == "sigma" {
+            params.sigma.to_string()
+        } else {
+            params.resolution.to_string()
+        };
+        bad(key, &value, &e.message)
+    })?;
+    Ok(params)
 }
 
 /// Evaluates SVG text against `target`. The page is placed by the SVG's

@@ -28,6 +28,7 @@
 
 pub mod baseline;
 pub mod batch;
+pub mod budget;
 pub mod canvas;
 pub mod cli;
 pub mod compare;
@@ -38,6 +39,7 @@ pub mod eval;
 pub mod hpgl_reader;
 pub mod input;
 pub mod layout;
+pub mod limits;
 pub mod metrics;
 pub mod optimize;
 pub mod output;
@@ -246,6 +248,16 @@ pub const MAX_RESOLUTION: u32 = 4096;
 /// Largest `points × population`: the candidate evaluations of one run.
 pub const MAX_EVALUATIONS: usize = 50_000_000;
 pub const MAX_COMPOSITE: usize = 64;
+/// Largest `--sigma`, working pixels.
+pub const MAX_SIGMA: f64 = 20.0;
+/// Most pens a drawing may list.
+pub const MAX_PENS: usize = 64;
+/// Longest side of a `WxHmm` page, mm (10 m).
+pub const MAX_PAGE_MM: f64 = 10_000.0;
+/// Widest pen in working pixels (`--pen-width`, and every `--pens` width
+/// once the layout turns it into pixels): the scorer's work per candidate
+/// grows with it.
+pub const MAX_PEN_WIDTH_PX: f64 = 64.0;
 
 impl Config {
     /// Checks every value, with a message naming the flag and the valid range.
@@ -265,15 +277,9 @@ impl Config {
                 self.points * self.backbone.population
             )));
         }
-        range(
-            "--resolution",
-            self.target.resolution as f64,
-            8.0,
-            MAX_RESOLUTION as f64,
-        )?;
-        range("--sigma", self.target.sigma, 0.0, 20.0)?;
+        check_target_params(&self.target)?;
         if let Some(px) = self.pen_width_px {
-            range("--pen-width", px, 0.05, 64.0)?;
+            range("--pen-width", px, 0.05, MAX_PEN_WIDTH_PX)?;
         }
         range("pen_width_mm", self.pen_width_mm, 0.01, 50.0)?;
         range("--lookahead", self.lookahead, 0.0, 100.0)?;
@@ -318,7 +324,24 @@ impl Config {
                 )));
             }
         }
-        self.page_size()?;
+        if self.pens.len() > MAX_PENS {
+            return Err(Error::usage(format!(
+                "{} pens given: use at most {MAX_PENS}",
+                self.pens.len()
+            )));
+        }
+        for pen in &self.pens {
+            pen.check()?;
+        }
+        if let PageSize::Custom {
+            width_mm,
+            height_mm,
+        } = self.page_size()?
+        {
+            for side in [width_mm, height_mm] {
+                range("--page (side in mm)", side, 1.0, MAX_PAGE_MM)?;
+            }
+        }
         self.orientation()?;
         for plotter in &self.plotters {
             plotter.load()?;
@@ -346,9 +369,11 @@ impl Config {
     /// assert_eq!(config.max_jump_mm, scribgen::Config::paper().max_jump_mm);
     /// ```
     pub fn from_file(path: &std::path::Path, style: Option<Style>) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            Error::runtime(format!("cannot read --config '{}': {e}", path.display()))
-        })?;
+        let text = limits::read_text(
+            path,
+            limits::MAX_CONFIG_BYTES,
+            &format!("--config '{}'", path.display()),
+        )?;
         Self::from_toml(&text, style).map_err(|e| {
             let line = e
                 .span()
@@ -367,7 +392,17 @@ impl Config {
     pub fn from_toml(text: &str, style: Option<Style>) -> Result<Self, toml::de::Error> {
         // Parsed once as it is, for the errors' line numbers and the style.
         let preset: Self = toml::from_str(text)?;
-        let table: serde_json::Value = toml::from_str(text)?;
+        let table: toml::Table = toml::from_str(text)?;
+        // JSON, where the preset is merged, has no nan or infinity: such a
+        // value is refused here, by the check of its setting where it has one.
+        if let Some(key) = non_finite_key(&table, "") {
+            let why = preset.validate().err().map_or_else(
+                || format!("{key} is not a finite number: give one in its range"),
+                |e| e.message,
+            );
+            return Err(serde::de::Error::custom(why));
+        }
+        let table = serde_json::to_value(table).expect("a TOML table is JSON");
         let mut merged = serde_json::to_value(Self::for_style(style.unwrap_or(preset.style)))
             .expect("a config serialises");
         merge_json(&mut merged, table);
@@ -451,6 +486,27 @@ impl Config {
     }
 }
 
+/// The first key of `table` (dotted, `prefix` before it) holding nan or an
+/// infinity.
+fn non_finite_key(table: &toml::Table, prefix: &str) -> Option<String> {
+    fn find(value: &toml::Value, key: &str) -> Option<String> {
+        match value {
+            toml::Value::Float(x) if !x.is_finite() => Some(key.to_string()),
+            toml::Value::Table(t) => non_finite_key(t, key),
+            toml::Value::Array(items) => items.iter().find_map(|v| find(v, key)),
+            _ => None,
+        }
+    }
+    table.iter().find_map(|(k, v)| {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        find(v, &key)
+    })
+}
+
 /// `over`'s keys set into `base`, objects merged key by key (in JSON,
 /// where an unset option is `null`, not missing as in TOML).
 fn merge_json(base: &mut serde_json::Value, over: serde_json::Value) {
@@ -467,6 +523,26 @@ fn merge_json(base: &mut serde_json::Value, over: serde_json::Value) {
         }
         (base, over) => *base = over,
     }
+}
+
+/// Checks the target's settings (from flags, a preset, a library call or
+/// an SVG's metadata alike), naming the setting and its range.
+pub fn check_target_params(t: &TargetParams) -> Result<(), Error> {
+    range(
+        "--resolution",
+        t.resolution as f64,
+        8.0,
+        MAX_RESOLUTION as f64,
+    )?;
+    range("--sigma", t.sigma, 0.0, MAX_SIGMA)?;
+    range("target.high_percentile", t.high_percentile, 0.01, 1.0)?;
+    range("target.low_fraction", t.low_fraction, 0.0, 0.99)?;
+    if let Some(peak) = t.peak {
+        range("target.peak", peak, 0.001, 1.0)?;
+    }
+    range("target.contour_sigma", t.contour_sigma, 0.1, MAX_SIGMA)?;
+    range("target.structure", t.structure, 0.0, 4.0)?;
+    range("target.contour_spread", t.contour_spread, 0.0, MAX_SIGMA)
 }
 
 fn range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {
@@ -549,6 +625,15 @@ pub fn draw(
         ));
     }
     let specs = run_specs(config, &layout);
+    if let Some(k) = (0..specs.len()).find(|&k| 2.0 * specs[k].pen_radius > MAX_PEN_WIDTH_PX) {
+        let pen = config.pen_of_layer(k, &layout);
+        return Err(Error::usage(format!(
+            "the pen '{}:{}' is {:.0} working pixels wide on this page, more than the {MAX_PEN_WIDTH_PX} allowed: use a thinner pen, a larger page or a lower --resolution",
+            pen.color,
+            pen.width_mm,
+            2.0 * specs[k].pen_radius
+        )));
+    }
     let common = Common {
         backbone: config.backbone.clone(),
         grow: config.grow,

@@ -13,8 +13,14 @@ const MM_PER_CSS_PX: f64 = 25.4 / 96.0;
 
 /// The facts scribgen keeps in `<metadata id="scribgen">`, if any.
 pub fn metadata(text: &str) -> Result<Option<Map<String, Value>>, Error> {
-    let doc = roxmltree::Document::parse(text)
-        .map_err(|e| Error::runtime(format!("cannot parse SVG: {e}")))?;
+    let doc = roxmltree::Document::parse_with_options(
+        text,
+        roxmltree::ParsingOptions {
+            nodes_limit: crate::raster::MAX_SVG_NODES,
+            ..Default::default()
+        },
+    )
+    .map_err(crate::raster::xml_error)?;
     let Some(node) = doc
         .descendants()
         .find(|n| n.has_tag_name("metadata") && n.attribute("id") == Some("scribgen"))
@@ -41,8 +47,21 @@ pub fn frame_from_metadata(meta: &Map<String, Value>) -> Option<(Affine, (u32, u
         .collect::<Result<_, _>>()
         .ok()?;
     let coeffs: [f64; 6] = coeffs.try_into().ok()?;
+    // Untrusted: a frame scribgen could have written maps pixels to a
+    // page of sane size and can be inverted.
+    let frame = Affine::new(coeffs);
+    if !(coeffs.iter().all(|c| c.is_finite() && c.abs() <= 1e6)
+        && frame.determinant().abs() > 1e-12)
+    {
+        return None;
+    }
     let (w, h) = meta.get("working_size")?.as_str()?.split_once('x')?;
-    Some((Affine::new(coeffs), (w.parse().ok()?, h.parse().ok()?)))
+    let (w, h): (u32, u32) = (w.parse().ok()?, h.parse().ok()?);
+    let max = crate::MAX_RESOLUTION;
+    if !((1..=max).contains(&w) && (1..=max).contains(&h)) {
+        return None;
+    }
+    Some((frame, (w, h)))
 }
 
 /// The stroked paths of an SVG in page millimetres, one layer per distinct

@@ -2,9 +2,9 @@
 
 use super::plotter::{PlotterArgs, Plotters, pen_notes};
 use super::progress::Progress;
-use super::{ScribbleArgs, check_png_size, load_image, refuse_input_as_output, side_output_format};
+use super::{ScribbleArgs, check_png_size, refuse_input_as_output, side_output_format};
 use crate::output::animation::{self, AnimationFormat};
-use crate::output::file::{Format, check_writable, write_atomic};
+use crate::output::file::{Format, check_writable, write_set};
 use crate::output::plot::PlotterFrame;
 use crate::{Config, Drawing, Error};
 use clap::Args;
@@ -16,7 +16,8 @@ use std::time::Instant;
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct DrawArgs {
-    /// The input image (PNG, JPEG or GIF); `-` reads it from stdin.
+    /// The input image (PNG, JPEG, GIF, TIFF, WebP or BMP); `-` reads it
+    /// from stdin.
     pub input: PathBuf,
     /// Output file; the format follows the extension (.svg, .png, .hpgl/.plt,
     /// .gcode/.nc); `-` writes `--format` to stdout. Repeat for several. An
@@ -121,6 +122,7 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
                     animation::MAX_FRAMES
                 )));
             }
+            animation::check_size(args.frames, args.png_size)?;
             Some((p.as_path(), AnimationFormat::from_path(p)?))
         }
         None => None,
@@ -141,34 +143,71 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
         .map(|o| crate::output::record::path_for(o.0))
         .collect();
     let side = [
-        &args.target_out,
-        &args.stats,
-        &args.convergence,
-        &args.animate,
+        ("--target-out", &args.target_out),
+        ("--stats", &args.stats),
+        ("--convergence", &args.convergence),
+        ("--animate", &args.animate),
     ];
-    let all_outputs = args
+    let all_outputs: Vec<(&str, &Path)> = args
         .outputs
         .iter()
-        .chain(side.iter().copied().flatten())
-        .chain(&previews)
-        .chain(&records)
-        .map(PathBuf::as_path)
-        .filter(|p| !is_stdio(p));
-    for path in all_outputs {
+        .map(|p| ("-o", p.as_path()))
+        .chain(
+            side.iter()
+                .filter_map(|(flag, p)| p.as_deref().map(|p| (*flag, p))),
+        )
+        .chain(previews.iter().map(|p| ("--preview", p.as_path())))
+        .chain(
+            records
+                .iter()
+                .map(|p| ("-o (its layout record)", p.as_path())),
+        )
+        .filter(|(_, p)| !is_stdio(p))
+        .collect();
+    super::refuse_same_outputs(&all_outputs)?;
+    for &(_, path) in &all_outputs {
         refuse_input_as_output(&args.input, path)?;
         check_writable(path)?;
     }
-    let image = if is_stdio(&args.input) {
-        let mut bytes = Vec::new();
-        std::io::Read::read_to_end(&mut std::io::stdin(), &mut bytes)
-            .map_err(|e| Error::runtime(format!("cannot read the image from stdin: {e}")))?;
-        crate::input::decode(&bytes, "stdin")?
+    let stdin_bytes = if is_stdio(&args.input) {
+        Some(crate::limits::read_limited(
+            std::io::stdin().lock(),
+            crate::limits::MAX_STDIN_BYTES,
+            "the image on stdin",
+        )?)
     } else {
-        load_image(&args.input)?
+        None
     };
+    let probe = match &stdin_bytes {
+        Some(bytes) => crate::input::probe_bytes(bytes, "stdin")?,
+        None => crate::input::probe_file(&args.input)?,
+    };
+    // The whole run's memory, reserved before the image is decoded.
+    let mut estimate = crate::budget::image_estimate(&probe, &config);
+    if let Some(bytes) = &stdin_bytes {
+        estimate.add("the image read from stdin", bytes.len() as u64);
+    }
+    let pngs = formats.iter().filter(|&&f| f == Format::Png).count() + previews.len();
+    estimate.add(
+        "the PNG outputs and previews (--png-size)",
+        crate::budget::pngs_bytes(pngs, args.png_size),
+    );
+    if animation.is_some() {
+        let frame = crate::budget::png_bytes(args.png_size);
+        estimate.add(
+            "the animation (--frames, --png-size)",
+            2 * frame + args.frames as u64 * frame / 8,
+        );
+    }
+    let _memory = crate::budget::reserve(
+        &estimate,
+        &format!("drawing '{}'", args.input.display()),
+        false,
+    )?;
+    let image = probe.decode()?;
     plotters.preflight(&config, &image, &formats)?;
     for note in pen_notes(&config, &plotters, &formats) {
-        eprintln!("scribgen: note: {note}");
+        log_line!("scribgen: note: {note}");
     }
 
     let started = Instant::now();
@@ -236,16 +275,15 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
             animate(&drawing, &config, format, args.frames, args.png_size)?,
         ));
     }
-    for (path, bytes) in &files {
-        if is_stdio(path) {
-            use std::io::Write;
-            let mut out = std::io::stdout().lock();
-            out.write_all(bytes)
-                .and_then(|_| out.flush())
-                .map_err(|e| Error::runtime(format!("cannot write to stdout: {e}")))?;
-        } else {
-            write_atomic(path, bytes)?;
-        }
+    // Files as a set (all or none changed), then stdout.
+    let set: Vec<(&Path, &[u8])> = files
+        .iter()
+        .filter(|f| !is_stdio(&f.0))
+        .map(|(p, b)| (p.as_path(), b.as_slice()))
+        .collect();
+    write_set(&set)?;
+    if let Some((_, bytes)) = files.iter().find(|f| is_stdio(&f.0)) {
+        super::write_stdout(bytes)?;
     }
 
     let q = &drawing.quality;
@@ -267,7 +305,7 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
             "catmull_rom_curves": curves.map(|c| c.1),
             "config": &config,
         });
-        println!("{summary}");
+        super::write_stdout(format!("{summary}\n").as_bytes())?;
     }
     if !args.quiet {
         let smoothed = drawing
@@ -299,7 +337,7 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
                 )
             })
             .unwrap_or_default();
-        eprintln!(
+        log_line!(
             "{} points · coverage {:.2} · precision {:.2} · knots {:.2} · long strokes {:.2} · ink {:.3}{smoothed} · PSNR {:.2} dB · pen down {:.0} mm, up {:.0} mm{fitted}{plot} · {:.2} s → {}",
             drawing.point_count(),
             q.coverage,
@@ -437,13 +475,16 @@ fn animate(
 ) -> Result<Vec<u8>, Error> {
     let specs = crate::run_specs(config, &drawing.layout);
     let total = drawing.point_count();
-    let images = animation::frame_generations(total, frames)
-        .into_iter()
-        .map(|g| {
-            let doc =
-                crate::scribble::document_at(&drawing.runs, g, &drawing.layout, config, &specs)?;
-            crate::output::png::render_rgba(&doc, size)
-        })
-        .collect::<Result<Vec<_>, Error>>()?;
-    animation::encode(&images, format, 80)
+    let generations = animation::frame_generations(total, frames);
+    // One frame at a time: rendered, encoded, dropped.
+    animation::encode_streaming(generations.len(), format, 80, &mut |i| {
+        let doc = crate::scribble::document_at(
+            &drawing.runs,
+            generations[i],
+            &drawing.layout,
+            config,
+            &specs,
+        )?;
+        crate::output::png::render_rgba(&doc, size)
+    })
 }

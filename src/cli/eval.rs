@@ -1,6 +1,5 @@
 //! `scribgen eval`: a written file measured against its input's target.
 
-use super::load_image;
 use crate::Error;
 use crate::document::PenSpec;
 use crate::eval::{Evaluation, Placement};
@@ -82,6 +81,11 @@ impl EvalArgs {
 
 pub fn run(args: &EvalArgs) -> Result<(), Error> {
     let fallback = args.target_params();
+    // Typed flags win over a file's recorded settings.
+    let explicit = crate::eval::Explicit {
+        resolution: args.resolution.is_some(),
+        sigma: args.sigma.is_some(),
+    };
     crate::Config {
         target: fallback.clone(),
         ..Default::default()
@@ -97,15 +101,61 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     let read_text = || {
-        std::fs::read_to_string(&args.file)
-            .map_err(|e| Error::runtime(format!("cannot read '{}': {e}", args.file.display())))
+        crate::limits::read_text(
+            &args.file,
+            crate::limits::MAX_EVAL_BYTES,
+            &format!("'{}'", args.file.display()),
+        )
     };
-    let image = load_image(&args.target)?;
+    // The memory of the whole evaluation is reserved before decoding: the
+    // target image and its working raster, the rendering back onto it, and
+    // a PNG drawing.
+    let probe = crate::input::probe_file(&args.target)?;
+    // An SVG's own target settings (checked, flags winning) decide the
+    // working raster, so they are read first.
+    let text = match kind.as_deref() {
+        Some("svg" | "hpgl" | "plt") => Some(read_text()?),
+        _ => None,
+    };
+    let params = match (&text, kind.as_deref()) {
+        (Some(text), Some("svg")) => {
+            crate::eval::target_params_from_svg_under(text, &fallback, explicit)?
+        }
+        _ => fallback.clone(),
+    };
+    let mut estimate = crate::budget::image_estimate(
+        &probe,
+        &crate::Config {
+            target: params.clone(),
+            ..Default::default()
+        },
+    );
+    let (w, h) = probe.dimensions();
+    estimate.add(
+        "rendering the drawing onto the working raster",
+        crate::budget::working_px(w, h, params.resolution) * crate::budget::BYTES_PER_RENDERED_PX,
+    );
+    let drawing_probe = match kind.as_deref() {
+        Some("png") => Some(crate::input::probe_file(&args.file)?),
+        _ => None,
+    };
+    if let Some(p) = &drawing_probe {
+        let (dw, dh) = p.dimensions();
+        estimate.add(
+            "the PNG drawing, decoded and in gray",
+            p.decoded_bytes() + 4 * u64::from(dw) * u64::from(dh),
+        );
+    }
+    let _memory = crate::budget::reserve(
+        &estimate,
+        &format!("evaluating '{}'", args.file.display()),
+        false,
+    )?;
+    let image = probe.decode()?;
     let mut plot_time = None;
     let evaluation = match kind.as_deref() {
         Some("svg") => {
-            let text = read_text()?;
-            let params = crate::eval::target_params_from_svg(&text, &fallback)?;
+            let text = text.as_deref().expect("read above");
             let target = Target::from_image(&image, &params);
             let plotter = plotter_of(args, None)?;
             let placement = match (args.page.as_ref().or(args.paper.as_ref()), &plotter) {
@@ -113,19 +163,19 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
                 _ => Some(placement(args, &target, &image, plotter.as_ref())?),
             };
             if let Some((profile, _, _)) = &plotter {
-                let doc = crate::svg_reader::document(&text)?;
+                let doc = crate::svg_reader::document(text)?;
                 plot_time = Some(crate::profile::plot_time_s(&doc, profile));
             }
-            crate::eval::evaluate_svg(&text, &target, placement)?
+            crate::eval::evaluate_svg(text, &target, placement)?
         }
         Some("hpgl" | "plt") => {
-            let text = read_text()?;
-            let (evaluation, t) = evaluate_hpgl(args, &text, &image, pens.as_deref())?;
+            let text = text.as_deref().expect("read above");
+            let (evaluation, t) = evaluate_hpgl(args, text, &image, pens.as_deref())?;
             plot_time = Some(t);
             evaluation
         }
         Some("png") => {
-            let drawing = load_image(&args.file)?;
+            let drawing = drawing_probe.expect("probed above").decode()?;
             let target = Target::from_image(&image, &fallback);
             let plotter = plotter_of(args, None)?;
             let place = placement(args, &target, &image, plotter.as_ref())?;
@@ -143,11 +193,10 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     if args.json {
         let mut value = serde_json::to_value(&evaluation).expect("evaluation serialises");
         value["plot_time_s"] = serde_json::json!(plot_time);
-        println!("{value}");
+        super::write_stdout(format!("{value}\n").as_bytes())
     } else {
-        print!("{}", table(&evaluation, plot_time));
+        super::write_stdout(table(&evaluation, plot_time).as_bytes())
     }
-    Ok(())
 }
 
 /// The plotter of the flags (`default` when no `--profile` is typed), with

@@ -1,6 +1,22 @@
 //! The command line: parse flags, call the library, report. All printing
 //! happens here (the library never prints). One module per command.
 
+/// `eprintln!` that never panics: a full or closed stderr loses the line.
+macro_rules! log_line {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
+/// `eprint!` that never panics.
+macro_rules! log_text {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stderr(), $($t)*);
+    }};
+}
+
 mod batch;
 mod compare;
 mod draw;
@@ -63,12 +79,13 @@ pub struct ThreadsArgs {
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<(), Error> {
+    crate::budget::check_env()?;
     let own = match &cli.command {
         Command::Draw(a) => Some(a.threads.threads),
         Command::Compare(a) => Some(a.threads.threads),
         Command::Eval(_) | Command::Profiles(_) | Command::Batch(_) => None,
     };
-    let threads = match own {
+    let typed = match own {
         Some(own) => own.or(cli.threads),
         None if cli.threads.is_some() => {
             let (name, fix) = match &cli.command {
@@ -82,23 +99,57 @@ pub fn run(cli: Cli) -> Result<(), Error> {
         }
         None => None,
     };
-    if let Some(threads) = threads {
-        if !(1..=1024).contains(&threads) {
-            return Err(Error::usage(format!(
-                "--threads {threads} is out of range: use a value from 1 to 1024"
-            )));
-        }
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build_global()
-            .map_err(|e| Error::runtime(format!("cannot start {threads} threads: {e}")))?;
-    }
+    // --threads, else RAYON_NUM_THREADS (checked like the flag: rayon would
+    // start 100 000 threads if told to), else all cores.
+    let threads = match typed {
+        Some(n) => Some(check_threads(n as f64, "--threads", &n.to_string())?),
+        None => match std::env::var_os("RAYON_NUM_THREADS") {
+            Some(v) => {
+                let text = v.to_string_lossy().into_owned();
+                match text.trim().parse::<f64>() {
+                    // 0 means "all cores" to rayon.
+                    Ok(0.0) => None,
+                    Ok(n) => Some(check_threads(n, "RAYON_NUM_THREADS", &text)?),
+                    Err(_) => return Err(threads_error("RAYON_NUM_THREADS", &text)),
+                }
+            }
+            None => None,
+        },
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = threads.unwrap_or(cores);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .map_err(|e| Error::runtime(format!("cannot start {threads} threads: {e}")))?;
     match cli.command {
         Command::Draw(args) => draw::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Profiles(args) => profiles::run(&args),
         Command::Batch(args) => batch::run(&args),
+    }
+}
+
+/// Most worker threads (`--threads`, `RAYON_NUM_THREADS`).
+pub const MAX_THREADS: usize = 1024;
+
+fn threads_error(source: &str, text: &str) -> Error {
+    let shown = if source.starts_with("--") {
+        format!("{source} {text}")
+    } else {
+        format!("{source}={text}")
+    };
+    Error::usage(format!(
+        "{shown} is out of range: use a whole number from 1 to {MAX_THREADS}"
+    ))
+}
+
+fn check_threads(n: f64, source: &str, text: &str) -> Result<usize, Error> {
+    if n.fract() == 0.0 && (1.0..=MAX_THREADS as f64).contains(&n) {
+        Ok(n as usize)
+    } else {
+        Err(threads_error(source, text))
     }
 }
 
@@ -143,7 +194,57 @@ fn refuse_input_as_output(input: &Path, output: &Path) -> Result<(), Error> {
     Ok(())
 }
 
+/// The file `path` names, as far as it can be told before it exists: the
+/// canonical path when it exists, else its folder's canonical path joined
+/// with its name.
+fn file_identity(path: &Path) -> std::path::PathBuf {
+    if let Ok(p) = path.canonicalize() {
+        return p;
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match (dir.canonicalize(), path.file_name()) {
+        (Ok(d), Some(name)) => d.join(name),
+        _ => path.to_path_buf(),
+    }
+}
+
+/// Refuses two outputs of one run that name the same file (one would
+/// silently replace the other), e.g. `-o d.png --target-out d.png`.
+fn refuse_same_outputs(outputs: &[(&str, &Path)]) -> Result<(), Error> {
+    let ids: Vec<std::path::PathBuf> = outputs.iter().map(|o| file_identity(o.1)).collect();
+    for i in 0..outputs.len() {
+        for j in 0..i {
+            if ids[i] == ids[j] {
+                return Err(Error::usage(format!(
+                    "{} '{}' and {} '{}' name the same file: give each output its own name",
+                    outputs[j].0,
+                    outputs[j].1.display(),
+                    outputs[i].0,
+                    outputs[i].1.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads and decodes an image ([`crate::input::open`]).
 pub fn load_image(path: &Path) -> Result<image::DynamicImage, Error> {
     crate::input::open(path)
+}
+
+/// Writes `bytes` to standard output and flushes. A full or failing stdout
+/// is a runtime error with a message; a reader that went away (broken pipe)
+/// is a quiet failure ([`Error::quiet`]). Never a panic.
+pub fn write_stdout(bytes: &[u8]) -> Result<(), Error> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(bytes).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Error::quiet()),
+        Err(e) => Err(Error::runtime(format!("cannot write to stdout: {e}"))),
+    }
 }

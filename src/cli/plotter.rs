@@ -209,6 +209,17 @@ impl Plotters {
         })
     }
 
+    /// Everything of the plotters that changes a file (for `batch
+    /// --resume`'s settings hash).
+    pub fn settings(&self) -> String {
+        let plotters: Vec<String> = self
+            .list
+            .iter()
+            .map(|p| format!("{:?} {:?}", p.profile, p.paper))
+            .collect();
+        format!("{plotters:?} {:?}", self.options)
+    }
+
     /// Refuses `--paper` naming the page beside a `--page` (one would be
     /// ignored).
     pub fn check_page(&self, page: Option<&str>) -> Result<(), Error> {
