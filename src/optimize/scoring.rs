@@ -57,17 +57,21 @@ const HELPER_SPIN: Duration = Duration::from_micros(30);
 /// How long the caller waits for a helper's block or prepared work before
 /// doing it itself: a block takes one to three microseconds.
 const CALLER_WAIT: Duration = Duration::from_micros(6);
-/// Generations timed each way when the caller looks again, and how many
-/// it then works the faster way.
+/// Generations timed each way when the caller looks again; how many it
+/// then works the faster way, at first and at most (the span doubles each
+/// time a look confirms the last, so a clear case is seldom re-timed).
 const PROBE: usize = 12;
 const RUN: usize = 200;
+const MAX_RUN: usize = 3200;
 
 /// When the caller hands work to the helpers: a cycle of [`PROBE`]
-/// generations alone, [`PROBE`] with the helpers, then [`RUN`] the faster
+/// generations alone, [`PROBE`] with the helpers, then a run the faster
 /// way (by the median generation), measured on the caller's clock.
 struct Schedule {
     /// Generations done in this cycle.
     step: usize,
+    /// Generations of this cycle's run, [`RUN`] to [`MAX_RUN`].
+    run: usize,
     /// When the last generation began.
     last: Option<Instant>,
     alone: Vec<Duration>,
@@ -79,6 +83,7 @@ impl Schedule {
     fn new() -> Self {
         Self {
             step: 0,
+            run: RUN,
             last: None,
             alone: Vec::with_capacity(PROBE),
             shared: Vec::with_capacity(PROBE),
@@ -100,7 +105,13 @@ impl Schedule {
             }
         }
         if self.step == 2 * PROBE {
-            self.share = median(&mut self.shared) <= median(&mut self.alone);
+            let share = median(&mut self.shared) <= median(&mut self.alone);
+            self.run = if share == self.share {
+                (2 * self.run).min(MAX_RUN)
+            } else {
+                RUN
+            };
+            self.share = share;
             self.alone.clear();
             self.shared.clear();
         }
@@ -109,7 +120,7 @@ impl Schedule {
             s if s < 2 * PROBE => true,
             _ => self.share,
         };
-        self.step = (self.step + 1) % (2 * PROBE + RUN);
+        self.step = (self.step + 1) % (2 * PROBE + self.run);
         share
     }
 }
@@ -171,6 +182,8 @@ pub struct ScoringPool<'a, R: Replica> {
     batch: u64,
     /// The latest request for prepared work and its seed.
     request: (u64, u64),
+    /// Whether the caller kept the latest request to do itself.
+    prepare_here: bool,
     scratch: R::Scratch,
     scores: Vec<Option<R::Score>>,
     out: Vec<R::Score>,
@@ -239,6 +252,7 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
             unsent: Vec::new(),
             batch: 0,
             request: (0, 0),
+            prepare_here: true,
             scratch: R::Scratch::default(),
             scores: Vec::new(),
             out: Vec::new(),
@@ -277,6 +291,7 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
     /// the caller goes on.
     pub fn changed(&mut self, change: Option<R::Change>, seed: u64) {
         self.request = (self.request.0 + 1, seed);
+        self.prepare_here = !self.share;
         let Some(shared) = self.shared else {
             return;
         };
@@ -298,7 +313,7 @@ impl<'a, R: Replica> ScoringPool<'a, R> {
     /// [`CALLER_WAIT`], else made here.
     pub fn prepared(&mut self, state: &R) -> &[R::Candidate] {
         let (number, seed) = self.request;
-        if let Some(shared) = self.shared {
+        if let Some(shared) = self.shared.filter(|_| !self.prepare_here) {
             let deadline = Instant::now() + CALLER_WAIT;
             let taken = shared.request_taken.load(Ordering::Acquire) >= number;
             while taken
