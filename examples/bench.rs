@@ -11,7 +11,8 @@
 //!    program run as `scribgen draw IMAGE -o OUT.svg` (the binary's own
 //!    code path, `scribgen::cli::run`), with the default threads and with
 //!    `--threads 1`, while 0, 1 and 4 other processes spin on the CPU;
-//!    medians, the two thread settings taking turns.
+//!    medians, the two thread settings taking turns; then the large job
+//!    (`--points 20000 --resolution 1024`) the same way.
 //! 3. **The scorer**: the incremental O(segment) score of 100 candidate
 //!    strokes against the full-frame reference evaluator (the tests'
 //!    oracle) on a canvas holding the first 1000 strokes of a default
@@ -30,8 +31,10 @@ use std::time::Instant;
 const RUNS: usize = 15;
 /// Timed runs of the paper style (ten times slower) per thread count.
 const PAPER_RUNS: usize = 5;
-/// Timed whole-process runs per condition and thread setting.
+/// Timed whole-process runs per condition and thread setting, for the
+/// default job and for the large one (20 000 points at 1024 px).
 const PROCESS_RUNS: usize = 11;
+const LARGE_RUNS: usize = 5;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -63,7 +66,13 @@ fn main() {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("image: {path}, {cores} cores\n");
     in_process(&image, cores);
-    whole_process(&path, cores);
+    whole_process(&path, &[], PROCESS_RUNS, cores);
+    whole_process(
+        &path,
+        &["--points", "20000", "--resolution", "1024"],
+        LARGE_RUNS,
+        cores,
+    );
     scorer(&image);
 }
 
@@ -115,7 +124,9 @@ fn burn() -> ! {
     }
 }
 
-fn whole_process(image: &str, cores: usize) {
+/// `scribgen draw IMAGE -o OUT.svg FLAGS` on the default threads and on
+/// one, `runs` times each, idle and beside 1 and 4 CPU-bound processes.
+fn whole_process(image: &str, flags: &[&str], runs: usize, cores: usize) {
     let exe = std::env::current_exe().expect("this program's path");
     let out = std::env::temp_dir().join(format!("scribgen-bench-{}.svg", std::process::id()));
     let run = |threads: Option<usize>| {
@@ -124,14 +135,19 @@ fn whole_process(image: &str, cores: usize) {
         if let Some(t) = threads {
             command.args(["--threads", &t.to_string()]);
         }
-        command.args(["draw", image, "-o"]).arg(&out).arg("--quiet");
+        command
+            .args(["draw", image, "-o"])
+            .arg(&out)
+            .args(flags)
+            .arg("--quiet");
         let started = Instant::now();
         let status = command.status().expect("the bench runs itself");
         assert!(status.success(), "scribgen draw failed");
         started.elapsed().as_secs_f64()
     };
+    let flags_shown: String = flags.iter().map(|f| format!(" {f}")).collect();
     println!(
-        "\n| whole process: `scribgen draw {image} -o out.svg` | default threads (ms) | `--threads 1` (ms) | default ÷ one thread |"
+        "\n| whole process: `scribgen draw {image} -o out.svg{flags_shown}` | default threads (ms) | `--threads 1` (ms) | default ÷ one thread |"
     );
     println!("|---|---|---|---|");
     for busy in [0, 1, 4] {
@@ -145,7 +161,7 @@ fn whole_process(image: &str, cores: usize) {
             })
             .collect();
         let mut times = [Vec::new(), Vec::new()];
-        for round in 0..=PROCESS_RUNS {
+        for round in 0..=runs {
             for (slot, threads) in [None, Some(1)].into_iter().enumerate() {
                 let seconds = run(threads);
                 if round > 0 {

@@ -668,10 +668,27 @@ pub fn draw(
         }
     }
     let smoothed = config.smoothing(layout.mm_per_px())? != Smoothing::None;
+    // The optimiser's own drawing is its polyline: a fitted curve that
+    // stands for many short strokes along a contour is not a long stroke.
+    let polyline = match smoothed {
+        true => Some(scribble::document(
+            &composition.runs,
+            &layout,
+            &Config {
+                smooth: "none".into(),
+                ..config.clone()
+            },
+            &specs,
+        )?),
+        false => None,
+    };
     // The optimiser's own drawing and the smoothed one as resvg renders it
     // are scored independently, so on two threads at once.
     let (quality, smoothed_quality) = rayon::join(
-        || metrics::quality(&target, &darkness, Some((&document, layout.frame()))),
+        || {
+            let own = polyline.as_ref().unwrap_or(&document);
+            metrics::quality(&target, &darkness, Some((own, layout.frame())))
+        },
         || -> Result<Option<metrics::Quality>, Error> {
             if !smoothed {
                 return Ok(None);

@@ -234,6 +234,26 @@ fn max_jump_lifts_the_pen_and_ordering_cuts_travel() {
     );
 }
 
+/// The optimiser's own long strokes do not depend on the smoothing: a
+/// fitted curve standing for many short strokes along a contour (on the
+/// horse, a third of the line) is not a long straight stroke.
+#[test]
+fn long_strokes_are_the_polylines_whatever_the_smoothing() {
+    let image = load("horse.png");
+    let measured = |smooth: &str| {
+        let config = Config {
+            smooth: smooth.into(),
+            ..Config::default()
+        };
+        let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+        d.quality.long_strokes.expect("measured on the drawing")
+    };
+    let polyline = measured("none");
+    assert!(polyline < 0.05, "the default lifts the pen: {polyline}");
+    assert_eq!(measured("fit"), polyline);
+    assert_eq!(measured("catmull-rom"), polyline);
+}
+
 #[test]
 fn smoothing_keeps_coverage_and_precision_within_two_hundredths() {
     for name in ["camera.png", "chelsea.png"] {
