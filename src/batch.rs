@@ -99,6 +99,11 @@ pub trait Render: Sync {
     fn settings(&self) -> String {
         String::new()
     }
+    /// A file to write beside the output `bytes` in `format`, if any (an
+    /// HP-GL file's layout record, which `eval` reads), with the output.
+    fn beside(&self, _drawing: &Drawing, _format: Format, _bytes: &[u8]) -> Option<Vec<u8>> {
+        None
+    }
 }
 
 /// Shard `index` of `count` (1-based), written `i/n`.
@@ -875,11 +880,23 @@ fn draw_one(p: &Planned, cx: &Context<'_>) -> Result<(Metrics, usize, Vec<FileCh
     for (_, path) in &p.outputs {
         output_folder(&cx.outdir, path)?;
     }
-    let set: Vec<(&Path, &[u8])> = p
+    let besides: Vec<(PathBuf, Vec<u8>)> = p
         .outputs
         .iter()
         .zip(&files)
-        .map(|((_, path), bytes)| (path.as_path(), bytes.as_slice()))
+        .zip(&batch.formats)
+        .filter_map(|(((_, path), bytes), &format)| {
+            let beside = cx.render.beside(&drawing, format, bytes)?;
+            Some((crate::output::record::path_for(path), beside))
+        })
+        .collect();
+    let set: Vec<(&Path, &[u8])> = p
+        .outputs
+        .iter()
+        .map(|(_, path)| path)
+        .zip(&files)
+        .chain(besides.iter().map(|(path, bytes)| (path, bytes)))
+        .map(|(path, bytes)| (path.as_path(), bytes.as_slice()))
         .collect();
     write_set(&set)?;
     let quality = drawing

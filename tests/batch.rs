@@ -296,6 +296,19 @@ fn an_image_is_reproduced_alone_by_draw_with_its_manifest_seed() {
         std::fs::read(svg).unwrap(),
         std::fs::read(out.join("cats/chelsea.svg")).unwrap()
     );
+    // The layout record draw writes beside an HP-GL file, batch writes
+    // too: the same bytes, and eval needs no flags to place the plot.
+    let record = out.join("cats/chelsea.hpgl.scribgen.json");
+    assert_eq!(
+        std::fs::read(&record).unwrap(),
+        std::fs::read(alone.join("c.hpgl.scribgen.json")).unwrap()
+    );
+    let batch_hpgl = s(&out.join("cats/chelsea.hpgl"));
+    let (code, stdout, stderr) =
+        scribgen(&["eval", &batch_hpgl, "--target", &input_file, "--json"]);
+    assert_eq!(code, 0, "{stderr}");
+    let evaluated: Value = serde_json::from_str(&stdout).unwrap();
+    assert!(evaluated["quality"]["coverage"].as_f64().unwrap() > 0.0, "{stdout}");
 }
 
 #[test]

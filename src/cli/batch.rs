@@ -84,6 +84,14 @@ impl Render for Files {
         )
     }
 
+    fn beside(&self, drawing: &Drawing, format: Format, bytes: &[u8]) -> Option<Vec<u8>> {
+        (format == Format::Hpgl).then(|| {
+            self.plotters
+                .record(&drawing.document, format, bytes)
+                .into_bytes()
+        })
+    }
+
     fn render(&self, drawing: &mut Drawing, formats: &[Format]) -> Result<Vec<Vec<u8>>, Error> {
         self.plotters.annotate(&mut drawing.document);
         formats
