@@ -346,6 +346,16 @@ fn is_image_name(path: &Path) -> bool {
 /// The measures of a drawing the manifest keeps.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
+    /// The measures of DESIGN.md ("Quality measures"); absent (0) in the
+    /// manifests of scribgen before them.
+    #[serde(default)]
+    pub coverage: f64,
+    #[serde(default)]
+    pub precision: f64,
+    #[serde(default)]
+    pub knots: f64,
+    #[serde(default)]
+    pub long_strokes: f64,
     pub psnr: f64,
     pub ssim: f64,
     /// Edge scores at r = 1 px.
@@ -359,6 +369,10 @@ pub struct Metrics {
 impl From<&Quality> for Metrics {
     fn from(q: &Quality) -> Self {
         Self {
+            coverage: q.coverage,
+            precision: q.precision,
+            knots: q.knots,
+            long_strokes: q.long_strokes.unwrap_or(0.0),
             psnr: q.psnr,
             ssim: q.ssim,
             edge_f1: q.edge_r1.f1,

@@ -146,7 +146,8 @@ pub struct Config {
     pub smooth: String,
     /// Tolerance of the `fit` smoothing, mm; `None`: one working pixel on
     /// the page (the resolution the optimiser drew at; measured on default
-    /// runs: 48–56 % fewer curves than Catmull-Rom, edge F1 within 0.02).
+    /// runs: about 60 % fewer curves than Catmull-Rom, coverage and
+    /// precision within 0.02).
     pub tolerance_mm: Option<f64>,
     /// Strokes longer than this become pen-up moves (the optimiser knows
     /// they lay no ink), mm.

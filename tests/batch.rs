@@ -210,6 +210,8 @@ fn good_images_are_drawn_into_mirrored_folders_and_bad_ones_recorded() {
             assert!(r["error"].is_null(), "{r}");
             assert_eq!(r["points"], 200);
             for key in [
+                "coverage",
+                "precision",
                 "psnr",
                 "ssim",
                 "edge_f1",
@@ -218,6 +220,9 @@ fn good_images_are_drawn_into_mirrored_folders_and_bad_ones_recorded() {
                 "ink",
             ] {
                 assert!(r["metrics"][key].as_f64().unwrap() > 0.0, "{key}: {r}");
+            }
+            for key in ["knots", "long_strokes"] {
+                assert!(r["metrics"][key].as_f64().unwrap() >= 0.0, "{key}: {r}");
             }
         }
         assert!(r["seed"].is_u64() && r["seconds"].as_f64().unwrap() >= 0.0);
@@ -308,7 +313,10 @@ fn an_image_is_reproduced_alone_by_draw_with_its_manifest_seed() {
         scribgen(&["eval", &batch_hpgl, "--target", &input_file, "--json"]);
     assert_eq!(code, 0, "{stderr}");
     let evaluated: Value = serde_json::from_str(&stdout).unwrap();
-    assert!(evaluated["quality"]["coverage"].as_f64().unwrap() > 0.0, "{stdout}");
+    assert!(
+        evaluated["quality"]["coverage"].as_f64().unwrap() > 0.0,
+        "{stdout}"
+    );
 }
 
 #[test]

@@ -198,11 +198,15 @@ fn describe(o: &Outcome) -> String {
         Status::Drawn => {
             let m = r.metrics.expect("a drawn image has metrics");
             format!(
-                "{}: {} points · PSNR {:.2} dB · edge F1 {:.3} · {:.2} s → {}",
+                "{}: {} points · coverage {:.2} · precision {:.2} · knots {:.2} · long strokes {:.2} · ink {:.3} · PSNR {:.2} dB · {:.2} s → {}",
                 r.input,
                 r.points.expect("a drawn image has points"),
+                m.coverage,
+                m.precision,
+                m.knots,
+                m.long_strokes,
+                m.ink,
                 m.psnr,
-                m.edge_f1,
                 r.seconds,
                 r.outputs.join(", ")
             )
