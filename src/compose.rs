@@ -12,7 +12,8 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 /// How the runs of a composite see each other.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum CompositeMode {
     /// Each run draws on its own blank canvas (the paper's composite).

@@ -26,10 +26,16 @@
 //! assert!(svg.contains("inkscape:groupmode=\"layer\""));
 //! ```
 
+// Nothing prints but the command line, and that only through its
+// never-panicking writers (`cli::write_stdout`, `log_line!`): the library
+// reports through its return values.
+#![deny(clippy::print_stdout, clippy::print_stderr)]
+
 pub mod baseline;
 pub mod batch;
 pub mod budget;
 pub mod canvas;
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod compare;
 pub mod compose;
@@ -61,17 +67,8 @@ use target::{Target, TargetParams};
 use vector::smooth::Smoothing;
 
 /// A drawing style: the defaults every other setting starts from.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Style {
     /// scribgen's own: a thin pen traces the subject's contours (the LoG's

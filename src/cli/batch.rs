@@ -119,7 +119,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Error> {
     let mut config = args.scribble.config(plotters.page(), &args.algos)?;
     plotters.apply(&mut config)?;
     for note in pen_notes(&config, &plotters, &formats) {
-        eprintln!("scribgen: note: {note}");
+        log_line!("scribgen: note: {note}");
     }
     let batch = Batch {
         indir: args.indir.clone(),

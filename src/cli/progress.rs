@@ -62,7 +62,7 @@ impl Progress {
         .map(|t| format!(" · ETA {t:.1} s"))
         .unwrap_or_default();
         let filled = ((fraction * 30.0) as usize).min(30);
-        eprint!(
+        log_text!(
             "\r[{}{}] {done}/{} · PSNR {:.2} dB{eta}      ",
             "=".repeat(filled),
             " ".repeat(30 - filled),
@@ -73,7 +73,7 @@ impl Progress {
 
     pub fn finish(&self) {
         if self.enabled && self.last_draw.is_some() {
-            eprint!("\r{}\r", " ".repeat(72));
+            log_text!("\r{}\r", " ".repeat(72));
         }
     }
 }
