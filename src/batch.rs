@@ -57,6 +57,7 @@ pub const MAX_JOBS: usize = 64;
 /// What a batch does.
 #[derive(Clone, Debug)]
 pub struct Batch {
+    /// The folder of images, listed recursively.
     pub indir: PathBuf,
     /// Created if missing; may be `indir` itself or inside it (then skipped
     /// when listing).
@@ -66,6 +67,7 @@ pub struct Batch {
     /// The drawing settings; `seed` is the run's seed, from which each
     /// image's is derived ([`item_seed`]).
     pub config: Config,
+    /// The part of the image list this run draws; `None`: all of it.
     pub shard: Option<Shard>,
     /// Skip the images whose outputs all exist.
     pub resume: bool,
@@ -223,6 +225,7 @@ pub struct Image {
 pub struct Skipped {
     /// Relative to the input folder, `/` separated.
     pub rel: String,
+    /// Why it is not drawn, for the report.
     pub reason: String,
 }
 
@@ -350,17 +353,25 @@ pub struct Metrics {
     /// manifests of scribgen before them.
     #[serde(default)]
     pub coverage: f64,
+    /// The fraction of the ink mass within 2 px of the subject.
     #[serde(default)]
     pub precision: f64,
+    /// The fraction of the ink mass in knots (pixels darker than 0.75).
     #[serde(default)]
     pub knots: f64,
+    /// The fraction of the pen-down length in long strokes; 0 when not
+    /// measured (no paths, as in a PNG).
     #[serde(default)]
     pub long_strokes: f64,
+    /// PSNR of the darkness against the demand, dB.
     pub psnr: f64,
+    /// Mean SSIM of the darkness against the demand, 0 to 1.
     pub ssim: f64,
     /// Edge scores at r = 1 px.
     pub edge_f1: f64,
+    /// Edge recall at r = 1 px.
     pub edge_recall: f64,
+    /// Edge precision at r = 1 px.
     pub edge_precision: f64,
     /// Mean darkness.
     pub ink: f64,
@@ -387,11 +398,14 @@ impl From<&Quality> for Metrics {
 /// complete file from a truncated or replaced one.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct FileCheck {
+    /// Size of the file, bytes.
     pub bytes: u64,
+    /// SHA-256 of the file's content, lowercase hex.
     pub sha256: String,
 }
 
 impl FileCheck {
+    /// The check of a file whose content is `bytes`.
     pub fn of(bytes: &[u8]) -> Self {
         Self {
             bytes: bytes.len() as u64,
@@ -428,11 +442,13 @@ pub struct Record {
     /// Hash of every setting that decides the files ([`settings_hash`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settings: Option<String>,
+    /// The image's seed: [`item_seed`] of the run's seed and its path.
     pub seed: u64,
     /// Of what was written: the smoothed document as rendered when the
     /// strokes are smoothed, else the optimiser's canvas. `None` when
     /// nothing was drawn (failed, or skipped without a previous line).
     pub metrics: Option<Metrics>,
+    /// Points drawn; `None` when nothing was drawn.
     pub points: Option<usize>,
     /// Time spent on the image.
     pub seconds: f64,
@@ -453,16 +469,21 @@ impl Record {
 /// What became of an image in this run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
+    /// Drawn, its outputs written and its record appended to the manifest.
     Drawn,
+    /// Not drawn or not recorded: the record's `error` says why.
     Failed,
     /// Its outputs all existed (`resume`); its record is the previous
     /// manifest's line when there was one.
     Skipped,
 }
 
+/// What became of one image in this run, and its manifest record.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Outcome {
+    /// Drawn, failed or skipped.
     pub status: Status,
+    /// The image's record, as the manifest keeps it.
     pub record: Record,
     /// Its manifest line (no newline): `record` as JSON, or the previous
     /// line as it was for a skipped image (reserialising could change a
@@ -490,8 +511,11 @@ impl Outcome {
 /// not drawn.
 #[derive(Clone, Debug)]
 pub struct Report {
+    /// One per image of the run (its shard), sorted by input.
     pub outcomes: Vec<Outcome>,
+    /// The path of the manifest written.
     pub manifest: PathBuf,
+    /// What in the input folder was not drawn, and why.
     pub skipped: Vec<Skipped>,
 }
 
@@ -530,6 +554,7 @@ impl Journal {
 }
 
 impl Report {
+    /// How many images of the run ended with `status`.
     pub fn count(&self, status: Status) -> usize {
         self.outcomes.iter().filter(|o| o.status == status).count()
     }

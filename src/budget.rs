@@ -20,6 +20,7 @@ use std::sync::{Condvar, Mutex, OnceLock};
 pub const DEFAULT_BUDGET: u64 = 3 << 30;
 /// Smallest and largest `SCRIBGEN_MEMORY_MIB`.
 pub const MIN_BUDGET_MIB: u64 = 64;
+/// Largest `SCRIBGEN_MEMORY_MIB` (1 TiB).
 pub const MAX_BUDGET_MIB: u64 = 1 << 20;
 /// Bytes per working-raster pixel of a drawing: target, canvas and the
 /// optimiser's state, metrics. Measured: a 4096 × 4096 working raster
@@ -77,6 +78,7 @@ pub struct Estimate {
 }
 
 impl Estimate {
+    /// An empty estimate; [`Estimate::total`] still counts [`BASE`].
     pub fn new() -> Self {
         Self::default()
     }
@@ -89,6 +91,7 @@ impl Estimate {
         self
     }
 
+    /// Bytes of all parts plus [`BASE`], saturating at `u64::MAX`.
     pub fn total(&self) -> u64 {
         self.parts
             .iter()
@@ -119,6 +122,7 @@ pub struct Reservation {
 }
 
 impl Reservation {
+    /// Bytes held against the budget.
     pub fn bytes(&self) -> u64 {
         self.bytes
     }

@@ -8,7 +8,9 @@ use std::time::Instant;
 /// One backbone's drawing and how long it took.
 #[derive(Clone, Debug)]
 pub struct Entry {
+    /// The backbone's name.
     pub algo: String,
+    /// What it drew.
     pub drawing: Drawing,
     /// Wall time of the whole `draw` call.
     pub seconds: f64,
@@ -43,16 +45,28 @@ pub fn compare(
 /// the eye (DESIGN.md, "Quality measures"), then the classic ones.
 #[derive(Clone, Debug, Serialize)]
 pub struct SummaryRow {
+    /// The backbone's name.
     pub algo: String,
+    /// The fraction of the subject's pixels within 2 px of ink.
     pub coverage: f64,
+    /// The fraction of the ink mass within 2 px of the subject.
     pub precision: f64,
+    /// The fraction of the ink mass in knots (pixels darker than 0.75).
     pub knots: f64,
+    /// The fraction of the pen-down length in long strokes; `None` without
+    /// paths.
     pub long_strokes: Option<f64>,
+    /// Ink mass: the mean darkness, 0 to 1.
     pub ink: f64,
+    /// PSNR of the optimiser's canvas against the demand, dB.
     pub psnr: f64,
+    /// Mean SSIM of the optimiser's canvas against the demand.
     pub ssim: f64,
+    /// Edge F1 at r = 1 px.
     pub edge_f1: f64,
+    /// Candidate evaluations of all runs.
     pub evaluations: u64,
+    /// Wall time of the whole drawing, seconds.
     pub seconds: f64,
 }
 

@@ -26,18 +26,24 @@ pub enum CompositeMode {
 /// One run of a composite.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunSpec {
+    /// The backbone's name ([`crate::optimize::backbone_names`]).
     pub algo: String,
+    /// Generations of this run, and so its points.
     pub points: usize,
     /// Pen radius, working pixels.
     pub pen_radius: f64,
+    /// Seed of the run's random generator ([`derive_seed`] in a composite).
     pub seed: u64,
 }
 
 /// Settings every run shares.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Common {
+    /// Settings every backbone understands.
     pub backbone: BackboneParams,
+    /// Where each new point may join the path.
     pub grow: Grow,
+    /// Weight of the lookahead term ([`ProgressiveParams::lookahead`]).
     pub lookahead: f64,
     /// Random immigrants per generation.
     pub immigrants: usize,
@@ -53,6 +59,7 @@ pub struct Common {
 
 /// The runs' results and the ink of all of them together.
 pub struct Composition {
+    /// One result per run, in run order (one per pen layer).
     pub runs: Vec<RunResult>,
     /// The union of every run's strokes: what the page shows.
     pub canvas: InkCanvas,

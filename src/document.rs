@@ -19,6 +19,7 @@ pub struct Pen {
 /// The paths one pen draws, in plotting order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layer {
+    /// The pen that draws the layer.
     pub pen: Pen,
     /// Each path is one pen-down stroke, in millimetres on the page.
     pub paths: Vec<BezPath>,
@@ -27,8 +28,11 @@ pub struct Layer {
 /// A page with layers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Document {
+    /// Page width, mm.
     pub width_mm: f64,
+    /// Page height, mm.
     pub height_mm: f64,
+    /// One layer per pen, in plotting order.
     pub layers: Vec<Layer>,
     /// Maps the working raster (pixels) onto the page (mm).
     pub frame: Affine,
@@ -113,7 +117,9 @@ pub const DEFAULT_COLORS: [&str; 8] = [
 /// A pen as the user asks for it: colour and width in mm.
 #[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct PenSpec {
+    /// An SVG colour: a CSS name, `#rgb` or `#rrggbb` ([`COLOR_FORMS`]).
     pub color: String,
+    /// Line width, mm, from [`MIN_PEN_MM`] to [`MAX_PEN_MM`].
     pub width_mm: f64,
 }
 
@@ -175,6 +181,7 @@ impl PenSpec {
 
 /// Narrowest and widest pen, mm.
 pub const MIN_PEN_MM: f64 = 0.01;
+/// Widest pen, mm.
 pub const MAX_PEN_MM: f64 = 20.0;
 
 /// The colour forms a pen accepts, for messages.

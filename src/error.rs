@@ -12,13 +12,18 @@ pub enum ErrorKind {
     Runtime,
 }
 
+/// A failure, with a message for the user that names the problem and the
+/// fix.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Error {
+    /// Usage or runtime: decides the exit code.
     pub kind: ErrorKind,
+    /// What went wrong and how to fix it; empty for [`Error::quiet`].
     pub message: String,
 }
 
 impl Error {
+    /// A usage error: a bad flag or value (exit code 2).
     pub fn usage(message: impl Into<String>) -> Self {
         Self {
             kind: ErrorKind::Usage,
@@ -26,6 +31,8 @@ impl Error {
         }
     }
 
+    /// A runtime error: unreadable input, failed write and the like (exit
+    /// code 1).
     pub fn runtime(message: impl Into<String>) -> Self {
         Self {
             kind: ErrorKind::Runtime,

@@ -12,6 +12,7 @@ use serde::Serialize;
 /// What `scribgen eval` reports.
 #[derive(Clone, Debug, Serialize)]
 pub struct Evaluation {
+    /// The measures of the file rendered back onto the working raster.
     pub quality: Quality,
     /// Drawn length, mm (vector files only).
     pub pen_down_mm: Option<f64>,
@@ -52,7 +53,9 @@ pub fn target_params_from_svg(text: &str, fallback: &TargetParams) -> Result<Tar
 /// drawing's recorded facts, which are then not even read for them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Explicit {
+    /// `--resolution` was given.
     pub resolution: bool,
+    /// `--sigma` was given.
     pub sigma: bool,
 }
 

@@ -51,7 +51,12 @@ pub enum PageSize {
     /// US Tabloid, 11 × 17 in (279.4 × 431.8 mm).
     Tabloid,
     /// A sheet of any size, as written (`300x200mm`).
-    Custom { width_mm: f64, height_mm: f64 },
+    Custom {
+        /// Sheet width, mm.
+        width_mm: f64,
+        /// Sheet height, mm.
+        height_mm: f64,
+    },
     /// The photo's frame: its aspect, the long side
     /// [`IMAGE_PAGE_LONG_SIDE_MM`].
     Image,

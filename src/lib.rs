@@ -30,6 +30,8 @@
 // never-panicking writers (`cli::write_stdout`, `log_line!`): the library
 // reports through its return values.
 #![deny(clippy::print_stdout, clippy::print_stderr)]
+// Issue 19: the public API is documented, and stays so.
+#![warn(missing_docs)]
 
 pub mod baseline;
 pub mod batch;
@@ -93,11 +95,13 @@ pub struct Config {
     /// The style these settings started from (a preset's `style` key picks
     /// the defaults of its other keys).
     pub style: Style,
+    /// How the photo becomes the ink demand: resolution, blur and edge detector.
     pub target: TargetParams,
     /// Backbone name, one of [`optimize::backbone_names`].
     pub algo: String,
     /// Backbones of the composite runs, used in turn; empty = `algo` for all.
     pub algos: Vec<String>,
+    /// Settings every backbone understands: population size and ScribGA's own.
     pub backbone: BackboneParams,
     /// Generations, and so points of the scribble (shared by composite runs).
     pub points: usize,
@@ -105,6 +109,7 @@ pub struct Config {
     pub pen_width_mm: f64,
     /// Pen width in working pixels, when given: wins over `pen_width_mm`.
     pub pen_width_px: Option<f64>,
+    /// Where each new point may join the path.
     pub grow: Grow,
     /// Lookahead weight (see [`optimize::ProgressiveParams::lookahead`]).
     pub lookahead: f64,
@@ -124,11 +129,13 @@ pub struct Config {
     pub seed: u64,
     /// Runs of a composite (1 = continuous generation); each is a pen layer.
     pub composite: usize,
+    /// Whether the runs of a composite see each other's ink.
     pub composite_mode: CompositeMode,
     /// Page: `a4`, `a3`, `a5`, `letter`, `tabloid`, `WxHmm` or `image`.
     pub page: String,
     /// `portrait`, `landscape` or `auto`.
     pub orientation: String,
+    /// Blank margin on every side of the page, mm, 0 to 1000.
     pub margin_mm: f64,
     /// Pens (colour, width in mm) the layers take in turn; empty = default
     /// colours at `pen_width_mm`.
@@ -241,10 +248,13 @@ impl Config {
 
 /// Largest accepted values, so that memory and time stay bounded.
 pub const MAX_POINTS: usize = 50_000;
+/// Largest `--population`: candidates scored per generation.
 pub const MAX_POPULATION: usize = 10_000;
+/// Largest `--resolution`: the working raster's long side, pixels.
 pub const MAX_RESOLUTION: u32 = 4096;
 /// Largest `points × population`: the candidate evaluations of one run.
 pub const MAX_EVALUATIONS: usize = 50_000_000;
+/// Most runs, and so pen layers, of a composite (`--composite`).
 pub const MAX_COMPOSITE: usize = 64;
 /// Largest `--sigma`, working pixels.
 pub const MAX_SIGMA: f64 = 20.0;
@@ -409,10 +419,12 @@ impl Config {
         Ok(Self::deserialize(merged).expect("a merged preset is a preset"))
     }
 
+    /// Parses `page`.
     pub fn page_size(&self) -> Result<PageSize, Error> {
         self.page.parse()
     }
 
+    /// Parses `orientation`.
     pub fn orientation(&self) -> Result<Orientation, Error> {
         self.orientation.parse()
     }
@@ -557,7 +569,10 @@ fn range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {
 /// ink they laid and the document to write.
 #[derive(Clone, Debug)]
 pub struct Drawing {
+    /// The ink demand the drawing was made for, on the working raster.
     pub target: Target,
+    /// Where the working raster sits on the page (shrunk, if need be, so that
+    /// smoothed curves stay inside the plotters' areas).
     pub layout: Layout,
     /// One run per pen layer (one for continuous generation).
     pub runs: Vec<RunResult>,
@@ -567,6 +582,8 @@ pub struct Drawing {
     pub quality: metrics::Quality,
     /// Quality of the smoothed document as resvg renders it, when smoothed.
     pub smoothed_quality: Option<metrics::Quality>,
+    /// The pen layers on the page in mm, as the writers take them (smoothed
+    /// when `smooth` asks for it).
     pub document: Document,
 }
 

@@ -44,8 +44,11 @@ pub struct Quality {
     pub long_strokes: Option<f64>,
     /// Ink mass: the mean darkness.
     pub ink: f64,
+    /// Mean squared difference of the darkness against the demand.
     pub mse: f64,
+    /// PSNR from `mse`, dB; infinite for a perfect match.
     pub psnr: f64,
+    /// Mean SSIM of the darkness against the demand (paper white = 1).
     pub ssim: f64,
     /// Edge scores at r = 1 px.
     pub edge_r1: EdgeScore,
@@ -56,8 +59,12 @@ pub struct Quality {
 /// Edge precision, recall and F1 at one radius.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct EdgeScore {
+    /// The fraction of the ink mass within the radius of an edge pixel (`M`
+    /// in its top 5 %).
     pub precision: f64,
+    /// The fraction of the edge pixels' weight (`M`) within the radius of ink.
     pub recall: f64,
+    /// Harmonic mean of `precision` and `recall`.
     pub f1: f64,
 }
 

@@ -26,17 +26,20 @@ pub struct Profile {
     pub aliases: Vec<String>,
     /// One line for the user: the machine and how to set it up.
     pub info: String,
+    /// The command language it speaks, which picks the writer.
     pub language: Language,
     /// Millimetres per plotter unit.
     pub unit_mm: f64,
     /// Pen slots; layers' pen numbers wrap at this count.
     pub pens: u32,
+    /// Pen speed, for the time estimate (and HP-GL's `VS`).
     pub velocity: Velocity,
     /// Time one pen lift takes (up, and down again at the next path), s.
     pub pen_lift_s: f64,
     /// The pen and feed commands of a G-code machine.
     #[serde(default)]
     pub gcode: Option<Gcode>,
+    /// The papers it takes, each in one orientation; at least one.
     pub papers: Vec<Paper>,
 }
 
@@ -44,7 +47,9 @@ pub struct Profile {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Language {
+    /// HP-GL (`.hpgl`, `.plt`).
     Hpgl,
+    /// G-code (`.gcode`, `.nc`), with the profile's `[gcode]` commands.
     Gcode,
 }
 
@@ -85,7 +90,9 @@ pub struct Gcode {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Paper {
+    /// The name used to pick the paper (`--paper`).
     pub name: String,
+    /// Other names accepted for it.
     #[serde(default)]
     pub aliases: Vec<String>,
     /// Width and height in mm, in the orientation this entry describes.
@@ -156,6 +163,7 @@ pub fn builtin_names() -> Vec<&'static str> {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlotterChoice {
+    /// A built-in profile name or alias, or the path of a profile TOML file.
     pub profile: String,
     /// A paper name or alias of the profile.
     pub paper: String,
@@ -496,13 +504,22 @@ impl Profile {
 /// wide enough for every real machine (HP-GL plotters use 0.025 mm, fine
 /// steppers 0.001 mm; G-code 1 mm), narrow enough to refuse nonsense.
 pub const UNIT_MM: [f64; 2] = [0.0001, 1.0];
+/// Most pen slots (`pens`, from 1).
 pub const MAX_PROFILE_PENS: u32 = 255;
+/// Range of `pen_lift_s`, s.
 pub const PEN_LIFT_S: [f64; 2] = [0.0, 60.0];
+/// Range of `velocity.mm_s`, mm/s.
 pub const MM_S: [f64; 2] = [0.1, 10_000.0];
+/// Largest `velocity.vs`, cm/s.
 pub const MAX_VS: u32 = 1000;
+/// Range of `gcode.feed_draw` and `gcode.feed_travel`, mm/min (only the
+/// upper end is checked here: a feed must also be positive).
 pub const FEED_MM_MIN: [f64; 2] = [0.0, 1_000_000.0];
+/// Shortest side of a paper's `size_mm`, mm.
 pub const MIN_PAPER_MM: f64 = 10.0;
+/// Longest side of a paper's `size_mm`, mm.
 pub const MAX_PAPER_MM: f64 = 10_000.0;
+/// Largest HP-GL `ps` (paper size select) number.
 pub const MAX_PS: u32 = 127;
 
 /// Estimated plotting time in seconds: drawn and travelled length at the

@@ -179,10 +179,12 @@ impl Target {
         }
     }
 
+    /// Width of the working raster, pixels.
     pub fn width(&self) -> usize {
         self.width
     }
 
+    /// Height of the working raster, pixels.
     pub fn height(&self) -> usize {
         self.height
     }

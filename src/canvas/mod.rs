@@ -251,10 +251,12 @@ impl InkCanvas {
         (self.demand[i] as u32).saturating_sub(laid) as u8
     }
 
+    /// Width of the working raster, pixels.
     pub fn width(&self) -> usize {
         self.width
     }
 
+    /// Height of the working raster, pixels.
     pub fn height(&self) -> usize {
         self.height
     }
@@ -413,6 +415,8 @@ impl InkCanvas {
         }
     }
 
+    /// Whether strokes can be [erased](Self::erase): [`make_erasable`](Self::make_erasable)
+    /// has been called.
     pub fn is_erasable(&self) -> bool {
         !self.counts.is_empty()
     }

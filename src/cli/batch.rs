@@ -11,6 +11,7 @@ use crate::{Config, Drawing, Error};
 use clap::Args;
 use std::path::PathBuf;
 
+/// The flags of `scribgen batch`.
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct BatchArgs {
@@ -40,11 +41,13 @@ pub struct BatchArgs {
     /// manifest line; draw the others again, saying why.
     #[arg(long)]
     pub resume: bool,
+    /// The drawing settings, as for `draw`.
     #[command(flatten)]
     pub scribble: ScribbleArgs,
     /// Backbones of the composite runs, used in turn (e.g. ga,de,pso,hho).
     #[arg(long, value_delimiter = ',')]
     pub algos: Vec<String>,
+    /// The plotter outputs' profile and paper.
     #[command(flatten)]
     pub plotter: PlotterArgs,
     /// Long side of PNG outputs, pixels.

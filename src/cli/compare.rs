@@ -6,6 +6,7 @@ use crate::{Config, Error, optimize};
 use clap::Args;
 use std::path::PathBuf;
 
+/// The flags of `scribgen compare`.
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct CompareArgs {
@@ -21,8 +22,10 @@ pub struct CompareArgs {
         default_value = "ga,de,pso,gsa,hho"
     )]
     pub backbones: Vec<String>,
+    /// The drawing settings, shared by every backbone compared.
     #[command(flatten)]
     pub scribble: ScribbleArgs,
+    /// Worker threads (`--threads`).
     #[command(flatten)]
     pub threads: super::ThreadsArgs,
     /// Long side of the PNG outputs, pixels.

@@ -13,6 +13,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The flags of `scribgen draw`.
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct DrawArgs {
@@ -28,13 +29,16 @@ pub struct DrawArgs {
     /// take the format of their extension [default: svg].
     #[arg(long)]
     pub format: Option<String>,
+    /// The drawing settings.
     #[command(flatten)]
     pub scribble: ScribbleArgs,
     /// Backbones of the composite runs, used in turn (e.g. ga,de,pso,hho).
     #[arg(long, value_delimiter = ',')]
     pub algos: Vec<String>,
+    /// The plotter outputs' profile and paper.
     #[command(flatten)]
     pub plotter: PlotterArgs,
+    /// Worker threads (`--threads`).
     #[command(flatten)]
     pub threads: super::ThreadsArgs,
     /// Long side of PNG outputs, previews and animations, pixels.

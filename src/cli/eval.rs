@@ -10,6 +10,7 @@ use clap::Args;
 use kurbo::Size;
 use std::path::PathBuf;
 
+/// The flags of `scribgen eval`.
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct EvalArgs {

@@ -38,6 +38,7 @@ pub use plotter::PlotterArgs;
 pub use profiles::ProfilesArgs;
 pub use scribble_args::ScribbleArgs;
 
+/// The parsed command line of the `scribgen` binary.
 #[derive(Parser, Debug)]
 #[command(
     name = "scribgen",
@@ -49,10 +50,12 @@ pub struct Cli {
     /// `scribgen draw --help`).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// The command to run.
     #[command(subcommand)]
     pub command: Command,
 }
 
+/// The commands of `scribgen`.
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Draw a scribble of INPUT.

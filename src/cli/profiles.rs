@@ -3,6 +3,7 @@
 use crate::Error;
 use clap::Args;
 
+/// The flags of `scribgen profiles`.
 #[derive(Args, Debug)]
 pub struct ProfilesArgs {
     /// A profile name or alias (or a profile TOML file) to show in full.

@@ -7,6 +7,8 @@ use crate::{Config, Error, Style, optimize};
 use clap::Args;
 use std::path::PathBuf;
 
+/// The flags that decide a drawing, each overriding the style's or the
+/// preset's value when given.
 #[derive(Args, Debug, Clone, Default)]
 pub struct ScribbleArgs {
     /// Drawing style: contour (scribgen's: a thin pen tracing the subject's

@@ -39,6 +39,7 @@ pub const F: f64 = 0.5;
 /// Crossover probability `CR`.
 pub const CR: f64 = 0.9;
 
+/// The `de` backbone: DE/rand/1/bin with [`F`] and [`CR`].
 pub struct DifferentialEvolution {
     size: usize,
     /// The current parents `x_i`.
@@ -50,6 +51,7 @@ pub struct DifferentialEvolution {
 }
 
 impl DifferentialEvolution {
+    /// A population of `params.population` members.
     pub fn new(params: &BackboneParams) -> Self {
         Self {
             size: params.population,

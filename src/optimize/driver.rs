@@ -34,6 +34,7 @@ pub struct ProgressiveParams {
     pub points: usize,
     /// Pen radius in working pixels.
     pub pen_radius: f64,
+    /// Where each new point may join the path.
     pub grow: Grow,
     /// Segments longer than this (working pixels) are pen-up moves: no ink.
     pub max_jump: Option<f64>,
@@ -73,25 +74,30 @@ const LOCAL_REACH: f64 = 0.05;
 /// What one generation did.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GenerationStats {
+    /// 0-based index of the generation in its run.
     pub generation: usize,
     /// MSE of the whole drawing after this generation's point.
     pub mse: f64,
+    /// PSNR of the whole drawing after this generation's point, dB.
     pub psnr: f64,
     /// Candidate evaluations so far in this run.
     pub evaluations: u64,
     /// The chosen point, working pixels.
     pub x: f64,
+    /// The chosen point's y, working pixels (down).
     pub y: f64,
 }
 
 /// The outcome of a run: the path in drawing order and its history.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunResult {
+    /// The path in drawing order, working pixels.
     pub points: Vec<Point>,
     /// The generation that added each point (insertions put later points
     /// between earlier ones), so the path at any generation `g` is the
     /// points with `born ≤ g`, in this order.
     pub born: Vec<usize>,
+    /// One entry per generation that placed a point.
     pub stats: Vec<GenerationStats>,
 }
 

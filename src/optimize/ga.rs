@@ -44,6 +44,7 @@ impl Default for GaParams {
 /// BLX-α: children are drawn from the parents' interval widened by α on each side.
 const BLEND_ALPHA: f64 = 0.25;
 
+/// The `ga` backbone: ScribGA, the paper's Algorithm 1.
 pub struct Ga {
     size: usize,
     params: GaParams,
@@ -51,6 +52,8 @@ pub struct Ga {
 }
 
 impl Ga {
+    /// A population of `params.population` members with `params.ga`'s
+    /// settings.
     pub fn new(params: &BackboneParams) -> Self {
         Self {
             size: params.population,

@@ -52,6 +52,7 @@ pub const ALPHA: f64 = 20.0;
 /// Softening of the distance in the force, avoiding division by zero.
 pub const EPSILON: f64 = f64::EPSILON;
 
+/// The `gsa` backbone: the gravitational search algorithm.
 pub struct GravitationalSearch {
     size: usize,
     positions: Vec<Point>,
@@ -61,6 +62,7 @@ pub struct GravitationalSearch {
 }
 
 impl GravitationalSearch {
+    /// A population of `params.population` agents.
     pub fn new(params: &BackboneParams) -> Self {
         Self {
             size: params.population,

@@ -74,6 +74,7 @@ impl Move {
     }
 }
 
+/// The `hho` backbone: Harris hawks optimisation.
 pub struct HarrisHawks {
     size: usize,
     moves: Vec<Move>,
@@ -85,6 +86,7 @@ pub struct HarrisHawks {
 }
 
 impl HarrisHawks {
+    /// A population of `params.population` hawks.
     pub fn new(params: &BackboneParams) -> Self {
         Self {
             size: params.population,

@@ -93,6 +93,7 @@ impl SearchSpace {
         }
     }
 
+    /// The rectangle candidates lie in, working pixels.
     pub fn bounds(&self) -> Rect {
         self.bounds
     }
@@ -197,6 +198,7 @@ pub struct Generation<'a> {
     pub index: usize,
     /// Total generations `T` of the run, which drives every schedule.
     pub total: usize,
+    /// Where candidates live and how fresh ones are drawn.
     pub space: &'a SearchSpace,
     /// Where the drawing currently ends (the next stroke starts there), if
     /// anywhere yet. Static problems have none.
@@ -287,6 +289,7 @@ fn first_in_order(
 pub struct BackboneParams {
     /// Population size N.
     pub population: usize,
+    /// ScribGA's own settings (read by `ga` only).
     pub ga: ga::GaParams,
 }
 

@@ -43,6 +43,8 @@ pub const C2: f64 = 2.0;
 /// Velocity clamp as a fraction of the search space's long side.
 pub const V_MAX: f64 = 0.2;
 
+/// The `pso` backbone: a global-best particle swarm with linearly
+/// decreasing inertia.
 pub struct ParticleSwarm {
     size: usize,
     positions: Vec<Point>,
@@ -57,6 +59,7 @@ pub struct ParticleSwarm {
 }
 
 impl ParticleSwarm {
+    /// A swarm of `params.population` particles.
     pub fn new(params: &BackboneParams) -> Self {
         Self {
             size: params.population,

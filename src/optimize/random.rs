@@ -5,11 +5,14 @@
 use super::{Backbone, BackboneParams, Generation, Rng};
 use kurbo::Point;
 
+/// The `random` baseline: a fresh population from the search space every
+/// generation, nothing learnt.
 pub struct RandomSearch {
     size: usize,
 }
 
 impl RandomSearch {
+    /// A population of `params.population` candidates.
     pub fn new(params: &BackboneParams) -> Self {
         Self {
             size: params.population,

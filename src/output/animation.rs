@@ -12,7 +12,9 @@ pub const MAX_FRAMES: usize = 500;
 /// Animation container, by file extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AnimationFormat {
+    /// Animated PNG (`.apng`, `.png`).
     Apng,
+    /// GIF (`.gif`).
     Gif,
 }
 

@@ -22,7 +22,9 @@ pub fn remove_temporaries() {
 /// The output formats, chosen by file extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
+    /// SVG with one Inkscape layer per pen (`.svg`).
     Svg,
+    /// A raster rendering (`.png`).
     Png,
     /// HP-GL for pen plotters (`.hpgl`, `.plt`).
     Hpgl,

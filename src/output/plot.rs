@@ -111,6 +111,7 @@ pub struct Stroke {
 /// inside the paper's range.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Placed {
+    /// The pen-down strokes, in plotting order.
     pub strokes: Vec<Stroke>,
     /// Where the pen goes, up, at the end.
     pub park: Option<Point>,

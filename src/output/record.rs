@@ -28,7 +28,9 @@ pub fn path_for(path: &Path) -> PathBuf {
 pub struct SlotPen {
     /// The plotter's pen slot (`SP n`).
     pub slot: u32,
+    /// The pen's SVG colour.
     pub color: String,
+    /// The pen's line width, mm.
     pub width_mm: f64,
 }
 
@@ -37,6 +39,7 @@ pub struct SlotPen {
 pub struct Record {
     /// The profile as draw was given it (a built-in name or a file path).
     pub profile: String,
+    /// The name of the profile's paper the file was laid out on.
     pub paper: String,
     /// The page, mm.
     pub page_mm: (f64, f64),
@@ -44,7 +47,9 @@ pub struct Record {
     pub frame: Affine,
     /// The working raster, pixels.
     pub working_size: (u32, u32),
+    /// Long side of the working raster, pixels.
     pub resolution: u32,
+    /// Gaussian blur of the target, working pixels.
     pub sigma: f64,
     /// The target the drawing was made for (its style's, its pen's peak).
     pub target: crate::target::TargetParams,

@@ -60,7 +60,11 @@ pub enum Smoothing {
     /// The Catmull-Rom spline refitted with fewer cubics, staying within
     /// `tolerance_mm` of it (in the points' units, mm on the page). A
     /// tolerance of zero keeps the spline as it is.
-    Fit { tolerance_mm: f64 },
+    Fit {
+        /// Largest distance of the fit from the spline, mm; 0 keeps the
+        /// spline.
+        tolerance_mm: f64,
+    },
 }
 
 /// The path through `points` (in mm) with the given smoothing.
