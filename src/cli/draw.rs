@@ -72,9 +72,60 @@ fn is_stdio(path: &Path) -> bool {
     path.as_os_str() == "-"
 }
 
+/// What a run will write, checked before any work: the main outputs with
+/// their formats, the animation and the previews.
+struct Plan<'a> {
+    outputs: Vec<(&'a Path, Format)>,
+    formats: Vec<Format>,
+    animation: Option<(&'a Path, AnimationFormat)>,
+    previews: Vec<PathBuf>,
+}
+
+/// Draws `args.input` into every output: plan the outputs, load the
+/// settings, read the image, draw, render everything, write it as a set,
+/// report.
 pub fn run(args: &DrawArgs) -> Result<(), Error> {
+    let plan = plan_outputs(args)?;
+    let plotters = Plotters::from_args(&args.plotter, &plan.formats)?;
+    plotters.check_page(args.scribble.page.as_deref())?;
+    let mut config = args.scribble.config(plotters.page(), &args.algos)?;
+    plotters.apply(&mut config)?;
+    let (image, _memory) = read_input(args, &plan, &config)?;
+    plotters.preflight(&config, &image, &plan.formats)?;
+    for note in pen_notes(&config, &plotters, &plan.formats) {
+        log_line!("scribgen: note: {note}");
+    }
+
+    let started = Instant::now();
+    let mut bar = Progress::new(
+        config.points,
+        !args.quiet && std::io::stderr().is_terminal(),
+    );
+    let mut drawing = crate::draw(&image, &config, &mut |s| bar.update(s))?;
+    bar.finish();
+    let seconds = started.elapsed().as_secs_f64();
+    let plot_times = plotters.annotate(&mut drawing.document);
+
+    // Everything is rendered before anything is written: a failure leaves
+    // every previous file as it was.
+    let files = render_files(args, &plan, &drawing, &config, &plotters)?;
+    let set: Vec<(&Path, &[u8])> = files
+        .iter()
+        .filter(|f| !is_stdio(&f.0))
+        .map(|(p, b)| (p.as_path(), b.as_slice()))
+        .collect();
+    write_set(&set)?;
+    if let Some((_, bytes)) = files.iter().find(|f| is_stdio(&f.0)) {
+        super::write_stdout(bytes)?;
+    }
+    report(args, &drawing, &config, &files, &plot_times, seconds)
+}
+
+/// The outputs of `args` with their formats, every side output's kind
+/// checked, and every file the run will write refused if it is the input,
+/// names another output or cannot be written.
+fn plan_outputs(args: &DrawArgs) -> Result<Plan<'_>, Error> {
     check_png_size(args.png_size)?;
-    let mut outputs = Vec::new();
     let stdout_format = args.format.as_deref().unwrap_or("svg");
     if let Some(f) = &args.format
         && !args.outputs.iter().any(|p| is_stdio(p))
@@ -84,6 +135,7 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
              drop --format, or name the file .{f}"
         )));
     }
+    let mut outputs = Vec::new();
     for path in &args.outputs {
         let format = if is_stdio(path) {
             Format::from_name(stdout_format).ok_or_else(|| {
@@ -100,10 +152,6 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
         return Err(Error::usage("only one output can be '-' (stdout)"));
     }
     let formats: Vec<Format> = outputs.iter().map(|o| o.1).collect();
-    let plotters = Plotters::from_args(&args.plotter, &formats)?;
-    plotters.check_page(args.scribble.page.as_deref())?;
-    let mut config = args.scribble.config(plotters.page(), &args.algos)?;
-    plotters.apply(&mut config)?;
     if let Some(p) = &args.target_out {
         side_output_format(p, "--target-out", &["png"])?;
     }
@@ -169,6 +217,22 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
         refuse_input_as_output(&args.input, path)?;
         check_writable(path)?;
     }
+    Ok(Plan {
+        outputs,
+        formats,
+        animation,
+        previews,
+    })
+}
+
+/// The input image (a file, or stdin up to its limit), decoded only once
+/// the whole run's memory is reserved from the process's budget; the
+/// reservation is held for as long as the run needs it.
+fn read_input(
+    args: &DrawArgs,
+    plan: &Plan<'_>,
+    config: &Config,
+) -> Result<(image::DynamicImage, crate::budget::Reservation), Error> {
     let stdin_bytes = if is_stdio(&args.input) {
         Some(crate::limits::read_limited(
             std::io::stdin().lock(),
@@ -182,51 +246,44 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
         Some(bytes) => crate::input::probe_bytes(bytes, "stdin")?,
         None => crate::input::probe_file(&args.input)?,
     };
-    // The whole run's memory, reserved before the image is decoded.
-    let mut estimate = crate::budget::image_estimate(&probe, &config);
+    let mut estimate = crate::budget::image_estimate(&probe, config);
     if let Some(bytes) = &stdin_bytes {
         estimate.add("the image read from stdin", bytes.len() as u64);
     }
-    let pngs = formats.iter().filter(|&&f| f == Format::Png).count() + previews.len();
+    let pngs = plan.formats.iter().filter(|&&f| f == Format::Png).count() + plan.previews.len();
     estimate.add(
         "the PNG outputs and previews (--png-size)",
         crate::budget::pngs_bytes(pngs, args.png_size),
     );
-    if animation.is_some() {
+    if plan.animation.is_some() {
         let frame = crate::budget::png_bytes(args.png_size);
         estimate.add(
             "the animation (--frames, --png-size)",
             2 * frame + args.frames as u64 * frame / 8,
         );
     }
-    let _memory = crate::budget::reserve(
+    let memory = crate::budget::reserve(
         &estimate,
         &format!("drawing '{}'", args.input.display()),
         false,
     )?;
-    let image = probe.decode()?;
-    plotters.preflight(&config, &image, &formats)?;
-    for note in pen_notes(&config, &plotters, &formats) {
-        log_line!("scribgen: note: {note}");
-    }
+    Ok((probe.decode()?, memory))
+}
 
-    let started = Instant::now();
-    let mut bar = Progress::new(
-        config.points,
-        !args.quiet && std::io::stderr().is_terminal(),
-    );
-    let mut drawing = crate::draw(&image, &config, &mut |s| bar.update(s))?;
-    bar.finish();
-    let seconds = started.elapsed().as_secs_f64();
-    let plot_times = plotters.annotate(&mut drawing.document);
-
-    // Everything is rendered before anything is written: a failure leaves
-    // every previous file as it was.
+/// Every file of the run, in memory: each output (with its preview and
+/// layout record), then the side outputs.
+fn render_files(
+    args: &DrawArgs,
+    plan: &Plan<'_>,
+    drawing: &Drawing,
+    config: &Config,
+    plotters: &Plotters,
+) -> Result<Vec<(PathBuf, Vec<u8>)>, Error> {
     let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
-    for &(path, format) in &outputs {
-        let bytes = render(&drawing.document, format, args.png_size, &plotters)?;
+    for &(path, format) in &plan.outputs {
+        let bytes = render(&drawing.document, format, args.png_size, plotters)?;
         if args.preview && format != Format::Png && !is_stdio(path) {
-            let preview = preview_of(&drawing, format, &bytes, &plotters, &config, args.png_size)?;
+            let preview = preview_of(drawing, format, &bytes, plotters, config, args.png_size)?;
             files.push((preview_path(path), preview));
         }
         if format == Format::Hpgl && !is_stdio(path) {
@@ -269,25 +326,27 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
             crate::output::chart::convergence_svg(&title, &[(&name, &stats)]).into_bytes(),
         ));
     }
-    if let Some((path, format)) = animation {
+    if let Some((path, format)) = plan.animation {
         files.push((
             path.to_path_buf(),
-            animate(&drawing, &config, format, args.frames, args.png_size)?,
+            animate(drawing, config, format, args.frames, args.png_size)?,
         ));
     }
-    // Files as a set (all or none changed), then stdout.
-    let set: Vec<(&Path, &[u8])> = files
-        .iter()
-        .filter(|f| !is_stdio(&f.0))
-        .map(|(p, b)| (p.as_path(), b.as_slice()))
-        .collect();
-    write_set(&set)?;
-    if let Some((_, bytes)) = files.iter().find(|f| is_stdio(&f.0)) {
-        super::write_stdout(bytes)?;
-    }
+    Ok(files)
+}
 
+/// The summary: JSON on stdout with `--json`, and the one line on stderr
+/// unless `--quiet`.
+fn report(
+    args: &DrawArgs,
+    drawing: &Drawing,
+    config: &Config,
+    files: &[(PathBuf, Vec<u8>)],
+    plot_times: &[(String, f64)],
+    seconds: f64,
+) -> Result<(), Error> {
     let q = &drawing.quality;
-    let curves = curve_counts(&drawing, &config)?;
+    let curves = curve_counts(drawing, config)?;
     if args.json {
         let summary = serde_json::json!({
             "input": args.input.display().to_string(),
@@ -303,59 +362,60 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
             "plot_time_s": plot_times.first().map(|t| t.1),
             "curves": curves.map(|c| c.0),
             "catmull_rom_curves": curves.map(|c| c.1),
-            "config": &config,
+            "config": config,
         });
         super::write_stdout(format!("{summary}\n").as_bytes())?;
     }
-    if !args.quiet {
-        let smoothed = drawing
-            .smoothed_quality
-            .as_ref()
-            .map(|s| {
-                format!(
-                    " (smoothed: coverage {:.2}, precision {:.2})",
-                    s.coverage, s.precision
-                )
-            })
-            .unwrap_or_default();
-        let plot = match plot_times.as_slice() {
-            [] => String::new(),
-            [(_, t)] => format!(" · plot ≈ {}", minutes(*t)),
-            many => format!(
-                " · plot ≈ {}",
-                many.iter()
-                    .map(|(name, t)| format!("{} ({name})", minutes(*t)))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        };
-        let fitted = curves
-            .map(|(fit, cr)| {
-                format!(
-                    " · {fit} curves (catmull-rom: {cr}, {:+.0} %)",
-                    100.0 * (fit as f64 / cr.max(1) as f64 - 1.0)
-                )
-            })
-            .unwrap_or_default();
-        log_line!(
-            "{} points · coverage {:.2} · precision {:.2} · knots {:.2} · long strokes {:.2} · ink {:.3}{smoothed} · PSNR {:.2} dB · pen down {:.0} mm, up {:.0} mm{fitted}{plot} · {:.2} s → {}",
-            drawing.point_count(),
-            q.coverage,
-            q.precision,
-            q.knots,
-            q.long_strokes.unwrap_or(0.0),
-            q.ink,
-            q.psnr,
-            drawing.document.pen_down_mm(),
-            drawing.document.pen_up_mm(),
-            seconds,
-            files
-                .iter()
-                .map(|f| f.0.display().to_string())
+    if args.quiet {
+        return Ok(());
+    }
+    let smoothed = drawing
+        .smoothed_quality
+        .as_ref()
+        .map(|s| {
+            format!(
+                " (smoothed: coverage {:.2}, precision {:.2})",
+                s.coverage, s.precision
+            )
+        })
+        .unwrap_or_default();
+    let plot = match plot_times {
+        [] => String::new(),
+        [(_, t)] => format!(" · plot ≈ {}", minutes(*t)),
+        many => format!(
+            " · plot ≈ {}",
+            many.iter()
+                .map(|(name, t)| format!("{} ({name})", minutes(*t)))
                 .collect::<Vec<_>>()
                 .join(", ")
-        );
-    }
+        ),
+    };
+    let fitted = curves
+        .map(|(fit, cr)| {
+            format!(
+                " · {fit} curves (catmull-rom: {cr}, {:+.0} %)",
+                100.0 * (fit as f64 / cr.max(1) as f64 - 1.0)
+            )
+        })
+        .unwrap_or_default();
+    log_line!(
+        "{} points · coverage {:.2} · precision {:.2} · knots {:.2} · long strokes {:.2} · ink {:.3}{smoothed} · PSNR {:.2} dB · pen down {:.0} mm, up {:.0} mm{fitted}{plot} · {:.2} s → {}",
+        drawing.point_count(),
+        q.coverage,
+        q.precision,
+        q.knots,
+        q.long_strokes.unwrap_or(0.0),
+        q.ink,
+        q.psnr,
+        drawing.document.pen_down_mm(),
+        drawing.document.pen_up_mm(),
+        seconds,
+        files
+            .iter()
+            .map(|f| f.0.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     Ok(())
 }
 
