@@ -609,29 +609,9 @@ pub fn draw(
     config.validate()?;
     let (w, h) = target::working_size(image.width(), image.height(), config.target.resolution);
     let layout = config.layout((w, h), (image.width(), image.height()))?;
-    // Full demand asks for what one pass of the (first) pen lays, unless
-    // the settings say otherwise: more and the line lingers in knots.
-    let pen_px = layout.pen_width_px(config.pen_of_layer(0, &layout).width_mm);
-    let params = TargetParams {
-        peak: Some(config.target.peak.unwrap_or(pen_px.min(1.0))),
-        ..config.target.clone()
-    };
-    let target = Target::from_image(image, &params);
-    if target.is_blank() {
-        return Err(Error::runtime(
-            "nothing to draw: the image has no edges (it is flat or fully transparent)",
-        ));
-    }
+    let target = target_for(image, config, &layout)?;
     let specs = run_specs(config, &layout);
-    if let Some(k) = (0..specs.len()).find(|&k| 2.0 * specs[k].pen_radius > MAX_PEN_WIDTH_PX) {
-        let pen = config.pen_of_layer(k, &layout);
-        return Err(Error::usage(format!(
-            "the pen '{}:{}' is {:.0} working pixels wide on this page, more than the {MAX_PEN_WIDTH_PX} allowed: use a thinner pen, a larger page or a lower --resolution",
-            pen.color,
-            pen.width_mm,
-            2.0 * specs[k].pen_radius
-        )));
-    }
+    check_pen_widths(config, &layout, &specs)?;
     let common = Common {
         backbone: config.backbone.clone(),
         grow: config.grow,
@@ -644,68 +624,16 @@ pub fn draw(
     };
     let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
     let darkness = composition.canvas.darkness();
-    let mut document = scribble::document(&composition.runs, &layout, config, &specs)?;
-    // Smoothed curves may bulge a fraction of a pixel past the raster's
-    // frame; a plotter's limit there would refuse the file, so the drawing
-    // is made that much smaller instead (a curve refitted at a fixed
-    // tolerance may need a second look).
-    let mut layout = layout;
-    for _ in 0..3 {
-        let bounds = document
-            .layers
-            .iter()
-            .flat_map(|l| &l.paths)
-            .map(kurbo::Shape::bounding_box)
-            .reduce(|a, b| a.union(b));
-        match bounds.and_then(|b| layout.shrunk_to_hold(b)) {
-            Some(shrunk) if !config.plotters.is_empty() => {
-                layout = shrunk;
-                document = scribble::document(&composition.runs, &layout, config, &specs)?;
-            }
-            _ => break,
-        }
-    }
-    let smoothed = config.smoothing(layout.mm_per_px())? != Smoothing::None;
-    // The optimiser's own drawing is its polyline: a fitted curve that
-    // stands for many short strokes along a contour is not a long stroke.
-    let polyline = match smoothed {
-        true => Some(scribble::document(
-            &composition.runs,
-            &layout,
-            &Config {
-                smooth: "none".into(),
-                ..config.clone()
-            },
-            &specs,
-        )?),
-        false => None,
-    };
-    // The optimiser's own drawing and the smoothed one as resvg renders it
-    // are scored independently, so on two threads at once.
-    let (quality, smoothed_quality) = rayon::join(
-        || {
-            let own = polyline.as_ref().unwrap_or(&document);
-            metrics::quality(&target, &darkness, Some((own, layout.frame())))
-        },
-        || -> Result<Option<metrics::Quality>, Error> {
-            if !smoothed {
-                return Ok(None);
-            }
-            let svg = output::svg::to_svg(&document);
-            let rendered = raster::svg_darkness(
-                &svg,
-                target.width() as u32,
-                target.height() as u32,
-                layout.frame(),
-            )?;
-            Ok(Some(metrics::quality(
-                &target,
-                &rendered,
-                Some((&document, layout.frame())),
-            )))
-        },
-    );
-    let smoothed_quality = smoothed_quality?;
+    let (mut document, layout) = document_within(&composition.runs, layout, config, &specs)?;
+    let (quality, smoothed_quality) = measure(
+        &target,
+        &darkness,
+        &document,
+        &composition.runs,
+        &layout,
+        config,
+        &specs,
+    )?;
     document.metadata = scribble::metadata(
         config,
         &target,
@@ -723,6 +651,127 @@ pub fn draw(
         smoothed_quality,
         document,
     })
+}
+
+/// The demand of `image` on `layout`: full demand asks for what one pass
+/// of the (first) pen lays, unless the settings say otherwise (more, and
+/// the line lingers in knots). A blank target is nothing to draw.
+fn target_for(
+    image: &image::DynamicImage,
+    config: &Config,
+    layout: &Layout,
+) -> Result<Target, Error> {
+    let pen_px = layout.pen_width_px(config.pen_of_layer(0, layout).width_mm);
+    let params = TargetParams {
+        peak: Some(config.target.peak.unwrap_or(pen_px.min(1.0))),
+        ..config.target.clone()
+    };
+    let target = Target::from_image(image, &params);
+    if target.is_blank() {
+        return Err(Error::runtime(
+            "nothing to draw: the image has no edges (it is flat or fully transparent)",
+        ));
+    }
+    Ok(target)
+}
+
+/// Refuses a pen wider than the scorer's limit on this page.
+fn check_pen_widths(config: &Config, layout: &Layout, specs: &[RunSpec]) -> Result<(), Error> {
+    match (0..specs.len()).find(|&k| 2.0 * specs[k].pen_radius > MAX_PEN_WIDTH_PX) {
+        Some(k) => {
+            let pen = config.pen_of_layer(k, layout);
+            Err(Error::usage(format!(
+                "the pen '{}:{}' is {:.0} working pixels wide on this page, more than the {MAX_PEN_WIDTH_PX} allowed: use a thinner pen, a larger page or a lower --resolution",
+                pen.color,
+                pen.width_mm,
+                2.0 * specs[k].pen_radius
+            )))
+        }
+        None => Ok(()),
+    }
+}
+
+/// The runs as a document on `layout`. Smoothed curves may bulge a
+/// fraction of a pixel past the raster's frame; a plotter's limit there
+/// would refuse the file, so for a plotter the drawing is made that much
+/// smaller instead (a curve refitted at a fixed tolerance may need a second
+/// look), and the layout it ends on is returned with it.
+fn document_within(
+    runs: &[RunResult],
+    mut layout: Layout,
+    config: &Config,
+    specs: &[RunSpec],
+) -> Result<(Document, Layout), Error> {
+    let mut document = scribble::document(runs, &layout, config, specs)?;
+    for _ in 0..3 {
+        let bounds = document
+            .layers
+            .iter()
+            .flat_map(|l| &l.paths)
+            .map(kurbo::Shape::bounding_box)
+            .reduce(|a, b| a.union(b));
+        match bounds.and_then(|b| layout.shrunk_to_hold(b)) {
+            Some(shrunk) if !config.plotters.is_empty() => {
+                layout = shrunk;
+                document = scribble::document(runs, &layout, config, specs)?;
+            }
+            _ => break,
+        }
+    }
+    Ok((document, layout))
+}
+
+/// The measures of the optimiser's own drawing (its canvas, its polyline)
+/// and, when the strokes are smoothed, of `document` as resvg renders it.
+fn measure(
+    target: &Target,
+    darkness: &[f32],
+    document: &Document,
+    runs: &[RunResult],
+    layout: &Layout,
+    config: &Config,
+    specs: &[RunSpec],
+) -> Result<(metrics::Quality, Option<metrics::Quality>), Error> {
+    let smoothed = config.smoothing(layout.mm_per_px())? != Smoothing::None;
+    // The optimiser's own drawing is its polyline: a fitted curve that
+    // stands for many short strokes along a contour is not a long stroke.
+    let polyline = match smoothed {
+        true => Some(scribble::document(
+            runs,
+            layout,
+            &Config {
+                smooth: "none".into(),
+                ..config.clone()
+            },
+            specs,
+        )?),
+        false => None,
+    };
+    // The two are scored independently, so on two threads at once.
+    let (quality, smoothed_quality) = rayon::join(
+        || {
+            let own = polyline.as_ref().unwrap_or(document);
+            metrics::quality(target, darkness, Some((own, layout.frame())))
+        },
+        || -> Result<Option<metrics::Quality>, Error> {
+            if !smoothed {
+                return Ok(None);
+            }
+            let svg = output::svg::to_svg(document);
+            let rendered = raster::svg_darkness(
+                &svg,
+                target.width() as u32,
+                target.height() as u32,
+                layout.frame(),
+            )?;
+            Ok(Some(metrics::quality(
+                target,
+                &rendered,
+                Some((document, layout.frame())),
+            )))
+        },
+    );
+    Ok((quality, smoothed_quality?))
 }
 
 /// The runs of `config`: `points` shared out over `composite` runs (the
