@@ -406,6 +406,10 @@ fn every_read_has_a_size_limit() {
         1,
         "32 MiB",
     );
+    // An HP-GL file's layout record is read with a limit too.
+    std::fs::write(dir.join("p.hpgl"), "IN;SP1;PU0,0;PD100,100;").unwrap();
+    std::os::unix::fs::symlink("/dev/zero", dir.join("p.hpgl.scribgen.json")).unwrap();
+    refused(&dir, &["eval", "p.hpgl", "--target", &horse()], 1, "1 MiB");
     let before = snapshot(&dir);
     let out = bin()
         .args(["draw", "-", "-o", "o.svg"])

@@ -107,9 +107,6 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             &format!("'{}'", args.file.display()),
         )
     };
-    // The memory of the whole evaluation is reserved before decoding: the
-    // target image and its working raster, the rendering back onto it, and
-    // a PNG drawing.
     let probe = crate::input::probe_file(&args.target)?;
     // An SVG's own target settings (checked, flags winning) decide the
     // working raster, so they are read first.
@@ -123,34 +120,11 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
         }
         _ => fallback.clone(),
     };
-    let mut estimate = crate::budget::image_estimate(
-        &probe,
-        &crate::Config {
-            target: params.clone(),
-            ..Default::default()
-        },
-    );
-    let (w, h) = probe.dimensions();
-    estimate.add(
-        "rendering the drawing onto the working raster",
-        crate::budget::working_px(w, h, params.resolution) * crate::budget::BYTES_PER_RENDERED_PX,
-    );
     let drawing_probe = match kind.as_deref() {
         Some("png") => Some(crate::input::probe_file(&args.file)?),
         _ => None,
     };
-    if let Some(p) = &drawing_probe {
-        let (dw, dh) = p.dimensions();
-        estimate.add(
-            "the PNG drawing, decoded and in gray",
-            p.decoded_bytes() + 4 * u64::from(dw) * u64::from(dh),
-        );
-    }
-    let _memory = crate::budget::reserve(
-        &estimate,
-        &format!("evaluating '{}'", args.file.display()),
-        false,
-    )?;
+    let _memory = reserve_memory(args, &probe, &params, drawing_probe.as_ref())?;
     let image = probe.decode()?;
     let mut plot_time = None;
     let evaluation = match kind.as_deref() {
@@ -199,6 +173,41 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     }
 }
 
+/// Reserves the whole evaluation's memory from the process's budget, before
+/// anything is decoded: the target image and its working raster, the
+/// rendering back onto it, and a PNG drawing.
+fn reserve_memory(
+    args: &EvalArgs,
+    probe: &crate::input::Probe,
+    params: &TargetParams,
+    drawing: Option<&crate::input::Probe>,
+) -> Result<crate::budget::Reservation, Error> {
+    let mut estimate = crate::budget::image_estimate(
+        probe,
+        &crate::Config {
+            target: params.clone(),
+            ..Default::default()
+        },
+    );
+    let (w, h) = probe.dimensions();
+    estimate.add(
+        "rendering the drawing onto the working raster",
+        crate::budget::working_px(w, h, params.resolution) * crate::budget::BYTES_PER_RENDERED_PX,
+    );
+    if let Some(p) = drawing {
+        let (dw, dh) = p.dimensions();
+        estimate.add(
+            "the PNG drawing, decoded and in gray",
+            p.decoded_bytes() + 4 * u64::from(dw) * u64::from(dh),
+        );
+    }
+    crate::budget::reserve(
+        &estimate,
+        &format!("evaluating '{}'", args.file.display()),
+        false,
+    )
+}
+
 /// The plotter of the flags (`default` when no `--profile` is typed), with
 /// the choice that names it.
 fn plotter_of(
@@ -221,8 +230,103 @@ fn plotter_of(
     Ok(Some((profile, paper, choice)))
 }
 
-/// An HP-GL file placed by its record (`FILE.scribgen.json`, which draw
-/// writes beside it) or by the layout flags, drawn with its pens' widths:
+/// Where an HP-GL file sits on its image and what drew it.
+struct HpglLayout {
+    profile: Profile,
+    paper: Paper,
+    target: Target,
+    place: Placement,
+    /// The recorded pens' widths by slot, mm (none without a record).
+    slot_pens: Vec<(u32, f64)>,
+}
+
+/// The layout record draw wrote beside the HP-GL file, if there is one.
+fn read_record(args: &EvalArgs) -> Result<Option<Record>, Error> {
+    let path = record::path_for(&args.file);
+    if std::fs::symlink_metadata(&path).is_err_and(|e| e.kind() == std::io::ErrorKind::NotFound) {
+        return Ok(None);
+    }
+    let shown = path.display().to_string();
+    let json = crate::limits::read_text(
+        &path,
+        crate::limits::MAX_CONFIG_BYTES,
+        &format!("'{shown}'"),
+    )?;
+    Ok(Some(record::parse(&json, &shown)?))
+}
+
+/// The layout of an HP-GL file: by its record (typed layout flags must
+/// agree with it), else by the layout flags, which must then be given.
+fn hpgl_layout(
+    args: &EvalArgs,
+    text: &str,
+    image: &image::DynamicImage,
+    pens: Option<&[PenSpec]>,
+) -> Result<HpglLayout, Error> {
+    let record_path = record::path_for(&args.file);
+    let flags = args.layout_flags();
+    let Some(r) = read_record(args)? else {
+        if flags.is_empty() {
+            return Err(Error::usage(format!(
+                "cannot place '{}' on the image: it has no layout record ('{}', which draw writes beside it); \
+                 give the --profile, --paper, --page, --orientation, --margin and --resolution used to draw it",
+                args.file.display(),
+                record_path.display()
+            )));
+        }
+        let (profile, paper, choice) =
+            plotter_of(args, Some("hp7475a"))?.expect("a default profile");
+        let params = args.target_params();
+        let place = placement(
+            args,
+            &Target::from_image(image, &params),
+            image,
+            Some(&(profile.clone(), paper.clone(), choice)),
+        )?;
+        let params = with_pen_peak(&params, &place, pens);
+        return Ok(HpglLayout {
+            profile,
+            paper,
+            target: Target::from_image(image, &params),
+            place,
+            slot_pens: Vec::new(),
+        });
+    };
+    r.check_belongs_to(
+        text.as_bytes(),
+        &args.file.display().to_string(),
+        &record_path.display().to_string(),
+    )?;
+    let (profile, paper) = PlotterChoice {
+        profile: r.profile.clone(),
+        paper: r.paper.clone(),
+    }
+    .load()?;
+    let target = Target::from_image(image, &r.target);
+    if (target.width() as u32, target.height() as u32) != r.working_size {
+        return Err(Error::usage(format!(
+            "'{}' was drawn from an image of another size or aspect than '{}': give the input it was drawn from",
+            args.file.display(),
+            args.target.display()
+        )));
+    }
+    let place = Placement {
+        frame: r.frame,
+        page_mm: r.page_mm,
+    };
+    if !flags.is_empty() {
+        agree_with_record(args, &r, &target, image, &place, &flags)?;
+    }
+    Ok(HpglLayout {
+        profile,
+        paper,
+        target,
+        place,
+        slot_pens: r.pens.iter().map(|p| (p.slot, p.width_mm)).collect(),
+    })
+}
+
+/// An HP-GL file placed by [`hpgl_layout`], drawn with its pens' widths:
 /// its evaluation and plot time.
 fn evaluate_hpgl(
     args: &EvalArgs,
@@ -230,76 +334,13 @@ fn evaluate_hpgl(
     image: &image::DynamicImage,
     pens: Option<&[PenSpec]>,
 ) -> Result<(Evaluation, f64), Error> {
-    let record_path = record::path_for(&args.file);
-    let record = match std::fs::read_to_string(&record_path) {
-        Ok(json) => Some(record::parse(&json, &record_path.display().to_string())?),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => {
-            return Err(Error::runtime(format!(
-                "cannot read '{}': {e}",
-                record_path.display()
-            )));
-        }
-    };
-    let flags = args.layout_flags();
-    if record.is_none() && flags.is_empty() {
-        return Err(Error::usage(format!(
-            "cannot place '{}' on the image: it has no layout record ('{}', which draw writes beside it); \
-             give the --profile, --paper, --page, --orientation, --margin and --resolution used to draw it",
-            args.file.display(),
-            record_path.display()
-        )));
-    }
-    let (profile, paper, target, place, slot_pens) = match record {
-        Some(r) => {
-            r.check_belongs_to(
-                text.as_bytes(),
-                &args.file.display().to_string(),
-                &record_path.display().to_string(),
-            )?;
-            let (profile, paper) = PlotterChoice {
-                profile: r.profile.clone(),
-                paper: r.paper.clone(),
-            }
-            .load()?;
-            let target = Target::from_image(image, &r.target);
-            if (target.width() as u32, target.height() as u32) != r.working_size {
-                return Err(Error::usage(format!(
-                    "'{}' was drawn from an image of another size or aspect than '{}': give the input it was drawn from",
-                    args.file.display(),
-                    args.target.display()
-                )));
-            }
-            let place = Placement {
-                frame: r.frame,
-                page_mm: r.page_mm,
-            };
-            if !flags.is_empty() {
-                agree_with_record(args, &r, &target, image, &place, &flags)?;
-            }
-            let slot_pens: Vec<(u32, f64)> = r.pens.iter().map(|p| (p.slot, p.width_mm)).collect();
-            (profile, paper, target, place, slot_pens)
-        }
-        None => {
-            let (profile, paper, choice) =
-                plotter_of(args, Some("hp7475a"))?.expect("a default profile");
-            let params = args.target_params();
-            let place = placement(
-                args,
-                &Target::from_image(image, &params),
-                image,
-                Some(&(profile.clone(), paper.clone(), choice)),
-            )?;
-            let params = with_pen_peak(&params, &place, pens);
-            (
-                profile,
-                paper,
-                Target::from_image(image, &params),
-                place,
-                Vec::new(),
-            )
-        }
-    };
+    let HpglLayout {
+        profile,
+        paper,
+        target,
+        place,
+        slot_pens,
+    } = hpgl_layout(args, text, image, pens)?;
     let plot = crate::hpgl_reader::read_hpgl(text)?;
     let frame = crate::output::plot::PlotterFrame::new(
         &profile,
