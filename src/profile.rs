@@ -240,7 +240,17 @@ impl Profile {
 
     /// Checks what serde cannot: values in range and fields that belong
     /// together, as (field, problem and fix).
+    /// Every number and table of the profile, naming the key at fault:
+    /// the basics, the language's own keys, plausible ranges, the papers.
     fn check(&self) -> Result<(), (KeyPath, String)> {
+        self.check_basics()?;
+        self.check_language()?;
+        self.check_plausible()?;
+        self.check_papers()
+    }
+
+    /// The name, unit, pens, pen lift and speed are there and positive.
+    fn check_basics(&self) -> Result<(), (KeyPath, String)> {
         let root = KeyPath::default();
         let at = |field: &str, problem: String| Err((root.field(field), problem));
         if self.name.trim().is_empty() {
@@ -277,6 +287,14 @@ impl Profile {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// The keys of the profile's language and no other's.
+    fn check_language(&self) -> Result<(), (KeyPath, String)> {
+        let root = KeyPath::default();
+        let at = |field: &str, problem: String| Err((root.field(field), problem));
+        let velocity = root.field("velocity");
         match (self.language, self.velocity.vs, &self.gcode) {
             (Language::Hpgl, None, _) => {
                 return Err((
@@ -333,8 +351,13 @@ impl Profile {
             }
             (Language::Hpgl, Some(_), None) => {}
         }
-        // Plausibility: numbers no plotter has make broken plots that exit
-        // 0 (unit_mm = 1e300 puts every point at 0), so each is bounded.
+        Ok(())
+    }
+
+    /// Numbers no plotter has make broken plots that exit 0 (unit_mm =
+    /// 1e300 puts every point at 0), so each is bounded.
+    fn check_plausible(&self) -> Result<(), (KeyPath, String)> {
+        let root = KeyPath::default();
         let plausible = |field: &str, v: f64, [lo, hi]: [f64; 2], unit: &str| {
             if v.is_finite() && (lo..=hi).contains(&v) {
                 Ok(())
@@ -379,6 +402,13 @@ impl Profile {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// At least one paper, each name and alias once, each paper sound.
+    fn check_papers(&self) -> Result<(), (KeyPath, String)> {
+        let root = KeyPath::default();
+        let at = |field: &str, problem: String| Err((root.field(field), problem));
         if self.papers.is_empty() {
             return at(
                 "papers",
