@@ -592,22 +592,7 @@ pub fn run(
     render: &dyn Render,
     on_item: &(dyn Fn(&Outcome, usize, usize) + Sync),
 ) -> Result<Report, Error> {
-    batch.config.validate()?;
-    if !(1..=MAX_JOBS).contains(&batch.jobs) {
-        return Err(Error::usage(format!(
-            "--jobs {} is out of range: use a value from 1 to {MAX_JOBS}",
-            batch.jobs
-        )));
-    }
-    if batch.formats.is_empty() {
-        return Err(Error::usage("give at least one output --format"));
-    }
-    if !batch.indir.is_dir() {
-        return Err(Error::runtime(format!(
-            "cannot read folder '{}': it does not exist or is not a folder",
-            batch.indir.display()
-        )));
-    }
+    check_batch(batch)?;
     let (images, skipped) = list_inputs(&batch.indir, Some(&batch.outdir))?;
     if images.is_empty() {
         return Err(Error::runtime(format!(
@@ -630,29 +615,7 @@ pub fn run(
         .filter(|(position, _)| batch.shard.is_none_or(|s| s.takes(*position)))
         .map(|(_, p)| p)
         .collect();
-    // The manifest is the run's lock: a second run of this shard into this
-    // folder is refused while this one works.
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .append(true)
-        .create(true)
-        .open(&manifest)
-        .map_err(|e| Error::runtime(format!("cannot open '{}': {e}", manifest.display())))?;
-    match file.try_lock() {
-        Ok(()) => {}
-        Err(std::fs::TryLockError::WouldBlock) => {
-            return Err(Error::runtime(format!(
-                "another scribgen batch is writing '{}': wait for it to finish (two runs would draw every image twice)",
-                manifest.display()
-            )));
-        }
-        Err(std::fs::TryLockError::Error(e)) => {
-            return Err(Error::runtime(format!(
-                "cannot lock '{}': {e}",
-                manifest.display()
-            )));
-        }
-    }
+    let file = open_locked(&manifest)?;
     let previous = if batch.resume {
         previous_records(&batch.outdir, &manifest_name(batch.shard))
     } else {
@@ -677,15 +640,81 @@ pub fn run(
             path: manifest.clone(),
         },
     };
+    let outcomes = process_all(&plans, &context, batch.jobs, on_item)?;
+    // Complete: the manifest rewritten in input order, one line per image.
+    write_atomic(&manifest, manifest_text(&outcomes).as_bytes())?;
+    Ok(Report {
+        outcomes,
+        manifest,
+        skipped,
+    })
+}
+
+/// Refuses settings no batch can run with, before anything is read.
+fn check_batch(batch: &Batch) -> Result<(), Error> {
+    batch.config.validate()?;
+    if !(1..=MAX_JOBS).contains(&batch.jobs) {
+        return Err(Error::usage(format!(
+            "--jobs {} is out of range: use a value from 1 to {MAX_JOBS}",
+            batch.jobs
+        )));
+    }
+    if batch.formats.is_empty() {
+        return Err(Error::usage("give at least one output --format"));
+    }
+    if !batch.indir.is_dir() {
+        return Err(Error::runtime(format!(
+            "cannot read folder '{}': it does not exist or is not a folder",
+            batch.indir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The manifest, opened for appending and locked: it is the run's lock, so
+/// a second run of this shard into this folder is refused while this one
+/// works.
+fn open_locked(manifest: &Path) -> Result<std::fs::File, Error> {
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .append(true)
+        .create(true)
+        .open(manifest)
+        .map_err(|e| Error::runtime(format!("cannot open '{}': {e}", manifest.display())))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(Error::runtime(format!(
+                "another scribgen batch is writing '{}': wait for it to finish (two runs would draw every image twice)",
+                manifest.display()
+            )));
+        }
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(Error::runtime(format!(
+                "cannot lock '{}': {e}",
+                manifest.display()
+            )));
+        }
+    }
+    Ok(file)
+}
+
+/// Every planned image drawn by `jobs` workers, the outcomes in plan order.
+fn process_all(
+    plans: &[Planned],
+    context: &Context<'_>,
+    jobs: usize,
+    on_item: &(dyn Fn(&Outcome, usize, usize) + Sync),
+) -> Result<Vec<Outcome>, Error> {
     // `jobs` workers, each with a one-thread pool of its own: an image's
     // inner parallel work never steals another image, so a worker holding
     // one image's memory reservation can never wait on another's (which
     // would deadlock the shared budget), and each image scores on one
     // thread whatever `jobs` is.
-    let pools = (0..batch.jobs.min(plans.len()).max(1))
+    let pools = (0..jobs.min(plans.len()).max(1))
         .map(|_| rayon::ThreadPoolBuilder::new().num_threads(1).build())
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| Error::runtime(format!("cannot start {} threads: {e}", batch.jobs)))?;
+        .map_err(|e| Error::runtime(format!("cannot start {} threads: {e}", jobs)))?;
     let done = AtomicUsize::new(0);
     let next = AtomicUsize::new(0);
     let slots: Vec<Mutex<Option<Outcome>>> = plans.iter().map(|_| Mutex::new(None)).collect();
@@ -696,7 +725,7 @@ pub fn run(
                     loop {
                         let i = next.fetch_add(1, Ordering::Relaxed);
                         let Some(p) = plans.get(i) else { break };
-                        let outcome = process(p, &context);
+                        let outcome = process(p, context);
                         on_item(
                             &outcome,
                             done.fetch_add(1, Ordering::Relaxed) + 1,
@@ -716,13 +745,7 @@ pub fn run(
                 .expect("every image is processed")
         })
         .collect();
-    // Complete: the manifest rewritten in input order, one line per image.
-    write_atomic(&manifest, manifest_text(&outcomes).as_bytes())?;
-    Ok(Report {
-        outcomes,
-        manifest,
-        skipped,
-    })
+    Ok(outcomes)
 }
 
 /// Seeds and output paths of every image (all shards, so that they agree
