@@ -61,6 +61,126 @@ pub fn language_name(language: Language) -> &'static str {
     }
 }
 
+/// The plotter languages of the outputs, in the order asked for; a
+/// `given` profile with no output of its language adds its own (an SVG to
+/// plot later) if there is no plotter output, else is refused.
+fn languages(formats: &[Format], given: Option<&Profile>) -> Result<Vec<Language>, Error> {
+    let mut languages: Vec<Language> = Vec::new();
+    for language in formats.iter().filter_map(|&f| language_of(f)) {
+        if !languages.contains(&language) {
+            languages.push(language);
+        }
+    }
+    if let Some(profile) = given {
+        if languages.is_empty() {
+            // No plotter output: the profile still lays the drawing out
+            // (an SVG to plot later) and estimates the plot time.
+            languages.push(profile.language);
+        } else if !languages.contains(&profile.language) {
+            let wanted = languages[0];
+            return Err(Error::usage(format!(
+                "plotter profile '{}' speaks {}, but no output in {} is asked for: \
+                 write a .{} file too, or choose a {} profile (such as {})",
+                profile.name,
+                language_name(profile.language),
+                language_name(profile.language),
+                if profile.language == Language::Hpgl {
+                    "hpgl"
+                } else {
+                    "gcode"
+                },
+                language_name(wanted),
+                default_profile(wanted)
+            )));
+        }
+    }
+    Ok(languages)
+}
+
+/// `--paper` naming the page, when there is no plotter.
+fn paper_page(args: &PlotterArgs) -> Result<Option<String>, Error> {
+    Ok(match &args.paper {
+        Some(name) => {
+            name.parse::<crate::layout::PageSize>().map_err(|_| {
+                    Error::usage(format!(
+                        "--paper '{name}': without a plotter profile or output, --paper names the page: \
+                         use a4, a3, a5, letter, tabloid or WxHmm, or give --profile"
+                    ))
+                })?;
+            Some(name.trim().to_string())
+        }
+        None => None,
+    })
+}
+
+/// One plotter per language: the `given` profile for its own, each
+/// language's default for the others, with the paper `--paper` names
+/// where it applies.
+fn plotters_of(
+    args: &PlotterArgs,
+    languages: &[Language],
+    given: Option<&Profile>,
+) -> Result<Vec<Plotter>, Error> {
+    let mut list: Vec<(Profile, Option<String>, bool)> = Vec::new();
+    for &language in languages {
+        match given {
+            Some(p) if p.language == language => {
+                // A profile file is named by its full path, so that the
+                // layout record finds it again from any folder.
+                let typed = args.profile.clone().map(|name| {
+                    let path = std::path::Path::new(&name);
+                    if path.is_file() {
+                        path.canonicalize()
+                            .map_or(name, |full| full.display().to_string())
+                    } else {
+                        name
+                    }
+                });
+                list.push((p.clone(), typed, true));
+            }
+            _ => list.push((
+                Profile::builtin(default_profile(language))?,
+                None,
+                args.profile.is_none(),
+            )),
+        }
+    }
+    // `--paper` belongs to the `--profile`; without one, to every default
+    // profile that has such a paper, and at least one must.
+    if let Some(name) = &args.paper
+        && !list
+            .iter()
+            .any(|(p, _, applies)| *applies && p.paper(name).is_ok())
+    {
+        let (first, _, _) = list
+            .iter()
+            .find(|l| l.2)
+            .expect("--paper applies somewhere");
+        first.paper(name)?;
+    }
+    list.into_iter()
+        .map(|(profile, typed, applies)| {
+            let paper = match &args.paper {
+                Some(name) if applies && profile.paper(name).is_ok() => {
+                    profile.paper(name)?.clone()
+                }
+                _ => profile.papers.first().cloned().ok_or_else(|| {
+                    Error::usage(format!("plotter profile '{}' has no papers", profile.name))
+                })?,
+            };
+            let choice = PlotterChoice {
+                profile: typed.unwrap_or_else(|| profile.name.clone()),
+                paper: paper.name.clone(),
+            };
+            Ok(Plotter {
+                profile,
+                paper,
+                choice,
+            })
+        })
+        .collect::<Result<Vec<_>, Error>>()
+}
+
 /// One plotter: a profile and the paper on it.
 pub(super) struct Plotter {
     pub profile: Profile,
@@ -91,117 +211,19 @@ impl Plotters {
             flatten_mm: args.flatten,
             fit_plottable: args.fit_plottable,
         };
-        let mut languages: Vec<Language> = Vec::new();
-        for language in formats.iter().filter_map(|&f| language_of(f)) {
-            if !languages.contains(&language) {
-                languages.push(language);
-            }
-        }
         let given = match &args.profile {
             Some(name) => Some(Profile::load(name)?),
             None => None,
         };
-        if let Some(profile) = &given {
-            if languages.is_empty() {
-                // No plotter output: the profile still lays the drawing out
-                // (an SVG to plot later) and estimates the plot time.
-                languages.push(profile.language);
-            } else if !languages.contains(&profile.language) {
-                let wanted = languages[0];
-                return Err(Error::usage(format!(
-                    "plotter profile '{}' speaks {}, but no output in {} is asked for: \
-                     write a .{} file too, or choose a {} profile (such as {})",
-                    profile.name,
-                    language_name(profile.language),
-                    language_name(profile.language),
-                    if profile.language == Language::Hpgl {
-                        "hpgl"
-                    } else {
-                        "gcode"
-                    },
-                    language_name(wanted),
-                    default_profile(wanted)
-                )));
-            }
-        }
+        let languages = languages(formats, given.as_ref())?;
         if languages.is_empty() {
-            let paper_page = match &args.paper {
-                Some(name) => {
-                    name.parse::<crate::layout::PageSize>().map_err(|_| {
-                        Error::usage(format!(
-                            "--paper '{name}': without a plotter profile or output, --paper names the page: \
-                             use a4, a3, a5, letter, tabloid or WxHmm, or give --profile"
-                        ))
-                    })?;
-                    Some(name.trim().to_string())
-                }
-                None => None,
-            };
             return Ok(Self {
                 list: Vec::new(),
                 options,
-                paper_page,
+                paper_page: paper_page(args)?,
             });
         }
-        let mut list: Vec<(Profile, Option<String>, bool)> = Vec::new();
-        for language in languages {
-            match &given {
-                Some(p) if p.language == language => {
-                    // A profile file is named by its full path, so that the
-                    // layout record finds it again from any folder.
-                    let typed = args.profile.clone().map(|name| {
-                        let path = std::path::Path::new(&name);
-                        if path.is_file() {
-                            path.canonicalize()
-                                .map_or(name, |full| full.display().to_string())
-                        } else {
-                            name
-                        }
-                    });
-                    list.push((p.clone(), typed, true));
-                }
-                _ => list.push((
-                    Profile::builtin(default_profile(language))?,
-                    None,
-                    args.profile.is_none(),
-                )),
-            }
-        }
-        // `--paper` belongs to the `--profile`; without one, to every default
-        // profile that has such a paper, and at least one must.
-        if let Some(name) = &args.paper
-            && !list
-                .iter()
-                .any(|(p, _, applies)| *applies && p.paper(name).is_ok())
-        {
-            let (first, _, _) = list
-                .iter()
-                .find(|l| l.2)
-                .expect("--paper applies somewhere");
-            first.paper(name)?;
-        }
-        let list = list
-            .into_iter()
-            .map(|(profile, typed, applies)| {
-                let paper = match &args.paper {
-                    Some(name) if applies && profile.paper(name).is_ok() => {
-                        profile.paper(name)?.clone()
-                    }
-                    _ => profile.papers.first().cloned().ok_or_else(|| {
-                        Error::usage(format!("plotter profile '{}' has no papers", profile.name))
-                    })?,
-                };
-                let choice = PlotterChoice {
-                    profile: typed.unwrap_or_else(|| profile.name.clone()),
-                    paper: paper.name.clone(),
-                };
-                Ok(Plotter {
-                    profile,
-                    paper,
-                    choice,
-                })
-            })
-            .collect::<Result<Vec<_>, Error>>()?;
+        let list = plotters_of(args, &languages, given.as_ref())?;
         Ok(Self {
             list,
             options,
