@@ -123,7 +123,7 @@ pub fn progressive(
     rng: &mut Rng,
     progress: &mut dyn FnMut(&GenerationStats),
 ) -> RunResult {
-    let mut state = Drawing {
+    let mut state = LineState {
         canvas: canvas.clone(),
         path: GrowingPath::new(canvas.width(), canvas.height(), params.grow == Grow::Insert),
         unmet_at_end: 0,
@@ -158,7 +158,7 @@ pub fn progressive(
         }
         stats
     });
-    let Drawing {
+    let LineState {
         canvas: done, path, ..
     } = state;
     *canvas = done;
@@ -180,8 +180,8 @@ struct Step {
 
 /// One generation: ask, score, choose and place, tell, immigrate.
 fn generation<'a>(
-    state: &mut Drawing<'a>,
-    pool: &mut ScoringPool<'_, Drawing<'a>>,
+    state: &mut LineState<'a>,
+    pool: &mut ScoringPool<'_, LineState<'a>>,
     backbone: &mut dyn Backbone,
     index: usize,
     rng: &mut Rng,
@@ -285,7 +285,7 @@ struct Scratch {
 /// The drawing state every scoring thread replicates: the canvas, the path
 /// and the rules, and the search space all share.
 #[derive(Clone)]
-struct Drawing<'a> {
+struct LineState<'a> {
     canvas: InkCanvas,
     path: GrowingPath,
     /// The error still to be won around the path's end
@@ -305,7 +305,7 @@ struct Choice {
     placement: Placement,
 }
 
-impl Replica for Drawing<'_> {
+impl Replica for LineState<'_> {
     type Change = Choice;
     type Candidate = Point;
     type Score = Scored;
@@ -372,7 +372,7 @@ impl Replica for Drawing<'_> {
     }
 }
 
-/// A candidate's score: see [`Drawing::score`].
+/// A candidate's score: see [`LineState::score`].
 #[derive(Clone, Copy, Debug)]
 struct Scored {
     delta: Delta,
@@ -406,7 +406,7 @@ impl Scored {
     }
 }
 
-impl Drawing<'_> {
+impl LineState<'_> {
     /// Where the path ends.
     fn end(&self) -> Option<Point> {
         self.path.tail().map(|t| self.path.point(t))
