@@ -75,7 +75,7 @@ pub fn target_params_from_svg_under(
 /// Target parameters recorded by `draw` among a drawing's facts (an SVG's
 /// metadata, a plotter file's layout record), else `fallback`'s. The facts
 /// are untrusted input (a file can say anything): their values are checked
-/// with the same ranges as the flags ([`crate::check_target_params`]) and a
+/// with the same ranges as the flags ([`crate::config::check_target_params`]) and a
 /// value out of range is refused, naming the flag that overrides it.
 pub fn target_params_from_metadata(
     meta: &serde_json::Map<String, serde_json::Value>,
@@ -114,13 +114,13 @@ pub fn target_params_from_metadata(
         params = TargetParams {
             resolution: params.resolution,
             sigma: params.sigma,
-            ..crate::Config::for_style(style).target
+            ..crate::config::Config::for_style(style).target
         };
     }
     if !explicit.resolution
         && let Some(r) = num("resolution")?
     {
-        let max = crate::MAX_RESOLUTION as f64;
+        let max = crate::config::MAX_RESOLUTION as f64;
         if !(r.is_finite() && r.fract() == 0.0 && (8.0..=max).contains(&r)) {
             return Err(bad(
                 "resolution",
@@ -138,7 +138,7 @@ pub fn target_params_from_metadata(
     if let Some(peak) = num("peak")?.filter(|p| *p > 0.0 && *p <= 1.0) {
         params.peak = Some(peak);
     }
-    crate::check_target_params(&params).map_err(|e| {
+    crate::config::check_target_params(&params).map_err(|e| {
         let key = if e.message.starts_with("--sigma") {
             "sigma"
         } else {

@@ -3,7 +3,9 @@
 //! jumps, mapped to millimetres, smoothed, joined where strokes meet,
 //! ordered to cut pen-up travel, and split for ink refills.
 
+use crate::Error;
 use crate::compose::RunSpec;
+use crate::config::Config;
 use crate::document::{Document, Layer};
 use crate::layout::Layout;
 use crate::metrics::Quality;
@@ -12,7 +14,6 @@ use crate::target::Target;
 use crate::vector::order::{join, order};
 use crate::vector::smooth::smooth;
 use crate::vector::split::{split_by_length, split_jumps};
-use crate::{Config, Error};
 use kurbo::{BezPath, Point};
 
 /// Strokes whose ends lie this close are joined into one, mm.

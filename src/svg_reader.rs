@@ -57,7 +57,7 @@ pub fn frame_from_metadata(meta: &Map<String, Value>) -> Option<(Affine, (u32, u
     }
     let (w, h) = meta.get("working_size")?.as_str()?.split_once('x')?;
     let (w, h): (u32, u32) = (w.parse().ok()?, h.parse().ok()?);
-    let max = crate::MAX_RESOLUTION;
+    let max = crate::config::MAX_RESOLUTION;
     if !((1..=max).contains(&w) && (1..=max).contains(&h)) {
         return None;
     }

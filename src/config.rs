@@ -1,0 +1,511 @@
+//! The settings of a drawing: [`Config`] with its styles, its presets
+//! (TOML over a style's defaults) and the one check every setting passes,
+//! whatever its source (a flag, a preset, a library call, a file's
+//! metadata).
+
+use crate::compose::CompositeMode;
+use crate::document::PenSpec;
+use crate::error::Error;
+use crate::layout::{Layout, Orientation, PageSize};
+use crate::optimize::{BackboneParams, Grow};
+use crate::target::TargetParams;
+use crate::vector::smooth::Smoothing;
+use crate::{document, layout, limits, optimize, profile};
+use serde::Deserialize;
+
+/// A drawing style: the defaults every other setting starts from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Style {
+    /// scribgen's own: a thin pen traces the subject's contours (the LoG's
+    /// zero crossings) across the whole subject, demand already met is used
+    /// up, the pen lifts instead of crossing empty paper.
+    #[default]
+    Contour,
+    /// The paper's rule, as faithfully as its text allows (see
+    /// [`Config::paper`]).
+    Paper,
+}
+
+/// Everything that decides a drawing. Same config and image → same drawing,
+/// byte for byte, on any number of threads: the seed covers the backbones'
+/// initial populations and every random choice of their updates, the
+/// immigrants, and (derived per run) each composite run.
+///
+/// [`Config::default`] is the contour style; [`Config::paper`] the paper's.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// The style these settings started from (a preset's `style` key picks
+    /// the defaults of its other keys).
+    pub style: Style,
+    /// How the photo becomes the ink demand: resolution, blur and edge detector.
+    pub target: TargetParams,
+    /// Backbone name, one of [`optimize::backbone_names`].
+    pub algo: String,
+    /// Backbones of the composite runs, used in turn; empty = `algo` for all.
+    pub algos: Vec<String>,
+    /// Settings every backbone understands: population size and ScribGA's own.
+    pub backbone: BackboneParams,
+    /// Generations, and so points of the scribble (shared by composite runs).
+    pub points: usize,
+    /// Pen width in mm when no `pens` are given.
+    pub pen_width_mm: f64,
+    /// Pen width in working pixels, when given: wins over `pen_width_mm`.
+    pub pen_width_px: Option<f64>,
+    /// Where each new point may join the path.
+    pub grow: Grow,
+    /// Lookahead weight (see [`optimize::ProgressiveParams::lookahead`]).
+    pub lookahead: f64,
+    /// Fraction of the population replaced by random immigrants each
+    /// generation (see [`optimize::ProgressiveParams::immigrants`]).
+    pub immigrants: f64,
+    /// Candidates that lay no fresh ink rank below all others
+    /// ([`optimize::ProgressiveParams::fresh_ink`]).
+    pub fresh_ink: bool,
+    /// Immigrants are drawn where demand is still unmet
+    /// ([`optimize::ProgressiveParams::seek_unmet`]).
+    pub seek_unmet: bool,
+    /// How much of its gain a stroke that turns back on the last one loses
+    /// ([`optimize::ProgressiveParams::turn_penalty`]).
+    pub turn_penalty: f64,
+    /// Seed of the run's random generator.
+    pub seed: u64,
+    /// Runs of a composite (1 = continuous generation); each is a pen layer.
+    pub composite: usize,
+    /// Whether the runs of a composite see each other's ink.
+    pub composite_mode: CompositeMode,
+    /// Page: `a4`, `a3`, `a5`, `letter`, `tabloid`, `WxHmm` or `image`.
+    pub page: String,
+    /// `portrait`, `landscape` or `auto`.
+    pub orientation: String,
+    /// Blank margin on every side of the page, mm, 0 to 1000.
+    pub margin_mm: f64,
+    /// Pens (colour, width in mm) the layers take in turn; empty = default
+    /// colours at `pen_width_mm`.
+    pub pens: Vec<PenSpec>,
+    /// The plotters the drawing is made for: it is laid out inside the
+    /// margins and every one's plottable area (see
+    /// [`layout::Layout::fit_within`]). Set by the CLI from `--profile` and
+    /// `--paper` for plotter outputs.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub plotters: Vec<profile::PlotterChoice>,
+    /// `none`, `catmull-rom` or `fit`.
+    pub smooth: String,
+    /// Tolerance of the `fit` smoothing, mm; `None`: one working pixel on
+    /// the page (the resolution the optimiser drew at; measured on default
+    /// runs: about 60 % fewer curves than Catmull-Rom, coverage and
+    /// precision within 0.02).
+    pub tolerance_mm: Option<f64>,
+    /// Strokes longer than this become pen-up moves (the optimiser knows
+    /// they lay no ink), mm.
+    pub max_jump_mm: Option<f64>,
+    /// Break strokes after this much drawn length (ink refills), mm.
+    pub split_dist_mm: Option<f64>,
+}
+
+impl Default for Config {
+    /// The contour style.
+    fn default() -> Self {
+        Self {
+            style: Style::Contour,
+            target: TargetParams::contours(),
+            algo: "ga".into(),
+            algos: Vec::new(),
+            backbone: BackboneParams::default(),
+            points: 2000,
+            pen_width_mm: 0.3,
+            pen_width_px: None,
+            grow: Grow::Append,
+            lookahead: 0.1,
+            immigrants: 0.3,
+            fresh_ink: true,
+            seek_unmet: true,
+            turn_penalty: 1.0,
+            seed: 1,
+            composite: 1,
+            composite_mode: CompositeMode::Independent,
+            page: "image".into(),
+            orientation: "auto".into(),
+            margin_mm: layout::DEFAULT_MARGIN_MM,
+            pens: Vec::new(),
+            plotters: Vec::new(),
+            smooth: "none".into(),
+            tolerance_mm: None,
+            max_jump_mm: Some(12.0),
+            split_dist_mm: None,
+        }
+    }
+}
+
+impl Config {
+    /// The defaults of `style`.
+    pub fn for_style(style: Style) -> Self {
+        match style {
+            Style::Contour => Self::default(),
+            Style::Paper => Self::paper(),
+        }
+    }
+
+    /// The paper's rule, as a style: fitness = the MSE of the whole drawing
+    /// against the LoG edge map (dark edges on white), one point per
+    /// generation, the best candidate joins the line, no fresh-ink rule, no
+    /// lookahead, no immigrants, the paper's GA with population 100, 2000
+    /// generations, and the paper's line: one pixel at four times the
+    /// working raster (0.25 mm on the default 256 mm page).
+    ///
+    /// Where the text is silent, the choices bring the drawing closer to
+    /// the published drawings (a thin mesh of short strokes that crawl
+    /// along the contours, small triangles and loops, the whole subject
+    /// reached): the LoG is normalised so that one pass of the pen meets
+    /// the strongest tenth of it (the paper's one-pixel line on a raster
+    /// four times finer meets a normalised LoG in one pass too; full ink
+    /// per pixel keeps the line on one spot for passes on end);
+    /// new points may be inserted between two earlier ones (the triangles
+    /// and loops of the published frames); the GA's mutation step is 40 %
+    /// of the long side (at 2 % the population never leaves the first
+    /// edge it finds, and the drawing collapses there, as a literal port
+    /// does).
+    pub fn paper() -> Self {
+        Self {
+            style: Style::Paper,
+            target: TargetParams::log(),
+            backbone: BackboneParams {
+                ga: optimize::ga::GaParams {
+                    mutation_scale: 0.4,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            pen_width_mm: 0.25,
+            grow: Grow::Insert,
+            lookahead: 0.0,
+            immigrants: 0.0,
+            fresh_ink: false,
+            seek_unmet: false,
+            turn_penalty: 0.0,
+            max_jump_mm: None,
+            ..Self::default()
+        }
+    }
+}
+
+/// Largest accepted values, so that memory and time stay bounded.
+pub const MAX_POINTS: usize = 50_000;
+/// Largest `--population`: candidates scored per generation.
+pub const MAX_POPULATION: usize = 10_000;
+/// Largest `--resolution`: the working raster's long side, pixels.
+pub const MAX_RESOLUTION: u32 = 4096;
+/// Largest `points × population`: the candidate evaluations of one run.
+pub const MAX_EVALUATIONS: usize = 50_000_000;
+/// Most runs, and so pen layers, of a composite (`--composite`).
+pub const MAX_COMPOSITE: usize = 64;
+/// Largest `--sigma`, working pixels.
+pub const MAX_SIGMA: f64 = 20.0;
+/// Most pens a drawing may list.
+pub const MAX_PENS: usize = 64;
+/// Longest side of a `WxHmm` page, mm (10 m).
+pub const MAX_PAGE_MM: f64 = 10_000.0;
+/// Widest pen in working pixels (`--pen-width`, and every `--pens` width
+/// once the layout turns it into pixels): the scorer's work per candidate
+/// grows with it.
+pub const MAX_PEN_WIDTH_PX: f64 = 64.0;
+
+impl Config {
+    /// Checks every value, with a message naming the flag and the valid range.
+    pub fn validate(&self) -> Result<(), Error> {
+        range("--points", self.points as f64, 1.0, MAX_POINTS as f64)?;
+        range(
+            "--population",
+            self.backbone.population as f64,
+            2.0,
+            MAX_POPULATION as f64,
+        )?;
+        if self.points * self.backbone.population > MAX_EVALUATIONS {
+            return Err(Error::usage(format!(
+                "--points {} × --population {} is {} candidate evaluations, more than the {MAX_EVALUATIONS} allowed: lower one of them",
+                self.points,
+                self.backbone.population,
+                self.points * self.backbone.population
+            )));
+        }
+        check_target_params(&self.target)?;
+        if let Some(px) = self.pen_width_px {
+            range("--pen-width", px, 0.05, MAX_PEN_WIDTH_PX)?;
+        }
+        range("pen_width_mm", self.pen_width_mm, 0.01, 50.0)?;
+        range("--lookahead", self.lookahead, 0.0, 100.0)?;
+        range("--immigrants", self.immigrants, 0.0, 1.0)?;
+        range(
+            "--composite",
+            self.composite as f64,
+            1.0,
+            MAX_COMPOSITE as f64,
+        )?;
+        if self.composite > self.points {
+            return Err(Error::usage(format!(
+                "--composite {} needs at least one point per run: give --points {} or more",
+                self.composite, self.composite
+            )));
+        }
+        range("--margin", self.margin_mm, 0.0, 1000.0)?;
+        if let Some(tolerance) = self.tolerance_mm {
+            range("--tolerance", tolerance, 0.001, 10.0)?;
+        }
+        if let Some(j) = self.max_jump_mm {
+            range("--max-jump", j, 0.01, 10_000.0)?;
+        }
+        if let Some(d) = self.split_dist_mm {
+            range("--split-dist", d, 1.0, 1_000_000.0)?;
+        }
+        let ga = &self.backbone.ga;
+        range("--crossover-rate", ga.crossover_rate, 0.0, 1.0)?;
+        range("--mutation-rate", ga.mutation_rate, 0.0, 1.0)?;
+        range("--mutation-scale", ga.mutation_scale, 0.0, 1.0)?;
+        range(
+            "--elite",
+            ga.elite as f64,
+            0.0,
+            self.backbone.population as f64,
+        )?;
+        for algo in std::iter::once(&self.algo).chain(&self.algos) {
+            if optimize::backbone(algo, &self.backbone).is_none() {
+                return Err(Error::usage(format!(
+                    "unknown backbone '{algo}': choose one of {}",
+                    optimize::backbone_names().join(", ")
+                )));
+            }
+        }
+        if self.pens.len() > MAX_PENS {
+            return Err(Error::usage(format!(
+                "{} pens given: use at most {MAX_PENS}",
+                self.pens.len()
+            )));
+        }
+        for pen in &self.pens {
+            pen.check()?;
+        }
+        if let PageSize::Custom {
+            width_mm,
+            height_mm,
+        } = self.page_size()?
+        {
+            for side in [width_mm, height_mm] {
+                range("--page (side in mm)", side, 1.0, MAX_PAGE_MM)?;
+            }
+        }
+        self.orientation()?;
+        for plotter in &self.plotters {
+            plotter.load()?;
+        }
+        // Only the name is checked here; the tolerance needs the layout.
+        self.smoothing(1.0)?;
+        Ok(())
+    }
+
+    /// Reads a preset: TOML with any of this struct's fields; the rest keep
+    /// the defaults of `style`, else of the preset's own `style` key, else
+    /// of the contour style. Unknown keys are refused, so a typo is not
+    /// ignored.
+    ///
+    /// ```
+    /// let preset = std::env::temp_dir().join("scribgen-doc-preset.toml");
+    /// std::fs::write(&preset, "points = 500\ncomposite = 2\npage = \"a4\"\n").unwrap();
+    /// let config = scribgen::Config::from_file(&preset, None).unwrap();
+    /// assert_eq!((config.points, config.composite, config.page.as_str()), (500, 2, "a4"));
+    /// assert_eq!(config.seed, scribgen::Config::default().seed);
+    /// // A preset of the paper style: its keys over that style's defaults.
+    /// std::fs::write(&preset, "style = \"paper\"\npoints = 500\n").unwrap();
+    /// let config = scribgen::Config::from_file(&preset, None).unwrap();
+    /// assert_eq!(config.points, 500);
+    /// assert_eq!(config.max_jump_mm, scribgen::Config::paper().max_jump_mm);
+    /// ```
+    pub fn from_file(path: &std::path::Path, style: Option<Style>) -> Result<Self, Error> {
+        let text = limits::read_text(
+            path,
+            limits::MAX_CONFIG_BYTES,
+            &format!("--config '{}'", path.display()),
+        )?;
+        Self::from_toml(&text, style).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            Error::usage(format!(
+                "--config '{}'{}: {} (see examples/presets for the keys)",
+                path.display(),
+                line.map(|l| format!(", line {l}")).unwrap_or_default(),
+                e.message().trim()
+            ))
+        })
+    }
+
+    /// Reads a preset from TOML text: `style`, else its `style` key (else
+    /// contour), gives the defaults of the keys it does not set.
+    pub fn from_toml(text: &str, style: Option<Style>) -> Result<Self, toml::de::Error> {
+        // Parsed once as it is, for the errors' line numbers and the style.
+        let preset: Self = toml::from_str(text)?;
+        let table: toml::Table = toml::from_str(text)?;
+        // JSON, where the preset is merged, has no nan or infinity: such a
+        // value is refused here, by the check of its setting where it has one.
+        if let Some(key) = non_finite_key(&table, "") {
+            let why = preset.validate().err().map_or_else(
+                || format!("{key} is not a finite number: give one in its range"),
+                |e| e.message,
+            );
+            return Err(serde::de::Error::custom(why));
+        }
+        let table = serde_json::to_value(table).expect("a TOML table is JSON");
+        let mut merged = serde_json::to_value(Self::for_style(style.unwrap_or(preset.style)))
+            .expect("a config serialises");
+        merge_json(&mut merged, table);
+        merged["style"] =
+            serde_json::to_value(style.unwrap_or(preset.style)).expect("a style serialises");
+        Ok(Self::deserialize(merged).expect("a merged preset is a preset"))
+    }
+
+    /// Parses `page`.
+    pub fn page_size(&self) -> Result<PageSize, Error> {
+        self.page.parse()
+    }
+
+    /// Parses `orientation`.
+    pub fn orientation(&self) -> Result<Orientation, Error> {
+        self.orientation.parse()
+    }
+
+    /// The layout of a `raster` (working pixels, width and height) made from
+    /// a photo of `photo` pixels: the page, margins and plotters of this
+    /// config ([`Layout::fit_within`]).
+    pub fn layout(&self, raster: (u32, u32), photo: (u32, u32)) -> Result<Layout, Error> {
+        let loaded = self
+            .plotters
+            .iter()
+            .map(profile::PlotterChoice::load)
+            .collect::<Result<Vec<_>, Error>>()?;
+        let plotters: Vec<(&profile::Profile, &profile::Paper)> = loaded
+            .iter()
+            .map(|(profile, paper)| (profile, paper))
+            .collect();
+        Layout::fit_within(
+            raster,
+            photo,
+            self.page_size()?,
+            self.orientation()?,
+            self.margin_mm,
+            &plotters,
+        )
+    }
+
+    /// The smoothing, for a layout of `mm_per_px` millimetres per working
+    /// pixel (the default tolerance of `fit` is one working pixel).
+    pub fn smoothing(&self, mm_per_px: f64) -> Result<Smoothing, Error> {
+        match self.smooth.to_ascii_lowercase().as_str() {
+            "none" => Ok(Smoothing::None),
+            "catmull-rom" => Ok(Smoothing::CatmullRom),
+            "fit" => Ok(Smoothing::Fit {
+                tolerance_mm: self.tolerance_mm.unwrap_or(mm_per_px),
+            }),
+            other => Err(Error::usage(format!(
+                "unknown --smooth '{other}': use none, catmull-rom or fit"
+            ))),
+        }
+    }
+
+    /// The backbone of composite run `k`.
+    pub fn algo_of_run(&self, k: usize) -> &str {
+        if self.algos.is_empty() {
+            &self.algo
+        } else {
+            &self.algos[k % self.algos.len()]
+        }
+    }
+
+    /// The pen of layer `k` on `layout`: the given pens in turn, else the
+    /// default colours at `pen_width_px` (if given) or `pen_width_mm`.
+    pub fn pen_of_layer(&self, k: usize, layout: &Layout) -> document::Pen {
+        match self.pens.len() {
+            0 => document::Pen {
+                number: k as u32 + 1,
+                color: document::DEFAULT_COLORS[k % document::DEFAULT_COLORS.len()].into(),
+                width_mm: self
+                    .pen_width_px
+                    .map_or(self.pen_width_mm, |px| px * layout.mm_per_px()),
+            },
+            n => document::Pen {
+                number: (k % n) as u32 + 1,
+                color: self.pens[k % n].color.clone(),
+                width_mm: self.pens[k % n].width_mm,
+            },
+        }
+    }
+}
+
+/// The first key of `table` (dotted, `prefix` before it) holding nan or an
+/// infinity.
+fn non_finite_key(table: &toml::Table, prefix: &str) -> Option<String> {
+    fn find(value: &toml::Value, key: &str) -> Option<String> {
+        match value {
+            toml::Value::Float(x) if !x.is_finite() => Some(key.to_string()),
+            toml::Value::Table(t) => non_finite_key(t, key),
+            toml::Value::Array(items) => items.iter().find_map(|v| find(v, key)),
+            _ => None,
+        }
+    }
+    table.iter().find_map(|(k, v)| {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        find(v, &key)
+    })
+}
+
+/// `over`'s keys set into `base`, objects merged key by key (in JSON,
+/// where an unset option is `null`, not missing as in TOML).
+fn merge_json(base: &mut serde_json::Value, over: serde_json::Value) {
+    match (base, over) {
+        (serde_json::Value::Object(base), serde_json::Value::Object(over)) => {
+            for (key, value) in over {
+                match base.get_mut(&key) {
+                    Some(inner) => merge_json(inner, value),
+                    None => {
+                        base.insert(key, value);
+                    }
+                }
+            }
+        }
+        (base, over) => *base = over,
+    }
+}
+
+/// Checks the target's settings (from flags, a preset, a library call or
+/// an SVG's metadata alike), naming the setting and its range.
+pub fn check_target_params(t: &TargetParams) -> Result<(), Error> {
+    range(
+        "--resolution",
+        t.resolution as f64,
+        8.0,
+        MAX_RESOLUTION as f64,
+    )?;
+    range("--sigma", t.sigma, 0.0, MAX_SIGMA)?;
+    range("target.high_percentile", t.high_percentile, 0.01, 1.0)?;
+    range("target.low_fraction", t.low_fraction, 0.0, 0.99)?;
+    if let Some(peak) = t.peak {
+        range("target.peak", peak, 0.001, 1.0)?;
+    }
+    range("target.contour_sigma", t.contour_sigma, 0.1, MAX_SIGMA)?;
+    range("target.structure", t.structure, 0.0, 4.0)?;
+    range("target.contour_spread", t.contour_spread, 0.0, MAX_SIGMA)
+}
+
+fn range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(Error::usage(format!(
+            "{flag} {value} is out of range: use a value from {lo} to {hi}"
+        )))
+    }
+}
