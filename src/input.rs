@@ -48,7 +48,7 @@ pub fn probe_file(path: &Path) -> Result<Probe<'static>, Error> {
         )));
     }
     let file = std::fs::File::open(path)
-        .map_err(|e| Error::runtime(format!("cannot read '{name}': {e}")))?;
+        .map_err(|e| Error::io(format!("cannot read '{name}': {e}"), path, e))?;
     probe_from(std::io::BufReader::new(file), &name)
 }
 
@@ -68,7 +68,7 @@ fn limits() -> Limits {
 fn failed(name: &str) -> impl Fn(image::ImageError) -> Error + '_ {
     move |e| match e {
         image::ImageError::Limits(_) => too_large(name),
-        e => Error::runtime(format!(
+        e => Error::decode(format!(
             "cannot decode '{name}': {} (is the file complete and a {FORMATS} image?)",
             one_line(&e.to_string())
         )),
@@ -76,7 +76,7 @@ fn failed(name: &str) -> impl Fn(image::ImageError) -> Error + '_ {
 }
 
 fn too_large(name: &str) -> Error {
-    Error::runtime(format!(
+    Error::decode(format!(
         "'{name}' is too large to decode: scribgen takes up to {MAX_SIDE} px a side and {} MiB decoded (with any copy its EXIF rotation makes); downscale it first",
         MAX_ALLOC >> 20
     ))
@@ -87,7 +87,7 @@ fn probe_from<'a, R: BufRead + Seek + 'a>(reader: R, name: &str) -> Result<Probe
         .with_guessed_format()
         .map_err(|e| Error::runtime(format!("cannot read '{name}': {e}")))?;
     if reader.format().is_none() {
-        return Err(Error::runtime(format!(
+        return Err(Error::decode(format!(
             "cannot decode '{name}': not a {FORMATS} image"
         )));
     }

@@ -192,7 +192,7 @@ fn target_for(
     };
     let target = Target::from_image(image, &params);
     if target.is_blank() {
-        return Err(Error::runtime(
+        return Err(Error::nothing_to_draw(
             "nothing to draw: the image has no edges (it is flat or fully transparent)",
         ));
     }

@@ -59,7 +59,7 @@ pub fn read_file(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, Error> 
         )));
     }
     let file = std::fs::File::open(path)
-        .map_err(|e| Error::runtime(format!("cannot read {what}: {e}")))?;
+        .map_err(|e| Error::io(format!("cannot read {what}: {e}"), path, e))?;
     if let Ok(meta) = file.metadata()
         && meta.is_file()
         && meta.len() > limit

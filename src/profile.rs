@@ -579,13 +579,19 @@ fn malformed(source: &str, line: Option<usize>, path: Option<KeyPath>, problem: 
     if let Some(line) = line {
         place.push_str(&format!(", line {line}"));
     }
-    if let Some(path) = path {
-        place.push_str(&format!(", field {path}"));
+    let key = path.map(|p| p.to_string());
+    if let Some(key) = &key {
+        place.push_str(&format!(", field {key}"));
     }
-    Error::usage(format!(
-        "{place}: {} (plotter-profiles/README.md describes every field)",
-        crate::input::one_line(problem)
-    ))
+    Error::profile(
+        format!(
+            "{place}: {} (plotter-profiles/README.md describes every field)",
+            crate::input::one_line(problem)
+        ),
+        source,
+        line,
+        key,
+    )
 }
 
 #[cfg(test)]
@@ -674,12 +680,18 @@ mod tests {
 
     fn error_for(text: &str) -> String {
         let e = Profile::from_toml(text, "my-plotter.toml").unwrap_err();
-        assert_eq!(e.kind, crate::ErrorKind::Usage);
-        assert!(
-            e.message
-                .starts_with("plotter profile 'my-plotter.toml', line "),
-            "{e}"
-        );
+        assert_eq!(e.exit_code(), 2);
+        // A caller can tell where the profile is wrong without the message.
+        let crate::ErrorKind::Profile { file, line, key } = &e.kind else {
+            panic!("not a profile error: {e:?}");
+        };
+        assert_eq!(file, "my-plotter.toml");
+        let line = line.expect("a line");
+        let mut place = format!("plotter profile 'my-plotter.toml', line {line}");
+        if let Some(key) = key {
+            place.push_str(&format!(", field {key}"));
+        }
+        assert!(e.message.starts_with(&place), "{e}");
         e.message
     }
 
@@ -872,7 +884,12 @@ mod tests {
             "{e}"
         );
         let e = Profile::from_file(&dir.join("missing.toml")).unwrap_err();
-        assert_eq!(e.kind, crate::ErrorKind::Runtime);
+        assert_eq!(
+            e.kind,
+            crate::ErrorKind::Io {
+                path: dir.join("missing.toml")
+            }
+        );
         assert!(e.message.contains("cannot read plotter profile"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

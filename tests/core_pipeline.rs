@@ -96,3 +96,33 @@ fn insert_growth_lays_exactly_the_ink_it_scored() {
     let last = d.runs[0].stats.last().unwrap();
     assert!((last.mse - metrics::mse(&d.target.demand_unit(), &d.darkness)).abs() < 1e-6);
 }
+
+/// A library caller tells failures apart by their kind, not their message.
+#[test]
+fn library_callers_can_tell_failures_apart() {
+    use scribgen::ErrorKind;
+    let flat =
+        image::DynamicImage::ImageLuma8(image::GrayImage::from_pixel(64, 64, image::Luma([200])));
+    let e = scribgen::draw(&flat, &scribgen::Config::default(), &mut |_| {}).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::NothingToDraw);
+    let e = scribgen::input::probe_bytes(b"not an image", "x")
+        .err()
+        .unwrap();
+    assert_eq!(e.kind, ErrorKind::Decode);
+    let missing = std::path::Path::new("/nonexistent/scribgen/x.png");
+    let e = scribgen::input::probe_file(missing).err().unwrap();
+    assert_eq!(
+        e.kind,
+        ErrorKind::Io {
+            path: missing.into()
+        }
+    );
+    assert!(std::error::Error::source(&e).is_some(), "the I/O error");
+    let e = scribgen::Config {
+        points: 0,
+        ..Default::default()
+    }
+    .validate()
+    .unwrap_err();
+    assert_eq!((e.exit_code(), e.kind), (2, ErrorKind::Usage));
+}

@@ -148,10 +148,14 @@ pub fn write_set(files: &[(&Path, &[u8])]) -> Result<(), Error> {
             .and_then(|_| temp.file.sync_all())
         {
             discard(&temps);
-            return Err(Error::runtime(format!(
-                "cannot write '{}': {e}; no output was changed",
-                path.display()
-            )));
+            return Err(Error::io(
+                format!(
+                    "cannot write '{}': {e}; no output was changed",
+                    path.display()
+                ),
+                path,
+                e,
+            ));
         }
     }
     let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
@@ -160,10 +164,11 @@ pub fn write_set(files: &[(&Path, &[u8])]) -> Result<(), Error> {
         if failure.is_none()
             && let Err(e) = std::fs::rename(temp, path)
         {
-            failure = Some(Error::runtime(format!(
-                "cannot write '{}': {e}",
-                path.display()
-            )));
+            failure = Some(Error::io(
+                format!("cannot write '{}': {e}", path.display()),
+                path,
+                e,
+            ));
         }
         if failure.is_some() {
             let _ = std::fs::remove_file(temp);
