@@ -1,17 +1,19 @@
-//! Progress on stderr for long runs.
+//! Progress on stderr for long runs, drawn by indicatif.
 
 use crate::optimize;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::time::Instant;
 
-/// A progress bar on stderr with ETA and the current PSNR, drawn at most
-/// every 100 ms and only when stderr is a terminal.
+/// A progress bar on stderr with the ETA and the current PSNR, drawn only
+/// when asked to (stderr is a terminal and not `--quiet`). indicatif draws
+/// and rate-limits it; the ETA is scribgen's, which waits until it means
+/// something (indicatif's own reads the setup before the first generation
+/// as the rate).
 pub struct Progress {
-    total: usize,
-    enabled: bool,
+    bar: ProgressBar,
     /// The first generation seen and when: the rate is measured from there,
     /// not from the setup before it.
     first: Option<(usize, Instant)>,
-    last_draw: Option<Instant>,
 }
 
 /// Generations and seconds of progress before an estimate means anything.
@@ -29,52 +31,45 @@ fn eta_s(since_first: usize, remaining: usize, total: usize, elapsed: f64) -> Op
 }
 
 impl Progress {
+    /// A bar of `total` generations, drawn only when `enabled`.
     pub fn new(total: usize, enabled: bool) -> Self {
-        Self {
-            total,
-            enabled,
-            first: None,
-            last_draw: None,
-        }
+        let target = if enabled {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        };
+        let bar = ProgressBar::with_draw_target(Some(total as u64), target).with_style(
+            ProgressStyle::with_template("[{bar:30}] {pos}/{len} · {msg}")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        Self { bar, first: None }
     }
 
+    /// Shows generation `s`.
     pub fn update(&mut self, s: &optimize::GenerationStats) {
-        if !self.enabled {
+        if self.bar.is_hidden() {
             return;
         }
         let now = Instant::now();
         let (first, since) = *self.first.get_or_insert((s.generation, now));
-        if self
-            .last_draw
-            .is_some_and(|t| now - t < std::time::Duration::from_millis(100))
-        {
-            return;
-        }
-        self.last_draw = Some(now);
+        let total = self.bar.length().unwrap_or(0) as usize;
         let done = s.generation + 1;
-        let fraction = done as f64 / self.total.max(1) as f64;
         let eta = eta_s(
             s.generation.saturating_sub(first),
-            self.total.saturating_sub(done),
-            self.total,
+            total.saturating_sub(done),
+            total,
             (now - since).as_secs_f64(),
         )
         .map(|t| format!(" · ETA {t:.1} s"))
         .unwrap_or_default();
-        let filled = ((fraction * 30.0) as usize).min(30);
-        log_text!(
-            "\r[{}{}] {done}/{} · PSNR {:.2} dB{eta}      ",
-            "=".repeat(filled),
-            " ".repeat(30 - filled),
-            self.total,
-            s.psnr
-        );
+        self.bar.set_message(format!("PSNR {:.2} dB{eta}", s.psnr));
+        self.bar.set_position(done as u64);
     }
 
+    /// Clears the bar, leaving the line for the summary.
     pub fn finish(&self) {
-        if self.enabled && self.last_draw.is_some() {
-            log_text!("\r{}\r", " ".repeat(72));
-        }
+        self.bar.finish_and_clear();
     }
 }
 
