@@ -269,52 +269,39 @@ pub fn list_inputs(indir: &Path, skip: Option<&Path>) -> Result<(Vec<Image>, Vec
     let skip = skip.and_then(|p| p.canonicalize().ok());
     let mut images = Vec::new();
     let mut skipped = Vec::new();
-    walk(
-        indir,
-        Path::new(""),
-        skip.as_deref(),
-        &mut images,
-        &mut skipped,
-    )?;
-    images.sort_by(|a, b| a.rel_bytes.cmp(&b.rel_bytes));
-    skipped.sort_by(|a, b| a.rel.cmp(&b.rel));
-    Ok((images, skipped))
-}
-
-fn walk(
-    root: &Path,
-    rel: &Path,
-    skip: Option<&Path>,
-    out: &mut Vec<Image>,
-    skipped: &mut Vec<Skipped>,
-) -> Result<(), Error> {
-    let dir = root.join(rel);
-    let cannot =
-        |e: std::io::Error| Error::runtime(format!("cannot read folder '{}': {e}", dir.display()));
-    for entry in std::fs::read_dir(&dir).map_err(cannot)? {
-        let entry = entry.map_err(cannot)?;
-        let name = entry.file_name();
+    // Links are not followed: a link to a folder is listed as skipped, so
+    // the walk never leaves `indir` nor loops.
+    let mut walk = walkdir::WalkDir::new(indir)
+        .min_depth(1)
+        .follow_links(false)
+        .into_iter();
+    while let Some(entry) = walk.next() {
+        let entry = entry.map_err(|e| {
+            let folder = e.path().unwrap_or(indir);
+            Error::runtime(format!("cannot read folder '{}': {e}", folder.display()))
+        })?;
         let path = entry.path();
-        let kind = entry.file_type().map_err(cannot)?;
-        let rel_path = rel.join(&name);
+        let rel_path = path.strip_prefix(indir).unwrap_or(path).to_path_buf();
+        let kind = entry.file_type();
         let mut skip_it = |reason: &str| {
             skipped.push(Skipped {
                 rel: lossy(&rel_path),
                 reason: reason.into(),
             })
         };
-        if name.to_string_lossy().starts_with('.') {
+        if entry.file_name().to_string_lossy().starts_with('.') {
             skip_it(if kind.is_dir() {
+                walk.skip_current_dir();
                 "a hidden folder"
             } else {
                 "a hidden file"
             });
-            continue;
-        }
-        if kind.is_dir() {
-            let skipped_dir = skip.is_some_and(|s| path.canonicalize().is_ok_and(|p| p == s));
-            if !skipped_dir {
-                walk(root, &rel_path, skip, out, skipped)?;
+        } else if kind.is_dir() {
+            if skip
+                .as_deref()
+                .is_some_and(|s| path.canonicalize().is_ok_and(|p| p == s))
+            {
+                walk.skip_current_dir();
             }
         } else if kind.is_symlink() && path.is_dir() {
             skip_it("a link to a folder (not followed)");
@@ -325,7 +312,7 @@ fn walk(
                 "not a regular file"
             });
         } else if is_image_name(&rel_path) {
-            out.push(Image {
+            images.push(Image {
                 rel: lossy(&rel_path),
                 rel_bytes: path_bytes(&rel_path),
                 rel_path,
@@ -337,7 +324,9 @@ fn walk(
             ));
         }
     }
-    Ok(())
+    images.sort_by(|a, b| a.rel_bytes.cmp(&b.rel_bytes));
+    skipped.sort_by(|a, b| a.rel.cmp(&b.rel));
+    Ok((images, skipped))
 }
 
 fn is_image_name(path: &Path) -> bool {
