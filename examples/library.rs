@@ -20,7 +20,7 @@ fn main() -> Result<(), scribgen::Error> {
             dir
         }
     };
-    let image = scribgen::input::open(input.as_ref())?;
+    let image = scribgen::read::image::open(input.as_ref())?;
 
     // Two pens on A4, composite of two runs, smoothed.
     let config = Config {

@@ -915,7 +915,7 @@ fn output_folder(outdir: &Path, path: &Path) -> Result<(), Error> {
 fn draw_one(p: &Planned, cx: &Context<'_>) -> Result<(Metrics, usize, Vec<FileCheck>), Error> {
     let batch = cx.batch;
     let path = batch.indir.join(&p.image.rel_path);
-    let probe = crate::input::probe_file(&path)?;
+    let probe = crate::read::image::probe_file(&path)?;
     let config = Config {
         seed: p.seed,
         ..batch.config.clone()

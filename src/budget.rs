@@ -199,7 +199,10 @@ pub fn pngs_bytes(count: usize, long_side: u32) -> u64 {
 /// The memory a drawing of the image behind `probe` takes with `config`:
 /// the decoded image, the image shrunk for the target, the working raster
 /// on the scoring threads, and the smoothed drawing's rendering.
-pub fn image_estimate(probe: &crate::input::Probe<'_>, config: &crate::config::Config) -> Estimate {
+pub fn image_estimate(
+    probe: &crate::read::image::Probe<'_>,
+    config: &crate::config::Config,
+) -> Estimate {
     let (w, h) = probe.dimensions();
     let mut estimate = Estimate::new();
     estimate.add("the decoded image", probe.decoded_bytes());

@@ -2,10 +2,11 @@
 //! is rendered back onto the working raster (SVG by resvg, PNG resampled)
 //! and scored with the fixed metric definitions of [`crate::metrics`].
 
+use crate::Error;
 use crate::document::Document;
 use crate::metrics::Quality;
+use crate::read;
 use crate::target::{Target, TargetParams};
-use crate::{Error, svg_reader};
 use kurbo::Affine;
 use serde::Serialize;
 
@@ -66,7 +67,7 @@ pub fn target_params_from_svg_under(
     fallback: &TargetParams,
     explicit: Explicit,
 ) -> Result<TargetParams, Error> {
-    match svg_reader::metadata(text)? {
+    match read::svg::metadata(text)? {
         Some(meta) => target_params_from_metadata(&meta, fallback, explicit),
         None => Ok(fallback.clone()),
     }
@@ -162,9 +163,9 @@ pub fn evaluate_svg(
     target: &Target,
     placement: Option<Placement>,
 ) -> Result<Evaluation, Error> {
-    let recorded = svg_reader::metadata(text)?
+    let recorded = read::svg::metadata(text)?
         .as_ref()
-        .and_then(svg_reader::frame_from_metadata);
+        .and_then(read::svg::frame_from_metadata);
     let frame = match (recorded, placement) {
         (Some((frame, size)), _) => {
             if size != (target.width() as u32, target.height() as u32) {
@@ -187,7 +188,7 @@ pub fn evaluate_svg(
     };
     let darkness =
         crate::raster::svg_darkness(text, target.width() as u32, target.height() as u32, frame)?;
-    let doc = svg_reader::document(text)?;
+    let doc = read::svg::document(text)?;
     Ok(with_document(
         crate::metrics::quality(target, &darkness, Some((&doc, frame))),
         &doc,

@@ -45,8 +45,6 @@ pub mod config;
 pub mod document;
 mod error;
 pub mod eval;
-pub mod hpgl_reader;
-pub mod input;
 pub mod layout;
 pub mod limits;
 pub mod metrics;
@@ -54,8 +52,8 @@ pub mod optimize;
 pub mod output;
 pub mod profile;
 pub mod raster;
+pub mod read;
 pub mod scribble;
-pub mod svg_reader;
 pub mod target;
 pub mod vector;
 

@@ -479,7 +479,7 @@ impl Profile {
             let span_mm = (range[1] - range[0]) * self.unit_mm;
             if range
                 .iter()
-                .any(|v| v.abs() > crate::hpgl_reader::MAX_COORDINATE)
+                .any(|v| v.abs() > crate::read::hpgl::MAX_COORDINATE)
                 || !(1.0..=10.0 * w.max(h)).contains(&span_mm)
             {
                 return Err((
@@ -586,7 +586,7 @@ fn malformed(source: &str, line: Option<usize>, path: Option<KeyPath>, problem: 
     Error::profile(
         format!(
             "{place}: {} (plotter-profiles/README.md describes every field)",
-            crate::input::one_line(problem)
+            crate::read::image::one_line(problem)
         ),
         source,
         line,

@@ -105,12 +105,12 @@ fn library_callers_can_tell_failures_apart() {
         image::DynamicImage::ImageLuma8(image::GrayImage::from_pixel(64, 64, image::Luma([200])));
     let e = scribgen::draw(&flat, &scribgen::Config::default(), &mut |_| {}).unwrap_err();
     assert_eq!(e.kind, ErrorKind::NothingToDraw);
-    let e = scribgen::input::probe_bytes(b"not an image", "x")
+    let e = scribgen::read::image::probe_bytes(b"not an image", "x")
         .err()
         .unwrap();
     assert_eq!(e.kind, ErrorKind::Decode);
     let missing = std::path::Path::new("/nonexistent/scribgen/x.png");
-    let e = scribgen::input::probe_file(missing).err().unwrap();
+    let e = scribgen::read::image::probe_file(missing).err().unwrap();
     assert_eq!(
         e.kind,
         ErrorKind::Io {

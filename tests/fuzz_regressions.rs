@@ -126,7 +126,7 @@ fn kept_argument_lists_parse_or_fail_as_named() {
 #[test]
 fn finding_1_a_huge_declared_canvas_is_refused_before_allocating() {
     let bytes = read("image_target", "finding-1-gif-canvas-declares-3.8GB.gif");
-    let e = scribgen::input::decode(&bytes, "bomb.gif").unwrap_err();
+    let e = scribgen::read::image::decode(&bytes, "bomb.gif").unwrap_err();
     assert!(e.message.contains("too large to decode"), "{e}");
 }
 
@@ -144,7 +144,7 @@ fn finding_2_huge_hpgl_coordinates_are_refused_without_a_panic() {
     );
     let replay = catch_unwind(|| paths::hpgl(&bytes));
     assert!(replay.is_ok(), "the replay panicked");
-    let e = scribgen::hpgl_reader::read_hpgl(std::str::from_utf8(&bytes).unwrap()).unwrap_err();
+    let e = scribgen::read::hpgl::read_hpgl(std::str::from_utf8(&bytes).unwrap()).unwrap_err();
     assert!(e.message.starts_with("malformed HP-GL at byte"), "{e}");
 }
 
@@ -172,7 +172,7 @@ fn finding_4_refusals_are_one_line() {
         "image_target",
         "finding-4-truncated-jpeg-two-line-error.jpg",
     );
-    let e = scribgen::input::decode(&jpeg, "cut.jpg").unwrap_err();
+    let e = scribgen::read::image::decode(&jpeg, "cut.jpg").unwrap_err();
     assert!(!e.message.contains('\n'), "{:?}", e.message);
     let toml = text("profile_toml", "finding-4-multiline-value-in-error.toml");
     let e = scribgen::profile::Profile::from_toml(&toml, "bad.toml").unwrap_err();

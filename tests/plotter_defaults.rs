@@ -246,8 +246,8 @@ fn page_and_pen(svg: &str) -> (String, String, String) {
 /// The drawing's frame (working raster → page mm) from the metadata: where
 /// the raster's corners land.
 fn drawing_box(svg: &str) -> [f64; 4] {
-    let meta = scribgen::svg_reader::metadata(svg).unwrap().unwrap();
-    let (frame, (w, h)) = scribgen::svg_reader::frame_from_metadata(&meta).unwrap();
+    let meta = scribgen::read::svg::metadata(svg).unwrap().unwrap();
+    let (frame, (w, h)) = scribgen::read::svg::frame_from_metadata(&meta).unwrap();
     let a = frame * kurbo::Point::ZERO;
     let b = frame * kurbo::Point::new(w.into(), h.into());
     [a.x, a.y, b.x, b.y]

@@ -88,7 +88,7 @@ fn four_layers_read_back_with_labels_colours_and_widths() {
         assert!(layer.children().any(|c| c.has_tag_name("path")));
     }
     // usvg resolves the inherited stroke onto every path.
-    let back = scribgen::svg_reader::document(&svg).unwrap();
+    let back = scribgen::read::svg::document(&svg).unwrap();
     assert_eq!(back.layers.len(), 4);
     for (layer, pen) in back.layers.iter().zip(pens4()) {
         assert!((layer.pen.width_mm - pen.width_mm).abs() < 1e-4);

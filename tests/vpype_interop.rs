@@ -104,7 +104,7 @@ pub fn readme_vpype_line() -> String {
 /// read by scribgen's interpreter.
 fn strokes(path: &Path) -> (f64, Vec<kurbo::Point>) {
     let text = std::fs::read_to_string(path).unwrap();
-    let plot = scribgen::hpgl_reader::read_hpgl(&text).unwrap();
+    let plot = scribgen::read::hpgl::read_hpgl(&text).unwrap();
     let mut length = 0.0;
     let mut points = Vec::new();
     for s in &plot.strokes {

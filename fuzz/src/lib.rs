@@ -89,7 +89,7 @@ pub fn image_with(bytes: &[u8], skip_known: bool) -> Vec<Error> {
     if skip_known && declared_bytes(bytes).is_some_and(|n| n > FUZZ_DECODE_BUDGET) {
         return errors;
     }
-    if let Some(img) = note(scribgen::input::decode(bytes, "fuzz"), &mut errors) {
+    if let Some(img) = note(scribgen::read::image::decode(bytes, "fuzz"), &mut errors) {
         assert!(
             img.width() > 0 && img.height() > 0,
             "decode returned no pixels"
@@ -126,15 +126,15 @@ pub fn svg_eval_with(bytes: &[u8], skip_known: bool) -> Vec<Error> {
     let Ok(text) = std::str::from_utf8(bytes) else {
         return errors;
     };
-    let meta = note(scribgen::svg_reader::metadata(text), &mut errors).flatten();
+    let meta = note(scribgen::read::svg::metadata(text), &mut errors).flatten();
     let recorded = meta
         .as_ref()
-        .and_then(scribgen::svg_reader::frame_from_metadata)
+        .and_then(scribgen::read::svg::frame_from_metadata)
         .map(|(_, size)| size)
         .filter(|&(w, h)| {
             (1..=RECORDED_SIDE_LIMIT).contains(&w) && (1..=RECORDED_SIDE_LIMIT).contains(&h)
         });
-    if let Some(doc) = note(scribgen::svg_reader::document(text), &mut errors) {
+    if let Some(doc) = note(scribgen::read::svg::document(text), &mut errors) {
         let _ = (doc.pen_down_mm(), doc.pen_up_mm(), doc.path_count());
     }
     note(
@@ -170,7 +170,7 @@ fn within_device_limit(
         return true; // nothing drawn
     };
     let frame = meta
-        .and_then(scribgen::svg_reader::frame_from_metadata)
+        .and_then(scribgen::read::svg::frame_from_metadata)
         .map_or(fallback, |(frame, _)| frame);
     let to_device = kurbo::Affine::scale(f64::from(scribgen::raster::SUPERSAMPLE))
         * frame.inverse()
@@ -206,7 +206,7 @@ pub fn hpgl_with(bytes: &[u8], skip_known: bool) -> Vec<Error> {
     let Ok(text) = std::str::from_utf8(bytes) else {
         return errors;
     };
-    let Some(plot) = note(scribgen::hpgl_reader::read_hpgl(text), &mut errors) else {
+    let Some(plot) = note(scribgen::read::hpgl::read_hpgl(text), &mut errors) else {
         return errors;
     };
     let profile = scribgen::profile::Profile::builtin("hp7475a").expect("built-in profile");
@@ -228,7 +228,7 @@ pub fn hpgl_with(bytes: &[u8], skip_known: bool) -> Vec<Error> {
         paper,
         kurbo::Size::new(layout.width_mm(), layout.height_mm()),
     );
-    let mut doc = scribgen::hpgl_reader::to_document(&plot.strokes, &frame, 0.0);
+    let mut doc = scribgen::read::hpgl::to_document(&plot.strokes, &frame, 0.0);
     for layer in &mut doc.layers {
         layer.pen.width_mm = layout.mm_per_px();
     }

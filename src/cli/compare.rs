@@ -68,7 +68,7 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
         ))
     })?;
     check_writable(&args.out_dir.join("summary.md"))?;
-    let probe = crate::input::probe_file(&args.input)?;
+    let probe = crate::read::image::probe_file(&args.input)?;
     let mut estimate = crate::budget::image_estimate(&probe, &config);
     estimate.add(
         "the PNG outputs (--png-size)",

@@ -247,8 +247,8 @@ fn read_input(
         None
     };
     let probe = match &stdin_bytes {
-        Some(bytes) => crate::input::probe_bytes(bytes, "stdin")?,
-        None => crate::input::probe_file(&args.input)?,
+        Some(bytes) => crate::read::image::probe_bytes(bytes, "stdin")?,
+        None => crate::read::image::probe_file(&args.input)?,
     };
     let mut estimate = crate::budget::image_estimate(&probe, config);
     if let Some(bytes) = &stdin_bytes {
@@ -492,17 +492,17 @@ fn preview_of(
     match format {
         Format::Svg => {
             let text = std::str::from_utf8(bytes).expect("the SVG writer writes UTF-8");
-            let mut written = crate::svg_reader::document(text)?;
+            let mut written = crate::read::svg::document(text)?;
             written.metadata.clear();
             crate::output::preview::preview_png(&written, margins, size)
         }
         Format::Hpgl => {
             let (profile, paper) = plotters.of_format(format);
             let text = std::str::from_utf8(bytes).expect("the HPGL writer writes ASCII");
-            let plot = crate::hpgl_reader::read_hpgl(text)?;
+            let plot = crate::read::hpgl::read_hpgl(text)?;
             let frame = PlotterFrame::new(profile, paper, Size::new(doc.width_mm, doc.height_mm));
             let width = doc.layers.first().map_or(0.3, |l| l.pen.width_mm);
-            let mut written = crate::hpgl_reader::to_document(&plot.strokes, &frame, width);
+            let mut written = crate::read::hpgl::to_document(&plot.strokes, &frame, width);
             // HPGL has pen numbers, not colours: show each in its pen's.
             for layer in &mut written.layers {
                 if let Some(pen) = doc.layers.iter().map(|l| &l.pen).find(|pen| {

@@ -108,7 +108,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             &format!("'{}'", args.file.display()),
         )
     };
-    let probe = crate::input::probe_file(&args.target)?;
+    let probe = crate::read::image::probe_file(&args.target)?;
     // An SVG's own target settings (checked, flags winning) decide the
     // working raster, so they are read first.
     let text = match kind.as_deref() {
@@ -122,7 +122,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
         _ => fallback.clone(),
     };
     let drawing_probe = match kind.as_deref() {
-        Some("png") => Some(crate::input::probe_file(&args.file)?),
+        Some("png") => Some(crate::read::image::probe_file(&args.file)?),
         _ => None,
     };
     let _memory = reserve_memory(args, &probe, &params, drawing_probe.as_ref())?;
@@ -138,7 +138,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
                 _ => Some(placement(args, &target, &image, plotter.as_ref())?),
             };
             if let Some((profile, _, _)) = &plotter {
-                let doc = crate::svg_reader::document(text)?;
+                let doc = crate::read::svg::document(text)?;
                 plot_time = Some(crate::profile::plot_time_s(&doc, profile));
             }
             crate::eval::evaluate_svg(text, &target, placement)?
@@ -179,9 +179,9 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
 /// rendering back onto it, and a PNG drawing.
 fn reserve_memory(
     args: &EvalArgs,
-    probe: &crate::input::Probe,
+    probe: &crate::read::image::Probe,
     params: &TargetParams,
-    drawing: Option<&crate::input::Probe>,
+    drawing: Option<&crate::read::image::Probe>,
 ) -> Result<crate::budget::Reservation, Error> {
     let mut estimate = crate::budget::image_estimate(
         probe,
@@ -342,13 +342,13 @@ fn evaluate_hpgl(
         place,
         slot_pens,
     } = hpgl_layout(args, text, image, pens)?;
-    let plot = crate::hpgl_reader::read_hpgl(text)?;
+    let plot = crate::read::hpgl::read_hpgl(text)?;
     let frame = crate::output::plot::PlotterFrame::new(
         &profile,
         &paper,
         Size::new(place.page_mm.0, place.page_mm.1),
     );
-    let mut doc = crate::hpgl_reader::to_document(&plot.strokes, &frame, 0.0);
+    let mut doc = crate::read::hpgl::to_document(&plot.strokes, &frame, 0.0);
     // HP-GL carries pen numbers, not widths: the --pens in turn, else the
     // record's pen of each slot, else the default pen.
     for layer in &mut doc.layers {

@@ -234,9 +234,9 @@ fn refuse_same_outputs(outputs: &[(&str, &Path)]) -> Result<(), Error> {
     Ok(())
 }
 
-/// Reads and decodes an image ([`crate::input::open`]).
+/// Reads and decodes an image ([`crate::read::image::open`]).
 pub fn load_image(path: &Path) -> Result<image::DynamicImage, Error> {
-    crate::input::open(path)
+    crate::read::image::open(path)
 }
 
 /// Writes `bytes` to standard output and flushes. A full or failing stdout

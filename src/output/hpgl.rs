@@ -156,9 +156,9 @@ fn units(p: Point) -> (i64, i64) {
 mod tests {
     use super::*;
     use crate::document::polyline;
-    use crate::hpgl_reader::read_hpgl;
     use crate::output::plot::PlotterFrame;
     use crate::output::plot::fixtures::{pen, random_drawing, tiny};
+    use crate::read::hpgl::read_hpgl;
     use kurbo::Size;
     use rand::{RngExt, SeedableRng};
 
