@@ -7,7 +7,8 @@
 //! cargo run --release --example quality -- a.png b.png
 //! ```
 
-use scribgen::{Config, metrics::Quality};
+use scribgen::Config;
+use scribgen::evaluate::metrics::Quality;
 use std::path::PathBuf;
 
 /// One drawing's measures and time.

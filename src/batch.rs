@@ -33,7 +33,7 @@
 //! budget ([`crate::budget`]): with `jobs` > 1 an image waits until the
 //! others leave room for it.
 
-use crate::metrics::Quality;
+use crate::evaluate::metrics::Quality;
 use crate::output::file::{Format, check_writable, write_atomic, write_set};
 use crate::{Config, Drawing, Error};
 use serde::{Deserialize, Serialize};

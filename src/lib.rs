@@ -33,25 +33,21 @@
 // Issue 19: the public API is documented, and stays so.
 #![warn(missing_docs)]
 
-pub mod baseline;
 pub mod batch;
 pub mod budget;
 pub mod canvas;
 #[cfg(feature = "cli")]
 pub mod cli;
-pub mod compare;
 pub mod compose;
 pub mod config;
 pub mod document;
 mod error;
-pub mod eval;
+pub mod evaluate;
 pub mod layout;
 pub mod limits;
-pub mod metrics;
 pub mod optimize;
 pub mod output;
 pub mod profile;
-pub mod raster;
 pub mod read;
 pub mod scribble;
 pub mod target;
@@ -65,6 +61,7 @@ pub use error::{Error, ErrorKind};
 
 use compose::{Common, RunSpec};
 use document::Document;
+use evaluate::{metrics, raster};
 use layout::Layout;
 use optimize::{GenerationStats, RunResult};
 use target::{Target, TargetParams};

@@ -340,7 +340,7 @@ fn normalise(strength: &[f32], params: &TargetParams, peak: f64) -> Vec<u8> {
     if nonzero.is_empty() {
         return vec![0; strength.len()];
     }
-    let hi = crate::metrics::percentile(&nonzero, params.high_percentile);
+    let hi = crate::evaluate::metrics::percentile(&nonzero, params.high_percentile);
     let lo = hi * params.low_fraction as f32;
     let span = (hi - lo).max(1e-6);
     strength

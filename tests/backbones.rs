@@ -4,7 +4,8 @@
 mod common;
 
 use common::{data, load, scratch_dir, scribgen};
-use scribgen::{Config, metrics};
+use scribgen::Config;
+use scribgen::evaluate::metrics;
 
 #[test]
 fn every_backbone_draws_the_subject_unlike_a_same_ink_random_walk() {
@@ -17,7 +18,7 @@ fn every_backbone_draws_the_subject_unlike_a_same_ink_random_walk() {
             };
             let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
             let pen_px = d.layout.pen_width_px(d.document.layers[0].pen.width_mm);
-            let walk = scribgen::baseline::random_walk_with_ink(
+            let walk = scribgen::evaluate::baseline::random_walk_with_ink(
                 &d.target,
                 d.point_count(),
                 pen_px / 2.0,

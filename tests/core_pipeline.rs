@@ -4,7 +4,8 @@
 mod common;
 
 use common::load;
-use scribgen::{Config, metrics};
+use scribgen::Config;
+use scribgen::evaluate::metrics;
 
 fn default_drawing(name: &str) -> scribgen::Drawing {
     scribgen::draw(&load(name), &Config::default(), &mut |_| {}).unwrap()
@@ -24,7 +25,7 @@ fn default_drawings_put_their_ink_on_the_subject_unlike_a_same_ink_random_walk()
     for name in ["camera.png", "chelsea.png"] {
         let d = default_drawing(name);
         let pen_px = d.layout.pen_width_px(d.document.layers[0].pen.width_mm);
-        let walk = scribgen::baseline::random_walk_with_ink(
+        let walk = scribgen::evaluate::baseline::random_walk_with_ink(
             &d.target,
             d.point_count(),
             pen_px / 2.0,

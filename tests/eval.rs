@@ -4,7 +4,8 @@
 mod common;
 
 use common::{data, scratch_dir, scribgen};
-use scribgen::{Config, metrics, target::Target};
+use scribgen::evaluate::metrics;
+use scribgen::{Config, target::Target};
 
 /// Coverage, precision and knots of a quality record.
 fn measures(quality: &serde_json::Value) -> [f64; 3] {
@@ -75,7 +76,7 @@ fn an_empty_page_covers_nothing_and_a_random_walk_is_imprecise() {
     assert_eq!(empty.ink, 0.0);
     // A dense walk inks everywhere: it covers the subject, but most of
     // its ink lies off it, and it piles up.
-    let walk = scribgen::baseline::random_walk(&target, 20_000, 3.0, 0.5, 7);
+    let walk = scribgen::evaluate::baseline::random_walk(&target, 20_000, 3.0, 0.5, 7);
     let q = metrics::quality(&target, &walk, None);
     assert!(
         q.coverage > 0.4,

@@ -14,7 +14,7 @@
 mod common;
 
 use scribgen::Config;
-use scribgen::metrics::Quality;
+use scribgen::evaluate::metrics::Quality;
 
 /// Every photograph of tests/data.
 fn photos() -> Vec<std::path::PathBuf> {

@@ -138,17 +138,17 @@ pub fn svg_eval_with(bytes: &[u8], skip_known: bool) -> Vec<Error> {
         let _ = (doc.pen_down_mm(), doc.pen_up_mm(), doc.path_count());
     }
     note(
-        scribgen::eval::target_params_from_svg(text, &TargetParams::default()),
+        scribgen::evaluate::target_params_from_svg(text, &TargetParams::default()),
         &mut errors,
     );
     let (w, h) = recorded.map_or(SMALL_TARGET, |(w, h)| (w as usize, h as usize));
     let target = small_target(w, h);
-    let placement = scribgen::eval::Placement::image_page(&target);
+    let placement = scribgen::evaluate::Placement::image_page(&target);
     if skip_known && !within_device_limit(text, meta.as_ref(), placement.frame) {
         return errors;
     }
     note(
-        scribgen::eval::evaluate_svg(text, &target, Some(placement)),
+        scribgen::evaluate::evaluate_svg(text, &target, Some(placement)),
         &mut errors,
     );
     errors
@@ -163,7 +163,7 @@ fn within_device_limit(
     meta: Option<&serde_json::Map<String, serde_json::Value>>,
     fallback: kurbo::Affine,
 ) -> bool {
-    let Ok(tree) = scribgen::raster::parse_svg(text) else {
+    let Ok(tree) = scribgen::evaluate::raster::parse_svg(text) else {
         return true; // evaluate_svg refuses it before rendering.
     };
     let Some(bounds) = tree.root().abs_layer_bounding_box() else {
@@ -172,7 +172,7 @@ fn within_device_limit(
     let frame = meta
         .and_then(scribgen::read::svg::frame_from_metadata)
         .map_or(fallback, |(frame, _)| frame);
-    let to_device = kurbo::Affine::scale(f64::from(scribgen::raster::SUPERSAMPLE))
+    let to_device = kurbo::Affine::scale(f64::from(scribgen::evaluate::raster::SUPERSAMPLE))
         * frame.inverse()
         * kurbo::Affine::scale(25.4 / 96.0);
     let (x0, y0) = (f64::from(bounds.left()), f64::from(bounds.top()));
@@ -247,7 +247,7 @@ pub fn hpgl_with(bytes: &[u8], skip_known: bool) -> Vec<Error> {
     }
     let svg = scribgen::output::svg::to_svg(&doc);
     note(
-        scribgen::raster::svg_darkness(&svg, w as u32, h as u32, layout.frame()),
+        scribgen::evaluate::raster::svg_darkness(&svg, w as u32, h as u32, layout.frame()),
         &mut errors,
     );
     let _ = scribgen::profile::plot_time_s(&doc, &profile);

@@ -277,7 +277,7 @@ impl InkCanvas {
 
     /// Peak signal-to-noise ratio in dB (data range 1).
     pub fn psnr(&self) -> f64 {
-        crate::metrics::psnr_from_mse(self.mse())
+        crate::evaluate::metrics::psnr_from_mse(self.mse())
     }
 
     /// Darkness per pixel in \[0, 1\], row-major.

@@ -80,7 +80,7 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
         false,
     )?;
     let image = probe.decode()?;
-    let entries = crate::compare::compare(&image, &config, &args.backbones)?;
+    let entries = crate::evaluate::compare::compare(&image, &config, &args.backbones)?;
     let dir = &args.out_dir;
     // Every file rendered first, then all written as a set.
     let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
@@ -111,11 +111,11 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
         crate::output::chart::convergence_svg(&title, &series).into_bytes(),
     ));
     let input = args.input.display().to_string();
-    let summary = crate::compare::summary_markdown(&input, &config, &entries);
+    let summary = crate::evaluate::compare::summary_markdown(&input, &config, &entries);
     files.push((dir.join("summary.md"), summary.clone().into_bytes()));
     files.push((
         dir.join("summary.json"),
-        crate::compare::summary_json(&config, &entries).into_bytes(),
+        crate::evaluate::compare::summary_json(&config, &entries).into_bytes(),
     ));
     let set: Vec<(&std::path::Path, &[u8])> = files
         .iter()

@@ -2,7 +2,7 @@
 
 use crate::Error;
 use crate::document::PenSpec;
-use crate::eval::{Evaluation, Placement};
+use crate::evaluate::{Evaluation, Placement};
 use crate::output::record::{self, Record};
 use crate::profile::{Paper, PlotterChoice, Profile};
 use crate::target::{Target, TargetParams};
@@ -83,7 +83,7 @@ impl EvalArgs {
 pub fn run(args: &EvalArgs) -> Result<(), Error> {
     let fallback = args.target_params();
     // Typed flags win over a file's recorded settings.
-    let explicit = crate::eval::Explicit {
+    let explicit = crate::evaluate::Explicit {
         resolution: args.resolution.is_some(),
         sigma: args.sigma.is_some(),
     };
@@ -117,7 +117,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     };
     let params = match (&text, kind.as_deref()) {
         (Some(text), Some("svg")) => {
-            crate::eval::target_params_from_svg_under(text, &fallback, explicit)?
+            crate::evaluate::target_params_from_svg_under(text, &fallback, explicit)?
         }
         _ => fallback.clone(),
     };
@@ -141,7 +141,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
                 let doc = crate::read::svg::document(text)?;
                 plot_time = Some(crate::profile::plot_time_s(&doc, profile));
             }
-            crate::eval::evaluate_svg(text, &target, placement)?
+            crate::evaluate::evaluate_svg(text, &target, placement)?
         }
         Some("hpgl" | "plt") => {
             let text = text.as_deref().expect("read above");
@@ -156,7 +156,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             let place = placement(args, &target, &image, plotter.as_ref())?;
             let target =
                 Target::from_image(&image, &with_pen_peak(&fallback, &place, pens.as_deref()));
-            crate::eval::evaluate_png(&drawing, &target, place)?
+            crate::evaluate::evaluate_png(&drawing, &target, place)?
         }
         _ => {
             return Err(Error::usage(format!(
@@ -364,7 +364,7 @@ fn evaluate_hpgl(
     doc.width_mm = place.page_mm.0;
     doc.height_mm = place.page_mm.1;
     let svg = crate::output::svg::to_svg(&doc);
-    let darkness = crate::raster::svg_darkness(
+    let darkness = crate::evaluate::raster::svg_darkness(
         &svg,
         target.width() as u32,
         target.height() as u32,
@@ -372,8 +372,8 @@ fn evaluate_hpgl(
     )?;
     let plot_time = crate::profile::plot_time_s(&doc, &profile);
     Ok((
-        crate::eval::with_document(
-            crate::metrics::quality(&target, &darkness, Some((&doc, place.frame))),
+        crate::evaluate::with_document(
+            crate::evaluate::metrics::quality(&target, &darkness, Some((&doc, place.frame))),
             &doc,
         ),
         plot_time,

@@ -10,7 +10,7 @@
 use super::scoring::{self, Replica, ScoringPool};
 use super::{Backbone, Generation, Rng, SearchSpace, best_index};
 use crate::canvas::{Delta, InkCanvas, Stamp, mse_from_error};
-use crate::metrics::psnr_from_mse;
+use crate::evaluate::metrics::psnr_from_mse;
 use kurbo::{Point, Vec2};
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};

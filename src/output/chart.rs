@@ -175,7 +175,7 @@ mod tests {
             })
             .collect();
         let svg = convergence_svg("test <run>", &[("ga", &stats), ("de", &stats[..20])]);
-        let tree = crate::raster::parse_svg(&svg).expect("valid SVG");
+        let tree = crate::evaluate::raster::parse_svg(&svg).expect("valid SVG");
         assert!(tree.size().width() > 100.0);
         assert_eq!(svg.matches(r#"stroke-width="1.5""#).count(), 2);
         assert!(svg.contains("test &lt;run&gt;"));

@@ -4,7 +4,7 @@
 //! is wider than the panel.
 
 use crate::Error;
-use crate::compare::Entry;
+use crate::evaluate::compare::Entry;
 use image::{Rgba, RgbaImage, imageops};
 use kurbo::Affine;
 use resvg::tiny_skia;
@@ -69,9 +69,9 @@ pub fn contact_sheet(
     ];
     for e in entries {
         let doc = &e.drawing.document;
-        let tree = crate::raster::parse_svg(&super::svg::to_svg(doc))?;
+        let tree = crate::evaluate::raster::parse_svg(&super::svg::to_svg(doc))?;
         let scale = panel_w as f64 / doc.width_mm;
-        let pixmap = crate::raster::render(
+        let pixmap = crate::evaluate::raster::render(
             &tree,
             panel_w,
             panel_height,

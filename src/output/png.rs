@@ -30,11 +30,11 @@ pub fn svg_text_rgba(
     height_mm: f64,
     long_side: u32,
 ) -> Result<image::RgbaImage, Error> {
-    let tree = crate::raster::parse_svg(svg)?;
+    let tree = crate::evaluate::raster::parse_svg(svg)?;
     let scale = long_side as f64 / width_mm.max(height_mm);
     let width = ((width_mm * scale).round() as u32).max(1);
     let height = ((height_mm * scale).round() as u32).max(1);
-    let pixmap = crate::raster::render(
+    let pixmap = crate::evaluate::raster::render(
         &tree,
         width,
         height,

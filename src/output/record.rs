@@ -162,10 +162,10 @@ pub fn parse(text: &str, source: &str) -> Result<Record, Error> {
         working_size,
         resolution,
         sigma,
-        target: crate::eval::target_params_from_metadata(
+        target: crate::evaluate::target_params_from_metadata(
             &meta,
             &Default::default(),
-            crate::eval::Explicit::default(),
+            crate::evaluate::Explicit::default(),
         )?,
         pens,
         file_fnv1a64: text_of("file_fnv1a64")?.to_string(),

@@ -451,11 +451,11 @@ fn describe(b: Option<u8>) -> String {
 mod tests {
     use super::*;
     use crate::document::polyline;
-    use crate::metrics::{mse, psnr_from_mse};
+    use crate::evaluate::metrics::{mse, psnr_from_mse};
+    use crate::evaluate::raster::svg_darkness;
     use crate::output::hpgl::to_hpgl;
     use crate::output::plot::PlotOptions;
     use crate::profile::{Language, Paper, Profile, builtin_names};
-    use crate::raster::svg_darkness;
     use kurbo::{BezPath, Size};
 
     fn stroke(pen: u32, points: &[(f64, f64)]) -> Stroke {

@@ -16,11 +16,11 @@ pub fn metadata(text: &str) -> Result<Option<Map<String, Value>>, Error> {
     let doc = roxmltree::Document::parse_with_options(
         text,
         roxmltree::ParsingOptions {
-            nodes_limit: crate::raster::MAX_SVG_NODES,
+            nodes_limit: crate::evaluate::raster::MAX_SVG_NODES,
             ..Default::default()
         },
     )
-    .map_err(crate::raster::xml_error)?;
+    .map_err(crate::evaluate::raster::xml_error)?;
     let Some(node) = doc
         .descendants()
         .find(|n| n.has_tag_name("metadata") && n.attribute("id") == Some("scribgen"))
@@ -67,7 +67,7 @@ pub fn frame_from_metadata(meta: &Map<String, Value>) -> Option<(Affine, (u32, u
 /// The stroked paths of an SVG in page millimetres, one layer per distinct
 /// (colour, width) pair in order of appearance, pens numbered from 1.
 pub fn document(text: &str) -> Result<Document, Error> {
-    let tree = crate::raster::parse_svg(text)?;
+    let tree = crate::evaluate::raster::parse_svg(text)?;
     let size = tree.size();
     let mut layers: Vec<Layer> = Vec::new();
     collect(tree.root(), &mut layers);

@@ -50,8 +50,11 @@ pub fn files_in(dir: &Path) -> Vec<String> {
 pub fn written_vs_scored_psnr(d: &scribgen::Drawing) -> f64 {
     let svg = scribgen::output::svg::to_svg(&d.document);
     let (w, h) = (d.target.width() as u32, d.target.height() as u32);
-    let rendered = scribgen::raster::svg_darkness(&svg, w, h, d.document.frame).unwrap();
-    scribgen::metrics::psnr_from_mse(scribgen::metrics::mse(&rendered, &d.darkness))
+    let rendered = scribgen::evaluate::raster::svg_darkness(&svg, w, h, d.document.frame).unwrap();
+    scribgen::evaluate::metrics::psnr_from_mse(scribgen::evaluate::metrics::mse(
+        &rendered,
+        &d.darkness,
+    ))
 }
 
 /// `PATH` with the built `scribgen` first, for shell command lines.

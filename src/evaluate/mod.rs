@@ -1,10 +1,15 @@
 //! Measuring a written file against the target of its input image: the file
 //! is rendered back onto the working raster (SVG by resvg, PNG resampled)
-//! and scored with the fixed metric definitions of [`crate::metrics`].
+//! and scored with the fixed metric definitions of [`crate::evaluate::metrics`].
+
+pub mod baseline;
+pub mod compare;
+pub mod metrics;
+pub mod raster;
 
 use crate::Error;
 use crate::document::Document;
-use crate::metrics::Quality;
+use crate::evaluate::metrics::Quality;
 use crate::read;
 use crate::target::{Target, TargetParams};
 use kurbo::Affine;
@@ -186,11 +191,15 @@ pub fn evaluate_svg(
             ));
         }
     };
-    let darkness =
-        crate::raster::svg_darkness(text, target.width() as u32, target.height() as u32, frame)?;
+    let darkness = crate::evaluate::raster::svg_darkness(
+        text,
+        target.width() as u32,
+        target.height() as u32,
+        frame,
+    )?;
     let doc = read::svg::document(text)?;
     Ok(with_document(
-        crate::metrics::quality(target, &darkness, Some((&doc, frame))),
+        crate::evaluate::metrics::quality(target, &darkness, Some((&doc, frame))),
         &doc,
     ))
 }
@@ -204,7 +213,7 @@ pub fn evaluate_png(
 ) -> Result<Evaluation, Error> {
     let darkness = page_raster_darkness(image, target, placement)?;
     Ok(Evaluation {
-        quality: crate::metrics::quality(target, &darkness, None),
+        quality: crate::evaluate::metrics::quality(target, &darkness, None),
         pen_down_mm: None,
         pen_up_mm: None,
         paths: None,
