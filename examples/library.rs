@@ -29,7 +29,7 @@ fn main() -> Result<(), scribgen::Error> {
         pens: scribgen::document::PenSpec::parse_list("black:0.5,#c02020:0.5")?,
         page: "a4".into(),
         margin_mm: 20.0,
-        smooth: "catmull-rom".into(),
+        smooth: scribgen::vector::smooth::Smooth::CatmullRom,
         ..Config::default()
     };
     let drawing = scribgen::draw(&image, &config, &mut |_| {})?;

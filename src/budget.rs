@@ -223,7 +223,7 @@ pub fn image_estimate(
         "the working raster (--resolution)",
         drawing_bytes(working, crate::optimize::scoring_threads()),
     );
-    if !config.smooth.eq_ignore_ascii_case("none") {
+    if config.smooth != crate::vector::smooth::Smooth::None {
         estimate.add(
             "rendering the smoothed drawing",
             working * BYTES_PER_RENDERED_PX,

@@ -9,7 +9,7 @@ use crate::error::Error;
 use crate::layout::{Layout, Orientation, PageSize};
 use crate::optimize::{BackboneParams, Grow};
 use crate::target::TargetParams;
-use crate::vector::smooth::Smoothing;
+use crate::vector::smooth::{Smooth, Smoothing};
 use crate::{document, layout, limits, optimize, profile};
 use serde::Deserialize;
 
@@ -79,7 +79,7 @@ pub struct Config {
     /// Page: `a4`, `a3`, `a5`, `letter`, `tabloid`, `WxHmm` or `image`.
     pub page: String,
     /// `portrait`, `landscape` or `auto`.
-    pub orientation: String,
+    pub orientation: Orientation,
     /// Blank margin on every side of the page, mm, 0 to 1000.
     pub margin_mm: f64,
     /// Pens (colour, width in mm) the layers take in turn; empty = default
@@ -91,8 +91,8 @@ pub struct Config {
     /// `--paper` for plotter outputs.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub plotters: Vec<profile::PlotterChoice>,
-    /// `none`, `catmull-rom` or `fit`.
-    pub smooth: String,
+    /// How the strokes are smoothed.
+    pub smooth: Smooth,
     /// Tolerance of the `fit` smoothing, mm; `None`: one working pixel on
     /// the page (the resolution the optimiser drew at; measured on default
     /// runs: about 60 % fewer curves than Catmull-Rom, coverage and
@@ -127,11 +127,11 @@ impl Default for Config {
             composite: 1,
             composite_mode: CompositeMode::Independent,
             page: "image".into(),
-            orientation: "auto".into(),
+            orientation: Orientation::Auto,
             margin_mm: layout::DEFAULT_MARGIN_MM,
             pens: Vec::new(),
             plotters: Vec::new(),
-            smooth: "none".into(),
+            smooth: Smooth::None,
             tolerance_mm: None,
             max_jump_mm: Some(12.0),
             split_dist_mm: None,
@@ -295,12 +295,9 @@ impl Config {
                 range("--page (side in mm)", side, 1.0, MAX_PAGE_MM)?;
             }
         }
-        self.orientation()?;
         for plotter in &self.plotters {
             plotter.load()?;
         }
-        // Only the name is checked here; the tolerance needs the layout.
-        self.smoothing(1.0)?;
         Ok(())
     }
 
@@ -369,11 +366,6 @@ impl Config {
         self.page.parse()
     }
 
-    /// Parses `orientation`.
-    pub fn orientation(&self) -> Result<Orientation, Error> {
-        self.orientation.parse()
-    }
-
     /// The layout of a `raster` (working pixels, width and height) made from
     /// a photo of `photo` pixels: the page, margins and plotters of this
     /// config ([`Layout::fit_within`]).
@@ -391,7 +383,7 @@ impl Config {
             raster,
             photo,
             self.page_size()?,
-            self.orientation()?,
+            self.orientation,
             self.margin_mm,
             &plotters,
         )
@@ -399,16 +391,13 @@ impl Config {
 
     /// The smoothing, for a layout of `mm_per_px` millimetres per working
     /// pixel (the default tolerance of `fit` is one working pixel).
-    pub fn smoothing(&self, mm_per_px: f64) -> Result<Smoothing, Error> {
-        match self.smooth.to_ascii_lowercase().as_str() {
-            "none" => Ok(Smoothing::None),
-            "catmull-rom" => Ok(Smoothing::CatmullRom),
-            "fit" => Ok(Smoothing::Fit {
+    pub fn smoothing(&self, mm_per_px: f64) -> Smoothing {
+        match self.smooth {
+            Smooth::None => Smoothing::None,
+            Smooth::CatmullRom => Smoothing::CatmullRom,
+            Smooth::Fit => Smoothing::Fit {
                 tolerance_mm: self.tolerance_mm.unwrap_or(mm_per_px),
-            }),
-            other => Err(Error::usage(format!(
-                "unknown --smooth '{other}': use none, catmull-rom or fit"
-            ))),
+            },
         }
     }
 

@@ -137,15 +137,32 @@ impl fmt::Display for PageSize {
     }
 }
 
-/// Which way round the sheet lies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which way round the sheet lies; written `portrait`, `landscape` or
+/// `auto` in presets and metadata.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub enum Orientation {
     /// Taller than wide.
     Portrait,
     /// Wider than tall.
     Landscape,
     /// The orientation of the image (portrait for a square image).
+    #[default]
     Auto,
+}
+
+impl TryFrom<String> for Orientation {
+    type Error = Error;
+
+    fn try_from(s: String) -> Result<Self, Error> {
+        s.parse()
+    }
+}
+
+impl From<Orientation> for String {
+    fn from(o: Orientation) -> Self {
+        o.to_string()
+    }
 }
 
 impl FromStr for Orientation {

@@ -251,7 +251,7 @@ fn measure(
     config: &Config,
     specs: &[RunSpec],
 ) -> Result<(metrics::Quality, Option<metrics::Quality>), Error> {
-    let smoothed = config.smoothing(layout.mm_per_px())? != Smoothing::None;
+    let smoothed = config.smoothing(layout.mm_per_px()) != Smoothing::None;
     // The optimiser's own drawing is its polyline: a fitted curve that
     // stands for many short strokes along a contour is not a long stroke.
     let polyline = match smoothed {
@@ -259,7 +259,7 @@ fn measure(
             runs,
             layout,
             &Config {
-                smooth: "none".into(),
+                smooth: vector::smooth::Smooth::None,
                 ..config.clone()
             },
             specs,

@@ -93,7 +93,7 @@ fn document_of(
     config: &Config,
     specs: &[RunSpec],
 ) -> Result<Document, Error> {
-    let smoothing = config.smoothing(layout.mm_per_px())?;
+    let smoothing = config.smoothing(layout.mm_per_px());
     let frame = layout.frame();
     let max_jump_px = config.max_jump_mm.map(|mm| mm / layout.mm_per_px());
     let layers = runs

@@ -111,7 +111,7 @@ fn layout_keeps_the_drawing_inside_the_margins_with_its_aspect() {
     ] {
         let config = Config {
             page: page.into(),
-            orientation: orientation.into(),
+            orientation: orientation.parse().unwrap(),
             margin_mm: 15.0,
             points: 300,
             ..Config::default()
@@ -242,7 +242,7 @@ fn long_strokes_are_the_polylines_whatever_the_smoothing() {
     let image = load("horse.png");
     let measured = |smooth: &str| {
         let config = Config {
-            smooth: smooth.into(),
+            smooth: smooth.parse().unwrap(),
             ..Config::default()
         };
         let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
@@ -259,7 +259,7 @@ fn smoothing_keeps_coverage_and_precision_within_two_hundredths() {
     for name in ["camera.png", "chelsea.png"] {
         for smooth in ["catmull-rom", "fit"] {
             let config = Config {
-                smooth: smooth.into(),
+                smooth: smooth.parse().unwrap(),
                 ..Config::default()
             };
             let d = scribgen::draw(&load(name), &config, &mut |_| {}).unwrap();
@@ -287,7 +287,7 @@ fn smoothing_keeps_coverage_and_precision_within_two_hundredths() {
                 // Issue 4's goal: at the default tolerance (one working
                 // pixel) at least 40 % fewer curves than Catmull-Rom.
                 let spline = Config {
-                    smooth: "catmull-rom".into(),
+                    smooth: scribgen::vector::smooth::Smooth::CatmullRom,
                     ..config.clone()
                 };
                 let specs = scribgen::run_specs(&config, &d.layout);

@@ -441,11 +441,11 @@ pub(super) fn render(
 /// With `--smooth fit`: the cubic count of the fitted document and of the
 /// Catmull-Rom one it was fitted to.
 fn curve_counts(drawing: &Drawing, config: &Config) -> Result<Option<(usize, usize)>, Error> {
-    if !config.smooth.eq_ignore_ascii_case("fit") {
+    if config.smooth != crate::vector::smooth::Smooth::Fit {
         return Ok(None);
     }
     let spline = Config {
-        smooth: "catmull-rom".into(),
+        smooth: crate::vector::smooth::Smooth::CatmullRom,
         ..config.clone()
     };
     let specs = crate::run_specs(config, &drawing.layout);

@@ -475,7 +475,10 @@ fn placement(
             .clone()
             .or(paper_page)
             .unwrap_or_else(|| "image".into()),
-        orientation: args.orientation.clone().unwrap_or_else(|| "auto".into()),
+        orientation: match &args.orientation {
+            Some(text) => text.parse()?,
+            None => crate::layout::Orientation::Auto,
+        },
         margin_mm: args.margin.unwrap_or(crate::layout::DEFAULT_MARGIN_MM),
         plotters: plotter.map(|(_, _, c)| c.clone()).into_iter().collect(),
         ..crate::Config::default()

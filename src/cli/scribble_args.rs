@@ -150,9 +150,13 @@ impl ScribbleArgs {
             (None, Some(paper)) if config.page == "image" => config.page = paper,
             _ => {}
         }
-        set(&mut config.orientation, &self.orientation);
+        if let Some(text) = &self.orientation {
+            config.orientation = text.parse()?;
+        }
         set(&mut config.margin_mm, &self.margin);
-        set(&mut config.smooth, &self.smooth);
+        if let Some(text) = &self.smooth {
+            config.smooth = text.parse()?;
+        }
         if self.tolerance.is_some() {
             config.tolerance_mm = self.tolerance;
         }

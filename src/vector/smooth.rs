@@ -49,6 +49,60 @@
 use crate::document::polyline;
 use kurbo::{BezPath, Point, Vec2};
 
+/// The smoothing a user names, `none`, `catmull-rom` or `fit` (in any
+/// case); `fit`'s tolerance is a setting of its own, resolved into
+/// [`Smoothing`] once the page's scale is known.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub enum Smooth {
+    /// Straight lines between the points.
+    #[default]
+    None,
+    /// A Catmull-Rom spline through every point.
+    CatmullRom,
+    /// The spline refitted with fewer cubics.
+    Fit,
+}
+
+impl std::str::FromStr for Smooth {
+    type Err = crate::Error;
+
+    fn from_str(s: &str) -> Result<Self, crate::Error> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "none" => Ok(Self::None),
+            "catmull-rom" => Ok(Self::CatmullRom),
+            "fit" => Ok(Self::Fit),
+            _ => Err(crate::Error::usage(format!(
+                "unknown --smooth '{s}': use none, catmull-rom or fit"
+            ))),
+        }
+    }
+}
+
+impl std::fmt::Display for Smooth {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::None => "none",
+            Self::CatmullRom => "catmull-rom",
+            Self::Fit => "fit",
+        })
+    }
+}
+
+impl TryFrom<String> for Smooth {
+    type Error = crate::Error;
+
+    fn try_from(s: String) -> Result<Self, crate::Error> {
+        s.parse()
+    }
+}
+
+impl From<Smooth> for String {
+    fn from(s: Smooth) -> Self {
+        s.to_string()
+    }
+}
+
 /// How a point sequence becomes a path.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Smoothing {
