@@ -27,7 +27,7 @@ fn main() -> Result<(), scribgen::Error> {
         points: 1500,
         composite: 2,
         pens: scribgen::document::PenSpec::parse_list("black:0.5,#c02020:0.5")?,
-        page: "a4".into(),
+        page: scribgen::layout::PageSize::A4,
         margin_mm: 20.0,
         smooth: scribgen::vector::smooth::Smooth::CatmullRom,
         ..Config::default()

@@ -76,8 +76,9 @@ pub struct Config {
     pub composite: usize,
     /// Whether the runs of a composite see each other's ink.
     pub composite_mode: CompositeMode,
-    /// Page: `a4`, `a3`, `a5`, `letter`, `tabloid`, `WxHmm` or `image`.
-    pub page: String,
+    /// The page: a named sheet, a custom one (`WxHmm`) or the image's frame;
+    /// written as those names in presets and metadata.
+    pub page: PageSize,
     /// `portrait`, `landscape` or `auto`.
     pub orientation: Orientation,
     /// Blank margin on every side of the page, mm, 0 to 1000.
@@ -126,7 +127,7 @@ impl Default for Config {
             seed: 1,
             composite: 1,
             composite_mode: CompositeMode::Independent,
-            page: "image".into(),
+            page: PageSize::Image,
             orientation: Orientation::Auto,
             margin_mm: layout::DEFAULT_MARGIN_MM,
             pens: Vec::new(),
@@ -289,7 +290,7 @@ impl Config {
         if let PageSize::Custom {
             width_mm,
             height_mm,
-        } = self.page_size()?
+        } = self.page
         {
             for side in [width_mm, height_mm] {
                 range("--page (side in mm)", side, 1.0, MAX_PAGE_MM)?;
@@ -310,7 +311,8 @@ impl Config {
     /// let preset = std::env::temp_dir().join("scribgen-doc-preset.toml");
     /// std::fs::write(&preset, "points = 500\ncomposite = 2\npage = \"a4\"\n").unwrap();
     /// let config = scribgen::Config::from_file(&preset, None).unwrap();
-    /// assert_eq!((config.points, config.composite, config.page.as_str()), (500, 2, "a4"));
+    /// assert_eq!((config.points, config.composite), (500, 2));
+    /// assert_eq!(config.page, scribgen::layout::PageSize::A4);
     /// assert_eq!(config.seed, scribgen::Config::default().seed);
     /// // A preset of the paper style: its keys over that style's defaults.
     /// std::fs::write(&preset, "style = \"paper\"\npoints = 500\n").unwrap();
@@ -361,11 +363,6 @@ impl Config {
         Ok(Self::deserialize(merged).expect("a merged preset is a preset"))
     }
 
-    /// Parses `page`.
-    pub fn page_size(&self) -> Result<PageSize, Error> {
-        self.page.parse()
-    }
-
     /// The layout of a `raster` (working pixels, width and height) made from
     /// a photo of `photo` pixels: the page, margins and plotters of this
     /// config ([`Layout::fit_within`]).
@@ -382,7 +379,7 @@ impl Config {
         Layout::fit_within(
             raster,
             photo,
-            self.page_size()?,
+            self.page,
             self.orientation,
             self.margin_mm,
             &plotters,

@@ -37,8 +37,10 @@ pub const PLOTTABLE_INSET_MM: f64 = 0.05;
 /// default resolution of 256 px.
 pub const IMAGE_PAGE_LONG_SIDE_MM: f64 = 256.0;
 
-/// A sheet of paper, or the image frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A sheet of paper, or the image frame; written `a4`, `WxHmm`, `image`
+/// and so on in presets and metadata.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub enum PageSize {
     /// ISO A3, 297 × 420 mm.
     A3,
@@ -118,6 +120,20 @@ fn custom_size(s: &str) -> Option<PageSize> {
         width_mm: side(w)?,
         height_mm: side(h)?,
     })
+}
+
+impl TryFrom<String> for PageSize {
+    type Error = Error;
+
+    fn try_from(s: String) -> Result<Self, Error> {
+        s.parse()
+    }
+}
+
+impl From<PageSize> for String {
+    fn from(page: PageSize) -> Self {
+        page.to_string()
+    }
 }
 
 impl fmt::Display for PageSize {

@@ -110,7 +110,7 @@ fn layout_keeps_the_drawing_inside_the_margins_with_its_aspect() {
         ("300x200mm", "auto", (300.0, 200.0)),
     ] {
         let config = Config {
-            page: page.into(),
+            page: page.parse().unwrap(),
             orientation: orientation.parse().unwrap(),
             margin_mm: 15.0,
             points: 300,
@@ -164,7 +164,7 @@ fn pen_width_in_mm_is_what_the_optimiser_draws() {
     let image = load("horse.png");
     for page in ["a4", "a3"] {
         let config = Config {
-            page: page.into(),
+            page: page.parse().unwrap(),
             pens: PenSpec::parse_list("black:0.5").unwrap(),
             points: 500,
             ..Config::default()
@@ -196,7 +196,7 @@ fn default_svg_takes_at_most_16_bytes_per_point() {
 #[test]
 fn max_jump_lifts_the_pen_and_ordering_cuts_travel() {
     let config = Config {
-        page: "a4".into(),
+        page: scribgen::layout::PageSize::A4,
         max_jump_mm: Some(8.0),
         ..Config::default()
     };

@@ -483,7 +483,7 @@ fn preview_of(
     size: u32,
 ) -> Result<Vec<u8>, Error> {
     let doc = &drawing.document;
-    let margins = if config.page == "image" {
+    let margins = if config.page == crate::layout::PageSize::Image {
         None
     } else {
         let m = config.margin_mm;

@@ -470,11 +470,10 @@ fn placement(
         )));
     }
     let config = crate::Config {
-        page: args
-            .page
-            .clone()
-            .or(paper_page)
-            .unwrap_or_else(|| "image".into()),
+        page: match args.page.clone().or(paper_page) {
+            Some(text) => text.parse()?,
+            None => crate::layout::PageSize::Image,
+        },
         orientation: match &args.orientation {
             Some(text) => text.parse()?,
             None => crate::layout::Orientation::Auto,

@@ -3,6 +3,7 @@
 
 use crate::compose::CompositeMode;
 use crate::document::PenSpec;
+use crate::layout::PageSize;
 use crate::{Config, Error, Style, optimize};
 use clap::Args;
 use std::path::PathBuf;
@@ -145,9 +146,9 @@ impl ScribbleArgs {
         set(&mut config.composite, &self.composite);
         set(&mut config.composite_mode, &self.composite_mode);
         match (&self.page, paper_page) {
-            (Some(page), _) => config.page = page.clone(),
+            (Some(page), _) => config.page = page.parse()?,
             // A plotter's paper, unless the preset chose a page.
-            (None, Some(paper)) if config.page == "image" => config.page = paper,
+            (None, Some(paper)) if config.page == PageSize::Image => config.page = paper.parse()?,
             _ => {}
         }
         if let Some(text) = &self.orientation {
