@@ -26,8 +26,8 @@ pub enum CompositeMode {
 /// One run of a composite.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunSpec {
-    /// The backbone's name ([`crate::optimize::backbone_names`]).
-    pub algo: String,
+    /// The backbone.
+    pub algo: optimize::Algo,
     /// Generations of this run, and so its points.
     pub points: usize,
     /// Pen radius, working pixels.
@@ -92,13 +92,7 @@ pub fn compose(
     let mut runs = Vec::with_capacity(specs.len());
     let mut offset = 0;
     for spec in specs {
-        let mut backbone = optimize::backbone(&spec.algo, &common.backbone).ok_or_else(|| {
-            Error::usage(format!(
-                "unknown backbone '{}': choose from {}",
-                spec.algo,
-                optimize::backbone_names().join(", ")
-            ))
-        })?;
+        let mut backbone = spec.algo.build(&common.backbone);
         let params = ProgressiveParams {
             points: spec.points,
             pen_radius: spec.pen_radius,

@@ -43,9 +43,9 @@ pub struct Config {
     /// How the photo becomes the ink demand: resolution, blur and edge detector.
     pub target: TargetParams,
     /// Backbone name, one of [`optimize::backbone_names`].
-    pub algo: String,
+    pub algo: optimize::Algo,
     /// Backbones of the composite runs, used in turn; empty = `algo` for all.
-    pub algos: Vec<String>,
+    pub algos: Vec<optimize::Algo>,
     /// Settings every backbone understands: population size and ScribGA's own.
     pub backbone: BackboneParams,
     /// Generations, and so points of the scribble (shared by composite runs).
@@ -112,7 +112,7 @@ impl Default for Config {
         Self {
             style: Style::Contour,
             target: TargetParams::contours(),
-            algo: "ga".into(),
+            algo: optimize::Algo::GA,
             algos: Vec::new(),
             backbone: BackboneParams::default(),
             points: 2000,
@@ -270,14 +270,6 @@ impl Config {
             0.0,
             self.backbone.population as f64,
         )?;
-        for algo in std::iter::once(&self.algo).chain(&self.algos) {
-            if optimize::backbone(algo, &self.backbone).is_none() {
-                return Err(Error::usage(format!(
-                    "unknown backbone '{algo}': choose one of {}",
-                    optimize::backbone_names().join(", ")
-                )));
-            }
-        }
         if self.pens.len() > MAX_PENS {
             return Err(Error::usage(format!(
                 "{} pens given: use at most {MAX_PENS}",
@@ -399,11 +391,11 @@ impl Config {
     }
 
     /// The backbone of composite run `k`.
-    pub fn algo_of_run(&self, k: usize) -> &str {
+    pub fn algo_of_run(&self, k: usize) -> optimize::Algo {
         if self.algos.is_empty() {
-            &self.algo
+            self.algo
         } else {
-            &self.algos[k % self.algos.len()]
+            self.algos[k % self.algos.len()]
         }
     }
 

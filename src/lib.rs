@@ -299,7 +299,7 @@ pub fn run_specs(config: &Config, layout: &Layout) -> Vec<RunSpec> {
     let k = config.composite.max(1);
     (0..k)
         .map(|i| RunSpec {
-            algo: config.algo_of_run(i).to_string(),
+            algo: config.algo_of_run(i),
             points: config.points / k + usize::from(i < config.points % k),
             pen_radius: layout.pen_width_px(config.pen_of_layer(i, layout).width_mm) / 2.0,
             seed: if k == 1 {

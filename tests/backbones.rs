@@ -13,7 +13,7 @@ fn every_backbone_draws_the_subject_unlike_a_same_ink_random_walk() {
         let image = load(name);
         for algo in ["ga", "de", "pso", "gsa", "hho"] {
             let config = Config {
-                algo: algo.into(),
+                algo: algo.parse().unwrap(),
                 ..Config::default()
             };
             let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
@@ -57,7 +57,7 @@ fn every_backbone_beats_random_search_on_psnr() {
     let image = load("chelsea.png");
     let psnr = |algo: &str| {
         let config = Config {
-            algo: algo.into(),
+            algo: algo.parse().unwrap(),
             points: 1000,
             ..Config::default()
         };

@@ -2,7 +2,7 @@
 
 use super::{ScribbleArgs, check_png_size};
 use crate::output::file::{check_writable, write_set};
-use crate::{Config, Error, optimize};
+use crate::{Error, optimize};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -44,22 +44,17 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
     }
     let config = args.scribble.config(None, &[])?;
     check_png_size(args.png_size)?;
-    for (i, algo) in args.backbones.iter().enumerate() {
+    let mut backbones: Vec<crate::optimize::Algo> = Vec::new();
+    for name in &args.backbones {
+        let algo = name.parse()?;
         // Each backbone writes ALGO.svg and ALGO.png: a repeated one would
         // overwrite its own files.
-        if args.backbones[..i]
-            .iter()
-            .any(|a| a.trim().eq_ignore_ascii_case(algo.trim()))
-        {
+        if backbones.contains(&algo) {
             return Err(Error::usage(format!(
                 "--algos names '{algo}' twice: its outputs would overwrite each other; give each backbone once"
             )));
         }
-        Config {
-            algo: algo.clone(),
-            ..config.clone()
-        }
-        .validate()?;
+        backbones.push(algo);
     }
     std::fs::create_dir_all(&args.out_dir).map_err(|e| {
         Error::runtime(format!(
@@ -80,7 +75,7 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
         false,
     )?;
     let image = probe.decode()?;
-    let entries = crate::evaluate::compare::compare(&image, &config, &args.backbones)?;
+    let entries = crate::evaluate::compare::compare(&image, &config, &backbones)?;
     let dir = &args.out_dir;
     // Every file rendered first, then all written as a set.
     let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
@@ -103,7 +98,7 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
     let series: Vec<(&str, &[optimize::GenerationStats])> = entries
         .iter()
         .zip(&stats)
-        .map(|(e, s)| (e.algo.as_str(), s.as_slice()))
+        .map(|(e, s)| (e.algo.name(), s.as_slice()))
         .collect();
     let title = format!("convergence on {}", args.input.display());
     files.push((

@@ -322,7 +322,7 @@ fn render_files(
         let name = if config.composite > 1 {
             format!("{} × {}", config.composite, config.algo)
         } else {
-            config.algo.clone()
+            config.algo.to_string()
         };
         let title = format!("{name} on {}", args.input.display());
         files.push((

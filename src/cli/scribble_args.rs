@@ -128,7 +128,9 @@ impl ScribbleArgs {
                 *field = value.clone();
             }
         }
-        set(&mut config.algo, &self.algo);
+        if let Some(name) = &self.algo {
+            config.algo = name.parse()?;
+        }
         set(&mut config.points, &self.points);
         set(&mut config.backbone.population, &self.population);
         set(&mut config.seed, &self.seed);
@@ -175,7 +177,10 @@ impl ScribbleArgs {
         set(&mut ga.mutation_scale, &self.mutation_scale);
         set(&mut ga.elite, &self.elite);
         if !algos.is_empty() {
-            config.algos = algos.to_vec();
+            config.algos = algos
+                .iter()
+                .map(|name| name.parse())
+                .collect::<Result<_, _>>()?;
         }
         config.validate()?;
         Ok(config)

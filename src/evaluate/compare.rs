@@ -8,8 +8,8 @@ use std::time::Instant;
 /// One backbone's drawing and how long it took.
 #[derive(Clone, Debug)]
 pub struct Entry {
-    /// The backbone's name.
-    pub algo: String,
+    /// The backbone.
+    pub algo: crate::optimize::Algo,
     /// What it drew.
     pub drawing: Drawing,
     /// Wall time of the whole `draw` call.
@@ -21,19 +21,19 @@ pub struct Entry {
 pub fn compare(
     image: &image::DynamicImage,
     config: &Config,
-    algos: &[String],
+    algos: &[crate::optimize::Algo],
 ) -> Result<Vec<Entry>, Error> {
     algos
         .iter()
         .map(|algo| {
             let config = Config {
-                algo: algo.clone(),
+                algo: *algo,
                 ..config.clone()
             };
             let started = Instant::now();
             let drawing = crate::draw(image, &config, &mut |_| {})?;
             Ok(Entry {
-                algo: algo.clone(),
+                algo: *algo,
                 drawing,
                 seconds: started.elapsed().as_secs_f64(),
             })
@@ -74,7 +74,7 @@ impl From<&Entry> for SummaryRow {
     fn from(e: &Entry) -> Self {
         let q = &e.drawing.quality;
         Self {
-            algo: e.algo.clone(),
+            algo: e.algo.to_string(),
             coverage: q.coverage,
             precision: q.precision,
             knots: q.knots,

@@ -344,6 +344,66 @@ pub fn backbone_names() -> Vec<&'static str> {
     BACKBONES.iter().map(|b| b.0).collect()
 }
 
+/// A backbone by the name presets and the command line use (one of
+/// [`backbone_names`], read in any case); only a registered name can be
+/// held, so building one cannot fail.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Algo(&'static str);
+
+impl Algo {
+    /// ScribGA, the paper's genetic algorithm and the default.
+    pub const GA: Algo = Algo("ga");
+
+    /// The backbone's name.
+    pub fn name(self) -> &'static str {
+        self.0
+    }
+
+    /// A fresh backbone of this kind.
+    pub fn build(self, params: &BackboneParams) -> Box<dyn Backbone> {
+        backbone(self.0, params).expect("an Algo names a registered backbone")
+    }
+}
+
+impl std::str::FromStr for Algo {
+    type Err = crate::Error;
+
+    fn from_str(s: &str) -> Result<Self, crate::Error> {
+        // In any case, as the other named settings.
+        let name = s.trim().to_ascii_lowercase();
+        BACKBONES
+            .iter()
+            .find(|b| b.0 == name)
+            .map(|b| Algo(b.0))
+            .ok_or_else(|| {
+                crate::Error::usage(format!(
+                    "unknown backbone '{name}': choose one of {}",
+                    backbone_names().join(", ")
+                ))
+            })
+    }
+}
+
+impl std::fmt::Display for Algo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.0)
+    }
+}
+
+/// Written as its name in presets and metadata.
+impl serde::Serialize for Algo {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.0)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Algo {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        name.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 /// Builds the backbone called `name`, or `None` when there is no such one.
 pub fn backbone(name: &str, params: &BackboneParams) -> Option<Box<dyn Backbone>> {
     BACKBONES

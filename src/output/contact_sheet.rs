@@ -81,7 +81,7 @@ pub fn contact_sheet(
         let img = RgbaImage::from_raw(panel_w, panel_height, pixmap.data().to_vec())
             .expect("pixmap size");
         let label = entry_label(
-            &e.algo,
+            e.algo.name(),
             e.drawing.quality.coverage,
             e.drawing.quality.precision,
         );
