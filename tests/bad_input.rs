@@ -50,106 +50,285 @@ fn camera() -> String {
     s(&data("camera.png"))
 }
 
-#[test]
-fn missing_input() {
-    refuses(
-        "missing",
-        |d| {
-            vec![
-                "draw".into(),
-                s(&d.join("nope.png")),
-                "-o".into(),
-                s(&d.join("out.svg")),
-            ]
-        },
-        1,
-        "cannot read",
-    );
+/// A bad input: its name, the command line that makes it in a fresh
+/// folder (writing any files it needs there), the exit code, and a word the
+/// message must contain.
+type Case = (&'static str, fn(&Path) -> Vec<String>, i32, &'static str);
+
+fn cases() -> Vec<Case> {
+    vec![
+        (
+            "missing_input",
+            |d| {
+                vec![
+                    "draw".into(),
+                    s(&d.join("nope.png")),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                ]
+            },
+            1,
+            "cannot read",
+        ),
+        (
+            "undecodable_input",
+            |d| {
+                std::fs::write(d.join("text.png"), "this is not an image").unwrap();
+                vec![
+                    "draw".into(),
+                    s(&d.join("text.png")),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                ]
+            },
+            1,
+            "cannot decode",
+        ),
+        (
+            "truncated_png",
+            |d| {
+                let bytes = std::fs::read(data("camera.png")).unwrap();
+                std::fs::write(d.join("cut.png"), &bytes[..bytes.len() / 3]).unwrap();
+                vec![
+                    "draw".into(),
+                    s(&d.join("cut.png")),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                ]
+            },
+            1,
+            "cannot decode",
+        ),
+        (
+            "unknown_output_extension",
+            |d| vec!["draw".into(), camera(), "-o".into(), s(&d.join("out.bmp"))],
+            2,
+            ".svg, .png, .hpgl",
+        ),
+        (
+            "zero_points",
+            |d| {
+                vec![
+                    "draw".into(),
+                    camera(),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                    "--points".into(),
+                    "0".into(),
+                ]
+            },
+            2,
+            "--points",
+        ),
+        (
+            "population_of_one",
+            |d| {
+                vec![
+                    "draw".into(),
+                    camera(),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                    "--population".into(),
+                    "1".into(),
+                ]
+            },
+            2,
+            "--population",
+        ),
+        (
+            "unknown_algorithm",
+            |d| {
+                vec![
+                    "draw".into(),
+                    camera(),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                    "--algo".into(),
+                    "annealing".into(),
+                ]
+            },
+            2,
+            "choose one of",
+        ),
+        (
+            "output_folder_missing",
+            |d| {
+                vec![
+                    "draw".into(),
+                    camera(),
+                    "-o".into(),
+                    s(&d.join("no/such/out.svg")),
+                ]
+            },
+            1,
+            "does not exist",
+        ),
+        (
+            "output_equal_to_input",
+            |d| {
+                std::fs::copy(data("camera.png"), d.join("in.png")).unwrap();
+                vec![
+                    "draw".into(),
+                    s(&d.join("in.png")),
+                    "-o".into(),
+                    s(&d.join("in.png")),
+                ]
+            },
+            2,
+            "is the input",
+        ),
+        (
+            "flat_image_has_nothing_to_draw",
+            |d| {
+                image::GrayImage::from_pixel(50, 40, image::Luma([128]))
+                    .save(d.join("flat.png"))
+                    .unwrap();
+                vec![
+                    "draw".into(),
+                    s(&d.join("flat.png")),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                ]
+            },
+            1,
+            "nothing to draw",
+        ),
+        (
+            "existing_output_is_kept_when_a_run_fails",
+            |d| {
+                std::fs::write(d.join("out.svg"), "previous drawing").unwrap();
+                std::fs::write(d.join("bad.png"), "garbage").unwrap();
+                vec![
+                    "draw".into(),
+                    s(&d.join("bad.png")),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                ]
+            },
+            1,
+            "cannot decode",
+        ),
+        (
+            "zero_byte_file",
+            |d| {
+                std::fs::write(d.join("empty.png"), b"").unwrap();
+                vec![
+                    "draw".into(),
+                    s(&d.join("empty.png")),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                ]
+            },
+            1,
+            "cannot decode",
+        ),
+        (
+            "folder_as_input",
+            |d| {
+                std::fs::create_dir(d.join("photos")).unwrap();
+                vec![
+                    "draw".into(),
+                    s(&d.join("photos")),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                ]
+            },
+            1,
+            "is a folder",
+        ),
+        (
+            "huge_declared_size",
+            |d| {
+                // A real PNG header declaring 100 000 × 100 000 pixels.
+                let mut bytes = Vec::new();
+                image::DynamicImage::ImageLuma8(image::GrayImage::new(1, 1))
+                    .write_to(
+                        &mut std::io::Cursor::new(&mut bytes),
+                        image::ImageFormat::Png,
+                    )
+                    .unwrap();
+                bytes[16..24].copy_from_slice(&[0, 1, 0x86, 0xA0, 0, 1, 0x86, 0xA0]);
+                let crc = crc32(&bytes[12..29]);
+                bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+                std::fs::write(d.join("bomb.png"), bytes).unwrap();
+                vec![
+                    "draw".into(),
+                    s(&d.join("bomb.png")),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                ]
+            },
+            1,
+            "too large",
+        ),
+        (
+            "output_folder_is_a_file",
+            |d| {
+                std::fs::write(d.join("notes.txt"), "x").unwrap();
+                vec![
+                    "draw".into(),
+                    camera(),
+                    "-o".into(),
+                    s(&d.join("notes.txt/out.svg")),
+                ]
+            },
+            1,
+            "does not exist",
+        ),
+        (
+            "malformed_profile_names_file_line_and_field",
+            |d| {
+                let text = std::fs::read_to_string(concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/plotter-profiles/hp7475a.toml"
+                ))
+                .unwrap();
+                let broken = text.replacen("unit_mm = 0.02488", "unit_mm = \"small\"", 1);
+                assert_ne!(broken, text, "the fixture edit applies");
+                std::fs::write(d.join("mine.toml"), broken).unwrap();
+                vec![
+                    "draw".into(),
+                    camera(),
+                    "-o".into(),
+                    s(&d.join("p.hpgl")),
+                    "--profile".into(),
+                    s(&d.join("mine.toml")),
+                ]
+            },
+            2,
+            "unit_mm",
+        ),
+        (
+            "a_drawing_outside_the_plottable_area_is_refused_not_clipped",
+            |d| {
+                vec![
+                    "draw".into(),
+                    camera(),
+                    "-o".into(),
+                    s(&d.join("p.hpgl")),
+                    "-o".into(),
+                    s(&d.join("p.svg")),
+                    "--profile".into(),
+                    "hp7475a".into(),
+                    // The default layout keeps inside the plottable area; a
+                    // 256 mm page chosen by hand on A4 does not.
+                    "--page".into(),
+                    "image".into(),
+                ]
+            },
+            2,
+            "--fit-plottable",
+        ),
+    ]
 }
 
+/// Every case of the table: refused with its exit code, one clear line
+/// naming the problem, no panic, no file created or overwritten.
 #[test]
-fn undecodable_input() {
-    refuses(
-        "undecodable",
-        |d| {
-            std::fs::write(d.join("text.png"), "this is not an image").unwrap();
-            vec![
-                "draw".into(),
-                s(&d.join("text.png")),
-                "-o".into(),
-                s(&d.join("out.svg")),
-            ]
-        },
-        1,
-        "cannot decode",
-    );
-}
-
-#[test]
-fn truncated_png() {
-    refuses(
-        "truncated",
-        |d| {
-            let bytes = std::fs::read(data("camera.png")).unwrap();
-            std::fs::write(d.join("cut.png"), &bytes[..bytes.len() / 3]).unwrap();
-            vec![
-                "draw".into(),
-                s(&d.join("cut.png")),
-                "-o".into(),
-                s(&d.join("out.svg")),
-            ]
-        },
-        1,
-        "cannot decode",
-    );
-}
-
-#[test]
-fn unknown_output_extension() {
-    refuses(
-        "ext",
-        |d| vec!["draw".into(), camera(), "-o".into(), s(&d.join("out.bmp"))],
-        2,
-        ".svg, .png, .hpgl",
-    );
-}
-
-#[test]
-fn zero_points() {
-    refuses(
-        "points",
-        |d| {
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("out.svg")),
-                "--points".into(),
-                "0".into(),
-            ]
-        },
-        2,
-        "--points",
-    );
-}
-
-#[test]
-fn population_of_one() {
-    refuses(
-        "pop",
-        |d| {
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("out.svg")),
-                "--population".into(),
-                "1".into(),
-            ]
-        },
-        2,
-        "--population",
-    );
+fn every_bad_input_is_refused_and_changes_no_file() {
+    for (name, setup, code, needle) in cases() {
+        refuses(name, setup, code, needle);
+    }
 }
 
 #[test]
@@ -183,99 +362,6 @@ fn non_finite_number() {
         },
         2,
         "--pen-width",
-    );
-}
-
-#[test]
-fn unknown_algorithm() {
-    refuses(
-        "algo",
-        |d| {
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("out.svg")),
-                "--algo".into(),
-                "annealing".into(),
-            ]
-        },
-        2,
-        "choose one of",
-    );
-}
-
-#[test]
-fn output_folder_missing() {
-    refuses(
-        "nofolder",
-        |d| {
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("no/such/out.svg")),
-            ]
-        },
-        1,
-        "does not exist",
-    );
-}
-
-#[test]
-fn output_equal_to_input() {
-    refuses(
-        "same",
-        |d| {
-            std::fs::copy(data("camera.png"), d.join("in.png")).unwrap();
-            vec![
-                "draw".into(),
-                s(&d.join("in.png")),
-                "-o".into(),
-                s(&d.join("in.png")),
-            ]
-        },
-        2,
-        "is the input",
-    );
-}
-
-#[test]
-fn flat_image_has_nothing_to_draw() {
-    refuses(
-        "flat",
-        |d| {
-            image::GrayImage::from_pixel(50, 40, image::Luma([128]))
-                .save(d.join("flat.png"))
-                .unwrap();
-            vec![
-                "draw".into(),
-                s(&d.join("flat.png")),
-                "-o".into(),
-                s(&d.join("out.svg")),
-            ]
-        },
-        1,
-        "nothing to draw",
-    );
-}
-
-#[test]
-fn existing_output_is_kept_when_a_run_fails() {
-    refuses(
-        "keep",
-        |d| {
-            std::fs::write(d.join("out.svg"), "previous drawing").unwrap();
-            std::fs::write(d.join("bad.png"), "garbage").unwrap();
-            vec![
-                "draw".into(),
-                s(&d.join("bad.png")),
-                "-o".into(),
-                s(&d.join("out.svg")),
-            ]
-        },
-        1,
-        "cannot decode",
     );
 }
 
@@ -317,71 +403,6 @@ fn refuses_flags(test: &str, extra: &[&str], code: i32, needle: &str) {
         },
         code,
         needle,
-    );
-}
-
-#[test]
-fn zero_byte_file() {
-    refuses(
-        "empty",
-        |d| {
-            std::fs::write(d.join("empty.png"), b"").unwrap();
-            vec![
-                "draw".into(),
-                s(&d.join("empty.png")),
-                "-o".into(),
-                s(&d.join("out.svg")),
-            ]
-        },
-        1,
-        "cannot decode",
-    );
-}
-
-#[test]
-fn folder_as_input() {
-    refuses(
-        "dir-input",
-        |d| {
-            std::fs::create_dir(d.join("photos")).unwrap();
-            vec![
-                "draw".into(),
-                s(&d.join("photos")),
-                "-o".into(),
-                s(&d.join("out.svg")),
-            ]
-        },
-        1,
-        "is a folder",
-    );
-}
-
-#[test]
-fn huge_declared_size() {
-    refuses(
-        "bomb",
-        |d| {
-            // A real PNG header declaring 100 000 × 100 000 pixels.
-            let mut bytes = Vec::new();
-            image::DynamicImage::ImageLuma8(image::GrayImage::new(1, 1))
-                .write_to(
-                    &mut std::io::Cursor::new(&mut bytes),
-                    image::ImageFormat::Png,
-                )
-                .unwrap();
-            bytes[16..24].copy_from_slice(&[0, 1, 0x86, 0xA0, 0, 1, 0x86, 0xA0]);
-            let crc = crc32(&bytes[12..29]);
-            bytes[29..33].copy_from_slice(&crc.to_be_bytes());
-            std::fs::write(d.join("bomb.png"), bytes).unwrap();
-            vec![
-                "draw".into(),
-                s(&d.join("bomb.png")),
-                "-o".into(),
-                s(&d.join("out.svg")),
-            ]
-        },
-        1,
-        "too large",
     );
 }
 
@@ -534,24 +555,6 @@ fn bad_side_outputs() {
 }
 
 #[test]
-fn output_folder_is_a_file() {
-    refuses(
-        "parent-file",
-        |d| {
-            std::fs::write(d.join("notes.txt"), "x").unwrap();
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("notes.txt/out.svg")),
-            ]
-        },
-        1,
-        "does not exist",
-    );
-}
-
-#[test]
 fn unknown_profile_and_paper_list_the_valid_names() {
     refuses(
         "profile",
@@ -584,57 +587,5 @@ fn unknown_profile_and_paper_list_the_valid_names() {
         },
         2,
         "choose one of a4",
-    );
-}
-
-#[test]
-fn malformed_profile_names_file_line_and_field() {
-    refuses(
-        "bad-toml",
-        |d| {
-            let text = std::fs::read_to_string(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/plotter-profiles/hp7475a.toml"
-            ))
-            .unwrap();
-            let broken = text.replacen("unit_mm = 0.02488", "unit_mm = \"small\"", 1);
-            assert_ne!(broken, text, "the fixture edit applies");
-            std::fs::write(d.join("mine.toml"), broken).unwrap();
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("p.hpgl")),
-                "--profile".into(),
-                s(&d.join("mine.toml")),
-            ]
-        },
-        2,
-        "unit_mm",
-    );
-}
-
-#[test]
-fn a_drawing_outside_the_plottable_area_is_refused_not_clipped() {
-    refuses(
-        "plottable",
-        |d| {
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("p.hpgl")),
-                "-o".into(),
-                s(&d.join("p.svg")),
-                "--profile".into(),
-                "hp7475a".into(),
-                // The default layout keeps inside the plottable area; a
-                // 256 mm page chosen by hand on A4 does not.
-                "--page".into(),
-                "image".into(),
-            ]
-        },
-        2,
-        "--fit-plottable",
     );
 }
