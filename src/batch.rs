@@ -345,7 +345,7 @@ pub struct Metrics {
     /// The fraction of the ink mass within 2 px of the subject.
     #[serde(default)]
     pub precision: f64,
-    /// The fraction of the ink mass in knots (pixels darker than 0.75).
+    /// The fraction of the ink mass in knots (cells darker than 0.75).
     #[serde(default)]
     pub knots: f64,
     /// The fraction of the pen-down length in long strokes; 0 when not

@@ -51,7 +51,7 @@ pub struct SummaryRow {
     pub coverage: f64,
     /// The fraction of the ink mass within 2 px of the subject.
     pub precision: f64,
-    /// The fraction of the ink mass in knots (pixels darker than 0.75).
+    /// The fraction of the ink mass in knots (cells darker than 0.75).
     pub knots: f64,
     /// The fraction of the pen-down length in long strokes; `None` without
     /// paths.

@@ -24,8 +24,14 @@ pub const SUBJECT_PERCENTILE: f64 = 0.85;
 pub const NEAR_PX: f64 = 2.0;
 /// Darkness above which a pixel counts as inked, for coverage.
 pub const INKED: f32 = 0.05;
-/// Darkness from which a pixel counts as a knot.
+/// Darkness from which a cell counts as a knot.
 pub const KNOT: f32 = 0.75;
+/// The long side, in cells, of the raster knots are judged on: the
+/// default working raster, whose 1 mm cells are three widths of the
+/// default pen. On a finer raster one clean line fills its cells (a 0.3 mm
+/// pen on the 0.25 mm cells of `--resolution 1024`), so darkness is
+/// averaged to cells of about 1/256 of the long side first.
+pub const KNOT_RASTER: usize = 256;
 /// A stroke longer than this fraction of the drawing's long side is long.
 pub const LONG_STROKE: f64 = 0.10;
 
@@ -37,7 +43,8 @@ pub struct Quality {
     pub coverage: f64,
     /// The fraction of the ink mass within 2 px of the subject's pixels.
     pub precision: f64,
-    /// The fraction of the ink mass in pixels darker than 0.75.
+    /// The fraction of the ink mass in cells (about 1/256 of the long
+    /// side) darker than 0.75.
     pub knots: f64,
     /// The fraction of the pen-down length in strokes longer than 10 % of
     /// the drawing's long side; `None` without paths (a PNG).
@@ -92,7 +99,7 @@ pub fn quality(target: &Target, darkness: &[f32], paths: Option<(&Document, Affi
     Quality {
         coverage,
         precision,
-        knots: knots(darkness),
+        knots: knots(darkness, w, h),
         long_strokes: paths
             .map(|(doc, frame)| long_strokes(doc, w.max(h) as f64 * frame_scale(frame))),
         ink: mean(darkness),
@@ -152,14 +159,28 @@ pub fn precision(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> f64 
     ratio(on, darkness.iter().map(|&d| d as f64).sum())
 }
 
-/// The fraction of the ink mass in pixels at least [`KNOT`] dark: ink piled
-/// into solid black (the paper's published drawings: about 0.06).
-pub fn knots(darkness: &[f32]) -> f64 {
-    let piled: f64 = darkness
-        .iter()
-        .filter(|&&d| d >= KNOT)
-        .map(|&d| d as f64)
-        .sum();
+/// The fraction of the ink mass in cells at least [`KNOT`] dark: ink piled
+/// into solid black (the paper's published drawings: about 0.06). A cell is
+/// a square of `k` × `k` pixels, `k` the raster's long side ÷
+/// [`KNOT_RASTER`] (at least 1), its darkness their mean; cells cut by the
+/// border average the pixels they hold.
+pub fn knots(darkness: &[f32], w: usize, h: usize) -> f64 {
+    assert_eq!(darkness.len(), w * h, "darkness must cover the raster");
+    let k = (w.max(h) / KNOT_RASTER).max(1);
+    let mut piled = 0.0;
+    for cell_y in (0..h).step_by(k) {
+        for cell_x in (0..w).step_by(k) {
+            let (rows, cols) = (cell_y..(cell_y + k).min(h), cell_x..(cell_x + k).min(w));
+            let ink: f64 = rows
+                .flat_map(|y| darkness[y * w + cols.start..y * w + cols.end].iter())
+                .map(|&d| d as f64)
+                .sum();
+            let area = ((cell_y + k).min(h) - cell_y) * cols.len();
+            if ink >= KNOT as f64 * area as f64 {
+                piled += ink;
+            }
+        }
+    }
     ratio(piled, darkness.iter().map(|&d| d as f64).sum())
 }
 
@@ -409,6 +430,129 @@ mod tests {
         let everywhere = quality(&t, &vec![1.0; 21 * 21], None);
         assert_eq!(everywhere.edge_r1.recall, 1.0);
         assert!(everywhere.edge_r1.precision < 0.2);
+    }
+
+    /// A 64 × 64 raster whose subject is the outline of a square from 16
+    /// to 47, one pixel wide.
+    fn square_target() -> Target {
+        Target::from_demand(
+            64,
+            64,
+            square_outline(255.0).iter().map(|&d| d as u8).collect(),
+        )
+    }
+
+    fn square_outline(value: f32) -> Vec<f32> {
+        (0..64 * 64)
+            .map(|i| {
+                let (x, y) = (i % 64, i / 64);
+                let on_side = (x == 16 || x == 47) && (16..=47).contains(&y)
+                    || (y == 16 || y == 47) && (16..=47).contains(&x);
+                if on_side { value } else { 0.0 }
+            })
+            .collect()
+    }
+
+    fn document(paths: Vec<kurbo::BezPath>) -> Document {
+        Document {
+            width_mm: 64.0,
+            height_mm: 64.0,
+            layers: vec![crate::document::Layer {
+                pen: crate::document::Pen {
+                    number: 1,
+                    color: "black".into(),
+                    width_mm: 0.3,
+                },
+                paths,
+            }],
+            frame: Affine::IDENTITY,
+            metadata: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_clean_trace_of_a_square_covers_it_precisely_without_knots_or_long_strokes() {
+        let target = square_target();
+        let q = quality(&target, &square_outline(0.3), None);
+        assert_eq!((q.coverage, q.precision, q.knots), (1.0, 1.0, 0.0));
+        // Traced in steps of 4 mm, each under a tenth of the 64 mm side.
+        let corners = [
+            (16.0, 16.0),
+            (47.0, 16.0),
+            (47.0, 47.0),
+            (16.0, 47.0),
+            (16.0, 16.0),
+        ];
+        let points: Vec<kurbo::Point> = corners
+            .windows(2)
+            .flat_map(|c| {
+                let (a, b) = (kurbo::Point::from(c[0]), kurbo::Point::from(c[1]));
+                (0..8).map(move |i| a.lerp(b, i as f64 / 8.0))
+            })
+            .chain([kurbo::Point::new(16.0, 16.0)])
+            .collect();
+        let trace = document(vec![crate::document::polyline(&points)]);
+        assert_eq!(long_strokes(&trace, 64.0), 0.0);
+    }
+
+    #[test]
+    fn a_knot_holds_all_its_ink_and_covers_little() {
+        let target = square_target();
+        let mut knot = vec![0.0f32; 64 * 64];
+        for y in 14..20 {
+            for x in 14..20 {
+                knot[y * 64 + x] = 1.0;
+            }
+        }
+        let q = quality(&target, &knot, None);
+        assert_eq!(q.knots, 1.0);
+        assert!(q.coverage < 0.1, "a knot at one corner: {}", q.coverage);
+    }
+
+    #[test]
+    fn a_bundle_across_blank_paper_is_long_and_imprecise() {
+        let target = square_target();
+        // Five diagonals from corner to corner of the page, mostly off the
+        // square's outline.
+        let mut bundle = vec![0.0f32; 64 * 64];
+        let mut paths = Vec::new();
+        for offset in 0..5 {
+            for x in 0..64 - offset {
+                bundle[(x + offset) * 64 + x] = 0.3;
+            }
+            let a = kurbo::Point::new(0.0, offset as f64);
+            let b = kurbo::Point::new(63.0 - offset as f64, 63.0);
+            paths.push(crate::document::polyline(&[a, b]));
+        }
+        let q = quality(&target, &bundle, Some((&document(paths), Affine::IDENTITY)));
+        assert_eq!(q.long_strokes, Some(1.0));
+        assert!(q.precision < 0.3, "{}", q.precision);
+        assert_eq!(q.knots, 0.0);
+    }
+
+    #[test]
+    fn knots_are_judged_on_cells_of_a_256_raster() {
+        // One clean line, one pixel wide, on a 1024 raster (a 0.3 mm pen on
+        // 0.25 mm cells) is not a knot; a solid patch is.
+        let (w, h) = (1024, 1024);
+        let line: Vec<f32> = (0..w * h)
+            .map(|i| if i % w == 500 { 1.0 } else { 0.0 })
+            .collect();
+        assert_eq!(knots(&line, w, h), 0.0);
+        let mut patch = line;
+        for y in 100..120 {
+            for x in 100..120 {
+                patch[y * w + x] = 1.0;
+            }
+        }
+        let patch_ink = 400.0;
+        let expected = patch_ink / (patch_ink + 1024.0);
+        assert!((knots(&patch, w, h) - expected).abs() < 1e-9);
+        // At 256 px, cells are pixels: the line alone is solid black.
+        let small: Vec<f32> = (0..256 * 256)
+            .map(|i| if i % 256 == 50 { 1.0 } else { 0.0 })
+            .collect();
+        assert_eq!(knots(&small, 256, 256), 1.0);
     }
 
     #[test]
