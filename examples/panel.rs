@@ -3,8 +3,13 @@
 //! and against the default before issue 16, with the key kept apart.
 //!
 //! ```sh
-//! cargo run --release --example panel -- OUT_DIR [SEED]
+//! cargo run --release --example panel -- OUT_DIR [SEED] [CANDIDATE.toml]
 //! ```
+//!
+//! With a candidate preset, the candidate is the drawing under judgement
+//! instead of the default, and the default becomes a third opponent: the
+//! way to find out whether a proposed default is better before it becomes
+//! one.
 //!
 //! Writes `OUT_DIR/sheets/sheet-NN.png` (what the judges see, in a shuffled
 //! order), `OUT_DIR/key.json` (which drawing is which; keep it away from
@@ -25,10 +30,16 @@ const LABEL: u32 = 28;
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let out = PathBuf::from(args.next().expect("usage: panel OUT_DIR [SEED]"));
+    let out = PathBuf::from(
+        args.next()
+            .expect("usage: panel OUT_DIR [SEED] [CANDIDATE.toml]"),
+    );
     let seed: u64 = args.next().map_or(16, |s| s.parse().expect("a number"));
+    let candidate = args.next().map(|preset| {
+        Config::from_file(Path::new(&preset), None).expect("a readable candidate preset")
+    });
     let photos = bundled_photos();
-    let styles = [
+    let mut styles = vec![
         ("default", Config::default()),
         ("paper", Config::paper()),
         (
@@ -37,8 +48,12 @@ fn main() {
                 .expect("the preset of the default before issue 16"),
         ),
     ];
-    // One sheet per photo and opponent: default against paper, default
-    // against the old default.
+    if let Some(candidate) = candidate {
+        styles.insert(0, ("candidate", candidate));
+    }
+    let judged = styles[0].0;
+    // One sheet per photo and opponent: the judged drawing (the default, or
+    // the candidate) against each of the others.
     let mut pairs = Vec::new();
     let mut contact = Vec::new();
     for photo in &photos {
@@ -53,7 +68,12 @@ fn main() {
             .collect();
         let name = photo.file_stem().unwrap().to_string_lossy().into_owned();
         if CONTACT.contains(&name.as_str()) {
-            contact.push([image.to_rgba8(), drawings[1].clone(), drawings[0].clone()]);
+            let paper = styles.iter().position(|(s, _)| *s == "paper").unwrap();
+            contact.push([
+                image.to_rgba8(),
+                drawings[paper].clone(),
+                drawings[0].clone(),
+            ]);
         }
         for opponent in 1..styles.len() {
             pairs.push((
@@ -74,20 +94,20 @@ fn main() {
     let sheets = out.join("sheets");
     std::fs::create_dir_all(&sheets).expect("writable OUT_DIR");
     let mut key = Vec::new();
-    for (n, (name, photo, default, opponent, other)) in pairs.into_iter().enumerate() {
-        let default_is_a = rng.random_bool(0.5);
-        let (a, b) = if default_is_a {
-            (&default, &other)
+    for (n, (name, photo, judged_drawing, opponent, other)) in pairs.into_iter().enumerate() {
+        let judged_is_a = rng.random_bool(0.5);
+        let (a, b) = if judged_is_a {
+            (&judged_drawing, &other)
         } else {
-            (&other, &default)
+            (&other, &judged_drawing)
         };
         let sheet = compose(&photo, a, b);
         let file = format!("sheet-{:02}.png", n + 1);
         sheet.save(sheets.join(&file)).expect("sheet written");
-        let (a_style, b_style) = if default_is_a {
-            ("default", styles[opponent].0)
+        let (a_style, b_style) = if judged_is_a {
+            (judged, styles[opponent].0)
         } else {
-            (styles[opponent].0, "default")
+            (styles[opponent].0, judged)
         };
         key.push(serde_json::json!({ "sheet": file, "photo": name, "A": a_style, "B": b_style }));
     }
@@ -101,7 +121,7 @@ fn main() {
     std::fs::write(out.join("key.json"), key + "\n").expect("key written");
     println!(
         "{} sheets in {}; key in {}",
-        photos.len() * 2,
+        photos.len() * (styles.len() - 1),
         sheets.display(),
         out.join("key.json").display()
     );
