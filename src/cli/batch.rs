@@ -118,7 +118,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Error> {
         }
     }
     let plotters = Plotters::from_args(&args.plotter, &formats)?;
-    plotters.check_page(args.scribble.page.as_deref())?;
+    plotters.check_page(args.scribble.page.page.as_deref())?;
     let mut config = args.scribble.config(plotters.page(), &args.algos)?;
     plotters.apply(&mut config)?;
     for note in pen_notes(&config, &plotters, &formats) {

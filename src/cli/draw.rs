@@ -91,7 +91,7 @@ struct Plan<'a> {
 pub fn run(args: &DrawArgs) -> Result<(), Error> {
     let plan = plan_outputs(args)?;
     let plotters = Plotters::from_args(&args.plotter, &plan.formats)?;
-    plotters.check_page(args.scribble.page.as_deref())?;
+    plotters.check_page(args.scribble.page.page.as_deref())?;
     let mut config = args.scribble.config(plotters.page(), &args.algos)?;
     plotters.apply(&mut config)?;
     let (image, _memory) = read_input(args, &plan, &config)?;

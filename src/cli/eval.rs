@@ -1,5 +1,6 @@
 //! `scribgen eval`: a written file measured against its input's target.
 
+use super::scribble_args::{PageArgs, RasterArgs};
 use crate::Error;
 use crate::document::PenSpec;
 use crate::evaluate::{Evaluation, Placement};
@@ -20,23 +21,13 @@ pub struct EvalArgs {
     /// The input image the drawing was made from.
     #[arg(long)]
     pub target: PathBuf,
-    /// Long side of the working raster [default: 256; an SVG from draw,
-    /// and an HP-GL file with its FILE.scribgen.json, record their own].
-    #[arg(long)]
-    pub resolution: Option<u32>,
-    /// Gaussian blur of the target [default: 1; recorded like --resolution].
-    #[arg(long)]
-    pub sigma: Option<f64>,
-    /// The page given to draw (for HP-GL without its record, PNG and foreign
-    /// SVG) [default: the plotter paper's size with --profile, else image].
-    #[arg(long)]
-    pub page: Option<String>,
-    /// The orientation given to draw [default: auto].
-    #[arg(long)]
-    pub orientation: Option<String>,
-    /// The margin given to draw, mm [default: 10].
-    #[arg(long)]
-    pub margin: Option<f64>,
+    /// The raster the drawing was made on.
+    #[command(flatten)]
+    pub raster: RasterArgs,
+    /// The page the drawing was laid out on (for HP-GL without its record,
+    /// PNG and foreign SVG).
+    #[command(flatten)]
+    pub page: PageArgs,
     /// The plotter profile given to draw [default for HP-GL without its
     /// record: hp7475a].
     #[arg(long)]
@@ -56,27 +47,23 @@ pub struct EvalArgs {
 impl EvalArgs {
     /// The layout flags typed, by name.
     fn layout_flags(&self) -> Vec<&'static str> {
-        [
-            ("--resolution", self.resolution.is_some()),
-            ("--sigma", self.sigma.is_some()),
-            ("--page", self.page.is_some()),
-            ("--orientation", self.orientation.is_some()),
-            ("--margin", self.margin.is_some()),
+        let plotter = [
             ("--profile", self.profile.is_some()),
             ("--paper", self.paper.is_some()),
         ]
         .into_iter()
-        .filter_map(|(flag, given)| given.then_some(flag))
-        .collect()
+        .filter_map(|(flag, given)| given.then_some(flag));
+        self.raster
+            .given()
+            .chain(self.page.given())
+            .chain(plotter)
+            .collect()
     }
 
     fn target_params(&self) -> TargetParams {
-        let defaults = TargetParams::default();
-        TargetParams {
-            resolution: self.resolution.unwrap_or(defaults.resolution),
-            sigma: self.sigma.unwrap_or(defaults.sigma),
-            ..defaults
-        }
+        let mut params = TargetParams::default();
+        self.raster.apply(&mut params);
+        params
     }
 }
 
@@ -84,8 +71,8 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     let fallback = args.target_params();
     // Typed flags win over a file's recorded settings.
     let explicit = crate::evaluate::Explicit {
-        resolution: args.resolution.is_some(),
-        sigma: args.sigma.is_some(),
+        resolution: args.raster.resolution.is_some(),
+        sigma: args.raster.sigma.is_some(),
     };
     crate::Config {
         target: fallback.clone(),
@@ -133,7 +120,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             let text = text.as_deref().expect("read above");
             let target = Target::from_image(&image, &params);
             let plotter = plotter_of(args, None)?;
-            let placement = match (args.page.as_ref().or(args.paper.as_ref()), &plotter) {
+            let placement = match (args.page.page.as_ref().or(args.paper.as_ref()), &plotter) {
                 (None, None) => None,
                 _ => Some(placement(args, &target, &image, plotter.as_ref())?),
             };
@@ -408,8 +395,8 @@ fn agree_with_record(
     recorded: &Placement,
     flags: &[&str],
 ) -> Result<(), Error> {
-    let same_target = args.resolution.unwrap_or(record.resolution) == record.resolution
-        && args.sigma.unwrap_or(record.sigma) == record.sigma;
+    let same_target = args.raster.resolution.unwrap_or(record.resolution) == record.resolution
+        && args.raster.sigma.unwrap_or(record.sigma) == record.sigma;
     let name = args
         .profile
         .clone()
@@ -464,24 +451,16 @@ fn placement(
         Some((_, p, _)) => Some(format!("{}x{}mm", p.size_mm[0], p.size_mm[1])),
         None => args.paper.clone(),
     };
-    if let (None, Some(paper), Some(page)) = (plotter, &args.paper, &args.page) {
+    if let (None, Some(paper), Some(page)) = (plotter, &args.paper, &args.page.page) {
         return Err(Error::usage(format!(
             "--paper {paper} and --page {page} both name the page: give one"
         )));
     }
-    let config = crate::Config {
-        page: match args.page.clone().or(paper_page) {
-            Some(text) => text.parse()?,
-            None => crate::layout::PageSize::Image,
-        },
-        orientation: match &args.orientation {
-            Some(text) => text.parse()?,
-            None => crate::layout::Orientation::Auto,
-        },
-        margin_mm: args.margin.unwrap_or(crate::layout::DEFAULT_MARGIN_MM),
+    let mut config = crate::Config {
         plotters: plotter.map(|(_, _, c)| c.clone()).into_iter().collect(),
         ..crate::Config::default()
     };
+    args.page.apply(&mut config, paper_page)?;
     let layout = config.layout(
         (target.width() as u32, target.height() as u32),
         (image.width(), image.height()),

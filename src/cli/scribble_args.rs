@@ -4,6 +4,7 @@
 use crate::compose::CompositeMode;
 use crate::document::PenSpec;
 use crate::layout::PageSize;
+use crate::target::TargetParams;
 use crate::{Config, Error, Style, optimize};
 use clap::Args;
 use std::path::PathBuf;
@@ -34,15 +35,9 @@ pub struct ScribbleArgs {
     /// Seed of the random generator; same seed, same drawing [default: 1].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Long side of the working raster, pixels: a computation setting; the
-    /// page, the drawing's size and the pens in mm do not depend on it
-    /// [default: 256].
-    #[arg(long)]
-    pub resolution: Option<u32>,
-    /// Gaussian blur of the LoG the measures use (and the paper style's
-    /// target), working pixels [default: 1].
-    #[arg(long)]
-    pub sigma: Option<f64>,
+    /// The working raster: --resolution and --sigma.
+    #[command(flatten)]
+    pub raster: RasterArgs,
     /// Pen width in working pixels (it scales with --resolution), instead
     /// of the style's pen when --pens is not given [default: a 0.3 mm pen;
     /// paper style: 0.25 mm]; --pens gives widths in mm.
@@ -71,18 +66,9 @@ pub struct ScribbleArgs {
     /// Whether composite runs see each other's ink [default: independent].
     #[arg(long, value_enum)]
     pub composite_mode: Option<CompositeMode>,
-    /// Page: a4, a3, a5, letter, tabloid, WxHmm or image (the photo's
-    /// aspect, 256 mm on its long side, at any --resolution) [default:
-    /// image; with a plotter output, the plotter paper's size].
-    #[arg(long)]
-    pub page: Option<String>,
-    /// portrait, landscape or auto (the image's own) [default: auto].
-    #[arg(long)]
-    pub orientation: Option<String>,
-    /// Margin around the drawing on a paper page, mm; with a plotter the
-    /// drawing also stays inside the paper's plottable area [default: 10].
-    #[arg(long)]
-    pub margin: Option<f64>,
+    /// The page: --page, --orientation and --margin.
+    #[command(flatten)]
+    pub page: PageArgs,
     /// Smoothing of the strokes: none, catmull-rom or fit [default: none].
     #[arg(long)]
     pub smooth: Option<String>,
@@ -134,8 +120,7 @@ impl ScribbleArgs {
         set(&mut config.points, &self.points);
         set(&mut config.backbone.population, &self.population);
         set(&mut config.seed, &self.seed);
-        set(&mut config.target.resolution, &self.resolution);
-        set(&mut config.target.sigma, &self.sigma);
+        self.raster.apply(&mut config.target);
         if self.pen_width.is_some() {
             config.pen_width_px = self.pen_width;
         }
@@ -147,16 +132,7 @@ impl ScribbleArgs {
         set(&mut config.immigrants, &self.immigrants);
         set(&mut config.composite, &self.composite);
         set(&mut config.composite_mode, &self.composite_mode);
-        match (&self.page, paper_page) {
-            (Some(page), _) => config.page = page.parse()?,
-            // A plotter's paper, unless the preset chose a page.
-            (None, Some(paper)) if config.page == PageSize::Image => config.page = paper.parse()?,
-            _ => {}
-        }
-        if let Some(text) = &self.orientation {
-            config.orientation = text.parse()?;
-        }
-        set(&mut config.margin_mm, &self.margin);
+        self.page.apply(&mut config, paper_page)?;
         if let Some(text) = &self.smooth {
             config.smooth = text.parse()?;
         }
@@ -184,5 +160,94 @@ impl ScribbleArgs {
         }
         config.validate()?;
         Ok(config)
+    }
+}
+
+/// The flags of the working raster, shared by `draw`, `batch`, `compare`
+/// and `eval` (which needs the raster the drawing was made on).
+#[derive(Args, Debug, Clone, Default)]
+pub struct RasterArgs {
+    /// Long side of the working raster, pixels: a computation setting; the
+    /// page, the drawing's size and the pens in mm do not depend on it
+    /// [default: 256; eval: an SVG from draw, and an HP-GL file with its
+    /// FILE.scribgen.json, record their own].
+    #[arg(long)]
+    pub resolution: Option<u32>,
+    /// Gaussian blur of the LoG the measures use (and the paper style's
+    /// target), working pixels [default: 1; eval: recorded like
+    /// --resolution].
+    #[arg(long)]
+    pub sigma: Option<f64>,
+}
+
+impl RasterArgs {
+    /// Sets the flags given on `target`.
+    pub fn apply(&self, target: &mut TargetParams) {
+        if let Some(resolution) = self.resolution {
+            target.resolution = resolution;
+        }
+        if let Some(sigma) = self.sigma {
+            target.sigma = sigma;
+        }
+    }
+
+    /// The flags given, by name.
+    pub fn given(&self) -> impl Iterator<Item = &'static str> {
+        [
+            ("--resolution", self.resolution.is_some()),
+            ("--sigma", self.sigma.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, given)| given.then_some(flag))
+    }
+}
+
+/// The flags of the page, shared by `draw`, `batch`, `compare` and `eval`
+/// (which needs the page the drawing was laid out on).
+#[derive(Args, Debug, Clone, Default)]
+pub struct PageArgs {
+    /// Page: a4, a3, a5, letter, tabloid, WxHmm or image (the photo's
+    /// aspect, 256 mm on its long side, at any --resolution) [default:
+    /// image; with a plotter, the plotter paper's size].
+    #[arg(long)]
+    pub page: Option<String>,
+    /// portrait, landscape or auto (the image's own) [default: auto].
+    #[arg(long)]
+    pub orientation: Option<String>,
+    /// Margin around the drawing on a paper page, mm; with a plotter the
+    /// drawing also stays inside the paper's plottable area [default: 10].
+    #[arg(long)]
+    pub margin: Option<f64>,
+}
+
+impl PageArgs {
+    /// Sets the flags given on `config`. `paper_page` is the page when
+    /// `--page` is not given and `config` has none of its own (a plotter
+    /// paper's size).
+    pub fn apply(&self, config: &mut Config, paper_page: Option<String>) -> Result<(), Error> {
+        match (&self.page, paper_page) {
+            (Some(page), _) => config.page = page.parse()?,
+            // A plotter's paper, unless the preset chose a page.
+            (None, Some(paper)) if config.page == PageSize::Image => config.page = paper.parse()?,
+            _ => {}
+        }
+        if let Some(text) = &self.orientation {
+            config.orientation = text.parse()?;
+        }
+        if let Some(margin) = self.margin {
+            config.margin_mm = margin;
+        }
+        Ok(())
+    }
+
+    /// The flags given, by name.
+    pub fn given(&self) -> impl Iterator<Item = &'static str> {
+        [
+            ("--page", self.page.is_some()),
+            ("--orientation", self.orientation.is_some()),
+            ("--margin", self.margin.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, given)| given.then_some(flag))
     }
 }
