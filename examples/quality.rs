@@ -38,10 +38,11 @@ fn main() {
         photos.sort();
     }
     println!(
-        "| photo | style | coverage | precision | knots | long strokes | ink | ink ÷ paper | PSNR (dB) | edge F1 | s |"
+        "| photo | style | coverage | edge coverage | precision | knots | long strokes | ink | ink ÷ paper | PSNR (dB) | edge F1 | s |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let (mut sum_default, mut sum_paper) = (0.0, 0.0);
+    let mut edge_sums = (0.0, 0.0);
     // The photographs the issue was measured on: tests/data/*.png.
     let mut issue = (0.0, 0.0, 0.0);
     let mut failures = Vec::new();
@@ -52,6 +53,8 @@ fn main() {
         let (d, p) = (&default.quality, &paper.quality);
         sum_default += d.coverage;
         sum_paper += p.coverage;
+        edge_sums.0 += d.edge_coverage;
+        edge_sums.1 += p.edge_coverage;
         let ratio = d.ink / p.ink.max(1e-9);
         for (label, row) in [("default", &default), ("paper", &paper)] {
             let q = &row.quality;
@@ -61,8 +64,9 @@ fn main() {
                 "1".into()
             };
             println!(
-                "| {name} | {label} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {relative} | {:.2} | {:.3} | {:.2} |",
+                "| {name} | {label} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {relative} | {:.2} | {:.3} | {:.2} |",
                 q.coverage,
+                q.edge_coverage,
                 q.precision,
                 q.knots,
                 q.long_strokes.unwrap_or(0.0),
@@ -80,6 +84,10 @@ fn main() {
         }
         for (ok, what) in [
             (d.coverage >= p.coverage - 0.03, "coverage ≥ paper − 0.03"),
+            (
+                d.edge_coverage >= p.edge_coverage - 0.03,
+                "edge coverage ≥ paper − 0.03",
+            ),
             (d.precision >= 0.90, "precision ≥ 0.90"),
             (d.knots <= 0.10, "knots ≤ 0.10"),
             (long <= 0.10, "long strokes ≤ 0.10"),
@@ -96,6 +104,14 @@ fn main() {
         "\nmean coverage: default {mean_default:.3}, paper {mean_paper:.3} ({:+.3})",
         mean_default - mean_paper
     );
+    let (edge_default, edge_paper) = (edge_sums.0 / n, edge_sums.1 / n);
+    println!(
+        "mean edge coverage: default {edge_default:.3}, paper {edge_paper:.3} ({:+.3})",
+        edge_default - edge_paper
+    );
+    if edge_default < edge_paper + 0.05 {
+        failures.push("mean edge coverage ≥ paper + 0.05 (all photographs)".into());
+    }
     if issue.2 > 0.0 {
         let (d, p) = (issue.0 / issue.2, issue.1 / issue.2);
         println!(

@@ -24,7 +24,8 @@ pub const MIN_BUDGET_MIB: u64 = 64;
 pub const MAX_BUDGET_MIB: u64 = 1 << 20;
 /// Bytes per working-raster pixel of a drawing: target, canvas and the
 /// optimiser's state, metrics. Measured: a 4096 × 4096 working raster
-/// peaks at 1.89 GB (115 bytes a pixel) on 2 threads.
+/// peaks at 1.89 GB (115 bytes a pixel) on 2 threads, before the target
+/// kept its gradient (4 bytes a pixel more).
 pub const BYTES_PER_WORKING_PX: u64 = 128;
 /// Extra bytes per working pixel for each scoring replica beyond the
 /// second thread (a canvas copy).

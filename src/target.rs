@@ -112,6 +112,10 @@ pub struct Target {
     demand: Vec<u8>,
     /// LoG magnitude per pixel (the metrics' edge strength).
     magnitude: Vec<f32>,
+    /// The image's gradient magnitude at twice `sigma` per pixel: the
+    /// subject's edges as the eye sees them (see
+    /// [`crate::evaluate::metrics::edge_coverage`]).
+    gradient: Vec<f32>,
     /// The darkness full demand asks for.
     peak: f64,
 }
@@ -141,12 +145,13 @@ impl Target {
         };
         // The measures' LoG and the contour map are independent: on two
         // threads when there are two.
-        let (magnitude, contours) = rayon::join(
-            || -> Vec<f32> {
-                laplacian(&blur(params.sigma))
+        let ((magnitude, gradient), contours) = rayon::join(
+            || -> (Vec<f32>, Vec<f32>) {
+                let magnitude = laplacian(&blur(params.sigma))
                     .iter()
                     .map(|l| l.abs())
-                    .collect()
+                    .collect();
+                (magnitude, gradient_magnitude(&blur(params.sigma * 2.0)))
             },
             || match params.edges {
                 Edges::Log => None,
@@ -161,19 +166,21 @@ impl Target {
             height: h as usize,
             demand,
             magnitude,
+            gradient,
             peak,
         }
     }
 
-    /// A target with the given demand; its magnitude is the demand itself.
-    /// For tests and synthetic targets.
+    /// A target with the given demand; its magnitude and gradient are the
+    /// demand itself. For tests and synthetic targets.
     pub fn from_demand(width: usize, height: usize, demand: Vec<u8>) -> Self {
         assert_eq!(demand.len(), width * height, "demand must cover the raster");
-        let magnitude = demand.iter().map(|&d| d as f32 / 255.0).collect();
+        let magnitude: Vec<f32> = demand.iter().map(|&d| d as f32 / 255.0).collect();
         Self {
             width,
             height,
             demand,
+            gradient: magnitude.clone(),
             magnitude,
             peak: 1.0,
         }
@@ -207,6 +214,12 @@ impl Target {
     /// LoG magnitude per pixel, row-major.
     pub fn magnitude(&self) -> &[f32] {
         &self.magnitude
+    }
+
+    /// The image's gradient magnitude at twice the measures' σ, per pixel,
+    /// row-major.
+    pub fn gradient(&self) -> &[f32] {
+        &self.gradient
     }
 
     /// True when no pixel wants ink (a flat image): there is nothing to draw.

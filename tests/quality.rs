@@ -5,11 +5,14 @@
 //! strokes ≤ 0.10, ink ≤ 1.3 × the paper style's.
 //!
 //! On the five photographs the issue was measured on (`*.png`) every target
-//! holds. On the panel's six (`*.jpg`) all but one do: on the flower, the
-//! kingfisher and the building the paper style's dense mesh covers more of
-//! the texture (lichen, feathers, stone) than the default, which follows the
-//! outlines first; the panel preferred the default there all the same.
-//! Their coverage is held to the paper style's − 0.07.
+//! holds. On the panel's six (`*.jpg`) all but one do: on the flower and the
+//! kingfisher the paper style's dense mesh covers more of the fine texture
+//! (petal veins, lichen) than the default, which follows the outlines; the
+//! panels preferred the default there every time, and a candidate default
+//! that met the target lost to it (QUALITY.md, round 5). Their coverage is
+//! held to the paper style's − 0.07, and every photo's edge coverage (the
+//! outlines: the top 15 % of the gradient at twice the LoG's σ) to the
+//! paper style's − 0.03, + 0.05 on average over all eleven.
 
 mod common;
 
@@ -35,15 +38,18 @@ fn quality(path: &std::path::Path, config: &Config) -> Quality {
 #[test]
 fn default_drawings_meet_the_quality_targets_against_the_paper_style() {
     let mut issue_photos = (0.0, 0.0, 0.0);
+    let mut edges = (0.0, 0.0, 0.0);
     for path in photos() {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let measured_in_the_issue = path.extension().is_some_and(|x| x == "png");
         let d = quality(&path, &Config::default());
         let p = quality(&path, &Config::paper());
         eprintln!(
-            "{name}: coverage {:.3} (paper {:.3}), precision {:.3}, knots {:.3}, long {:.3}, ink {:.4} (paper {:.4})",
+            "{name}: coverage {:.3} (paper {:.3}), edge coverage {:.3} (paper {:.3}), precision {:.3}, knots {:.3}, long {:.3}, ink {:.4} (paper {:.4})",
             d.coverage,
             p.coverage,
+            d.edge_coverage,
+            p.edge_coverage,
             d.precision,
             d.knots,
             d.long_strokes.unwrap(),
@@ -57,6 +63,15 @@ fn default_drawings_meet_the_quality_targets_against_the_paper_style() {
             d.coverage,
             p.coverage
         );
+        assert!(
+            d.edge_coverage >= p.edge_coverage - 0.03,
+            "{name}: edge coverage {:.3} vs paper {:.3}",
+            d.edge_coverage,
+            p.edge_coverage
+        );
+        edges.0 += d.edge_coverage;
+        edges.1 += p.edge_coverage;
+        edges.2 += 1.0;
         assert!(d.precision >= 0.90, "{name}: precision {:.3}", d.precision);
         assert!(d.knots <= 0.10, "{name}: knots {:.3}", d.knots);
         let long = d.long_strokes.unwrap();
@@ -73,6 +88,13 @@ fn default_drawings_meet_the_quality_targets_against_the_paper_style() {
             issue_photos.2 += 1.0;
         }
     }
+    let (default, paper, n) = edges;
+    assert!(
+        default / n >= paper / n + 0.05,
+        "mean edge coverage {:.3} vs paper {:.3}",
+        default / n,
+        paper / n
+    );
     let (default, paper, n) = issue_photos;
     assert_eq!(n, 5.0, "the issue's five photographs are bundled");
     assert!(

@@ -476,6 +476,7 @@ fn table(e: &Evaluation, plot_time: Option<f64>) -> String {
     let mut out = String::new();
     let mut row = |k: &str, v: String| out.push_str(&format!("{k:<24} {v}\n"));
     row("coverage", format!("{:.3}", q.coverage));
+    row("edge coverage", format!("{:.3}", q.edge_coverage));
     row("precision", format!("{:.3}", q.precision));
     row("knots", format!("{:.3}", q.knots));
     if let Some(long) = q.long_strokes {

@@ -41,6 +41,10 @@ pub struct Quality {
     /// The fraction of the subject's pixels (the top 15 % of `M`) within
     /// 2 px of ink.
     pub coverage: f64,
+    /// The fraction of the subject's edges (the top 15 % of the image's
+    /// gradient at twice the LoG's σ) within 2 px of ink: coverage of the
+    /// outlines rather than of the finest texture.
+    pub edge_coverage: f64,
     /// The fraction of the ink mass within 2 px of the subject's pixels.
     pub precision: f64,
     /// The fraction of the ink mass in cells (about 1/256 of the long
@@ -84,12 +88,15 @@ pub fn quality(target: &Target, darkness: &[f32], paths: Option<(&Document, Affi
     let (w, h) = (target.width(), target.height());
     // SSIM is half the work: beside the rest, on two threads when there
     // are two.
-    let (ssim, (coverage, precision, edge_r1, edge_r2)) = rayon::join(
+    let (ssim, ((coverage, edge_coverage), precision, edge_r1, edge_r2)) = rayon::join(
         || ssim(w, h, &demand, darkness),
         || {
             let subject = subject_pixels(target);
             (
-                coverage(&subject, darkness, w, h),
+                (
+                    coverage(&subject, darkness, w, h),
+                    edge_coverage(target, darkness),
+                ),
                 precision(&subject, darkness, w, h),
                 edge_score(target, darkness, 1.0),
                 edge_score(target, darkness, 2.0),
@@ -98,6 +105,7 @@ pub fn quality(target: &Target, darkness: &[f32], paths: Option<(&Document, Affi
     );
     Quality {
         coverage,
+        edge_coverage,
         precision,
         knots: knots(darkness, w, h),
         long_strokes: paths
@@ -143,6 +151,27 @@ pub fn coverage(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> f64 {
         .filter(|&(&s, &n)| s && n)
         .count();
     ratio(reached as f64, total as f64)
+}
+
+/// The fraction of the subject's edges within [`NEAR_PX`] of ink, the edges
+/// being the pixels with the image's gradient magnitude at twice the LoG's
+/// σ at or above its 85th percentile (and above 0).
+///
+/// Why beside [`coverage`]: the top 15 % of |LoG| at σ = 1 counts the finest
+/// texture (a flower's veins, lichen on a branch) as much as an outline, so
+/// a dense mesh that crosses the texture scores above a drawing that traces
+/// every outline, and the blind panels preferred the latter on every such
+/// photograph (QUALITY.md). The gradient peaks on the edge itself, where a
+/// contour drawing puts its line, and at twice the scale fine texture
+/// merges while outlines hold.
+pub fn edge_coverage(target: &Target, darkness: &[f32]) -> f64 {
+    let g = target.gradient();
+    if g.is_empty() {
+        return 0.0;
+    }
+    let threshold = percentile(g, SUBJECT_PERCENTILE);
+    let edges: Vec<bool> = g.iter().map(|&v| v > 0.0 && v >= threshold).collect();
+    coverage(&edges, darkness, target.width(), target.height())
 }
 
 /// The fraction of the ink mass within [`NEAR_PX`] of `subject`: how much
@@ -528,6 +557,56 @@ mod tests {
         assert_eq!(q.long_strokes, Some(1.0));
         assert!(q.precision < 0.3, "{}", q.precision);
         assert_eq!(q.knots, 0.0);
+    }
+
+    #[test]
+    fn edge_coverage_counts_outlines_and_not_fine_texture() {
+        // Dark squares of 16 px at a pitch of 28 px on white (so that the
+        // top 15 % of either edge map is the edges' core), and a patch of
+        // fine texture (a checkerboard of 2-px cells) at the right.
+        const N: usize = 128;
+        let square = |v: usize| v % 28 >= 6 && v % 28 < 22 && v < 84;
+        let border = |v: usize| v % 28 == 6 || v % 28 == 21;
+        let img = image::GrayImage::from_fn(N as u32, N as u32, |x, y| {
+            let (x, y) = (x as usize, y as usize);
+            let texture = x >= 96 && (x / 2 + y / 2) % 2 == 0;
+            image::Luma([if (square(x) && square(y)) || texture {
+                40
+            } else {
+                230
+            }])
+        });
+        let params = crate::target::TargetParams {
+            resolution: N as u32,
+            ..crate::target::TargetParams::log()
+        };
+        let target = Target::from_image(&image::DynamicImage::ImageLuma8(img), &params);
+        let outline: Vec<f32> = (0..N * N)
+            .map(|i| {
+                let (x, y) = (i % N, i / N);
+                let on = (border(x) && square(y)) || (border(y) && square(x));
+                if on { 0.3 } else { 0.0 }
+            })
+            .collect();
+        let texture: Vec<f32> = (0..N * N)
+            .map(|i| if i % N >= 96 { 0.3 } else { 0.0 })
+            .collect();
+        let (traced, hatched) = (
+            quality(&target, &outline, None),
+            quality(&target, &texture, None),
+        );
+        let (t, h) = (&traced, &hatched);
+        let seen = format!(
+            "traced: edges {:.3}, LoG {:.3}; hatched: edges {:.3}, LoG {:.3}",
+            t.edge_coverage, t.coverage, h.edge_coverage, h.coverage
+        );
+        // Tracing the outlines draws the edges, though the |LoG| at σ = 1
+        // counts the untouched texture as subject too; hatching the
+        // texture covers that part of the LoG's subject but few edges.
+        assert!(t.edge_coverage > 0.9, "{seen}");
+        assert!(t.edge_coverage > t.coverage + 0.2, "{seen}");
+        assert!(h.edge_coverage < 0.2, "{seen}");
+        assert!(h.coverage > h.edge_coverage + 0.2, "{seen}");
     }
 
     #[test]
