@@ -30,7 +30,7 @@
 //!
 //! One bad image (corrupt, flat, …) is recorded in the manifest with its
 //! error and never stops the batch. Images share the process's memory
-//! budget ([`crate::budget`]): with `jobs` > 1 an image waits until the
+//! budget (`SCRIBGEN_MEMORY_MIB`): with `jobs` > 1 an image waits until the
 //! others leave room for it.
 
 use crate::evaluate::metrics::Quality;
@@ -187,8 +187,8 @@ fn unhex(text: &str) -> Option<Vec<u8>> {
 /// The seed of the image at `rel` (relative to the input folder, `/`
 /// separated) in a run seeded `run_seed`: it depends on nothing else, so an
 /// image draws the same in any shard, order or number of jobs. The hash goes
-/// in as two 32-bit halves because [`crate::compose::derive_seed`] takes a
-/// `usize`, which may be 32 bits.
+/// in as two 32-bit halves because the seed derivation of composite runs
+/// takes a `usize`, which may be 32 bits.
 pub fn item_seed(run_seed: u64, rel: &str) -> u64 {
     item_seed_bytes(run_seed, rel.as_bytes())
 }

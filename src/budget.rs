@@ -59,6 +59,7 @@ fn env_budget() -> Option<Result<u64, Error>> {
 }
 
 /// Refuses a bad `SCRIBGEN_MEMORY_MIB` (a usage error, like a bad flag).
+#[cfg(feature = "cli")]
 pub fn check_env() -> Result<(), Error> {
     match env_budget() {
         Some(Err(e)) => Err(e),
@@ -124,7 +125,8 @@ pub struct Reservation {
 
 impl Reservation {
     /// Bytes held against the budget.
-    pub fn bytes(&self) -> u64 {
+    #[cfg(test)]
+    fn bytes(&self) -> u64 {
         self.bytes
     }
 }
@@ -182,6 +184,7 @@ pub fn drawing_bytes(working_px: u64, threads: usize) -> u64 {
 
 /// A PNG of `long_side` px a side at most: the RGBA raster and its
 /// encoding.
+#[cfg(feature = "cli")]
 pub fn png_bytes(long_side: u32) -> u64 {
     pngs_bytes(1, long_side)
 }
@@ -189,6 +192,7 @@ pub fn png_bytes(long_side: u32) -> u64 {
 /// `count` PNGs rendered one after the other: one RGBA raster at a time
 /// (4 B a pixel), and every encoding kept until the files are written (at
 /// most 1 B a pixel each for a drawing on white).
+#[cfg(feature = "cli")]
 pub fn pngs_bytes(count: usize, long_side: u32) -> u64 {
     if count == 0 {
         return 0;

@@ -8,12 +8,13 @@
 //!    O(segment) scoring of candidate strokes;
 //! 3. [`optimize`]: a metaheuristic backbone proposes points, the progressive
 //!    driver adds the best one per generation;
-//! 4. [`compose`]: one run (continuous) or several (composite), each a pen;
-//! 5. [`scribble`]: the point sequences become a [`document`] of pen layers on
-//!    a page in mm ([`layout`], smoothing, joining, ordering in [`vector`]);
+//! 4. composition: one run (continuous) or several (composite), each a pen
+//!    ([`CompositeMode`]);
+//! 5. the point sequences become a [`document`] of pen layers on a page in
+//!    mm ([`layout`]; smoothing, joining and ordering in [`vector`]);
 //! 6. [`output`]: writers for SVG, PNG, HPGL and G-code;
-//! 7. [`metrics`], [`raster`] and [`eval`]: what was written, rendered back
-//!    and measured.
+//! 7. [`evaluate`]: what was written, rendered back and measured
+//!    ([`evaluate::metrics`], [`evaluate::raster`]).
 //!
 //! ```
 //! let image = image::DynamicImage::ImageLuma8(image::GrayImage::from_fn(64, 64, |x, y| {
@@ -34,25 +35,26 @@
 #![warn(missing_docs)]
 
 pub mod batch;
-pub mod budget;
+pub(crate) mod budget;
 pub mod canvas;
 #[cfg(feature = "cli")]
 pub mod cli;
-pub mod compose;
+pub(crate) mod compose;
 pub mod config;
 pub mod document;
 mod error;
 pub mod evaluate;
 pub mod layout;
-pub mod limits;
+pub(crate) mod limits;
 pub mod optimize;
 pub mod output;
 pub mod profile;
 pub mod read;
-pub mod scribble;
+pub(crate) mod scribble;
 pub mod target;
 pub mod vector;
 
+pub use compose::CompositeMode;
 pub use config::{
     Config, MAX_COMPOSITE, MAX_EVALUATIONS, MAX_PAGE_MM, MAX_PEN_WIDTH_PX, MAX_PENS, MAX_POINTS,
     MAX_POPULATION, MAX_RESOLUTION, MAX_SIGMA, Style, check_target_params,
@@ -295,7 +297,7 @@ fn measure(
 
 /// The runs of `config`: `points` shared out over `composite` runs (the
 /// first ones take the remainder), each with its backbone, pen and seed.
-pub fn run_specs(config: &Config, layout: &Layout) -> Vec<RunSpec> {
+pub(crate) fn run_specs(config: &Config, layout: &Layout) -> Vec<RunSpec> {
     let k = config.composite.max(1);
     (0..k)
         .map(|i| RunSpec {

@@ -8,6 +8,7 @@ use std::path::Path;
 
 /// An image read from standard input (files are streamed to the decoder,
 /// which has its own limits).
+#[cfg(feature = "cli")]
 pub const MAX_STDIN_BYTES: u64 = 256 << 20;
 /// A `--config` preset.
 pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
@@ -15,6 +16,7 @@ pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 pub const MAX_PROFILE_BYTES: u64 = 1 << 20;
 /// An SVG or HP-GL file given to `eval` (scribgen's largest drawings are
 /// about 2 MB).
+#[cfg(feature = "cli")]
 pub const MAX_EVAL_BYTES: u64 = 32 << 20;
 /// A batch manifest read back by `--resume`.
 pub const MAX_MANIFEST_BYTES: u64 = 256 << 20;

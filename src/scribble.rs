@@ -36,6 +36,7 @@ pub fn document(
 
 /// The document as it was after global generation `g` (generations counted
 /// across runs): for animation frames.
+#[cfg(feature = "cli")]
 pub fn document_at(
     runs: &[RunResult],
     g: usize,

@@ -10,7 +10,7 @@ fn pens4() -> Vec<PenSpec> {
     PenSpec::parse_list("black:0.8,#c02020:1.0,#2060c0:0.6,#20a040:1.2").unwrap()
 }
 
-fn composite4(mode: scribgen::compose::CompositeMode) -> scribgen::Drawing {
+fn composite4(mode: scribgen::CompositeMode) -> scribgen::Drawing {
     let config = Config {
         composite: 4,
         composite_mode: mode,
@@ -24,8 +24,8 @@ fn composite4(mode: scribgen::compose::CompositeMode) -> scribgen::Drawing {
 #[test]
 fn layered_svg_rendered_by_resvg_matches_the_combined_canvas() {
     for mode in [
-        scribgen::compose::CompositeMode::Independent,
-        scribgen::compose::CompositeMode::Shared,
+        scribgen::CompositeMode::Independent,
+        scribgen::CompositeMode::Shared,
     ] {
         let d = composite4(mode);
         let psnr = common::written_vs_scored_psnr(&d);
@@ -38,8 +38,8 @@ fn layered_svg_rendered_by_resvg_matches_the_combined_canvas() {
 
 #[test]
 fn shared_composite_layers_complement_each_other() {
-    let independent = composite4(scribgen::compose::CompositeMode::Independent);
-    let shared = composite4(scribgen::compose::CompositeMode::Shared);
+    let independent = composite4(scribgen::CompositeMode::Independent);
+    let shared = composite4(scribgen::CompositeMode::Shared);
     // Later layers that see the earlier ink go elsewhere instead of
     // retracing it: a closer match with less ink.
     assert!(
@@ -60,7 +60,7 @@ fn shared_composite_layers_complement_each_other() {
 
 #[test]
 fn four_layers_read_back_with_labels_colours_and_widths() {
-    let d = composite4(scribgen::compose::CompositeMode::Independent);
+    let d = composite4(scribgen::CompositeMode::Independent);
     let svg = scribgen::output::svg::to_svg(&d.document);
     let xml = roxmltree::Document::parse(&svg).unwrap();
     let inkscape = "http://www.inkscape.org/namespaces/inkscape";
@@ -290,10 +290,11 @@ fn smoothing_keeps_coverage_and_precision_within_two_hundredths() {
                     smooth: scribgen::vector::smooth::Smooth::CatmullRom,
                     ..config.clone()
                 };
-                let specs = scribgen::run_specs(&config, &d.layout);
-                let reference =
-                    scribgen::scribble::document(&d.runs, &d.layout, &spline, &specs).unwrap();
-                let (fitted, catmull_rom) = (d.document.cubic_count(), reference.cubic_count());
+                // Smoothing does not change the optimiser's runs.
+                let reference = scribgen::draw(&load(name), &spline, &mut |_| {}).unwrap();
+                assert_eq!(reference.runs[0].points, d.runs[0].points);
+                let (fitted, catmull_rom) =
+                    (d.document.cubic_count(), reference.document.cubic_count());
                 eprintln!("{name}: {fitted} fitted cubics, {catmull_rom} Catmull-Rom");
                 assert!(
                     fitted * 10 <= catmull_rom * 6,

@@ -41,7 +41,9 @@ const REFUSED_ELEMENTS: [&str; 9] = [
 ];
 
 /// Parses SVG text with usvg, as untrusted input: at most [`MAX_SVG_NODES`]
-/// nodes, no element of [`REFUSED_ELEMENTS`] (nor any filter primitive),
+/// nodes, none of the elements that pull in content or multiply work
+/// (`filter`, `mask`, `pattern`, `image`, `use`, `foreignObject`,
+/// `feImage`, `clipPath`, `marker`, nor any filter primitive),
 /// and no external resource resolved at all (an `<image href>` is never
 /// opened, whatever it names).
 pub fn parse_svg(text: &str) -> Result<usvg::Tree, Error> {

@@ -46,8 +46,8 @@ pub struct ProgressiveParams {
     /// drawn near the end of the drawing (strokes that can continue it),
     /// half anywhere ink is wanted (new regions).
     pub immigrants: usize,
-    /// Candidates that lay no fresh ink rank below all others (see
-    /// [`Scored::counts`]); off is the paper's pure rule.
+    /// Candidates that lay no fresh ink rank below all others; off is the
+    /// paper's pure rule.
     pub fresh_ink: bool,
     /// Immigrants are drawn where demand is still unmet, not where the
     /// target wanted ink before the drawing began.

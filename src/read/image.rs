@@ -11,8 +11,8 @@ use std::path::Path;
 /// Largest accepted width or height, pixels.
 pub const MAX_SIDE: u32 = 40_000;
 /// Largest decoded size, bytes, a copy made by the EXIF rotation included
-/// (a 100-megapixel 16-bit RGBA photo is 800 MB). The process budget
-/// ([`crate::budget`]) bounds it further with everything else a run holds.
+/// (a 100-megapixel 16-bit RGBA photo is 800 MB). The process's memory
+/// budget bounds it further with everything else a run holds.
 pub const MAX_ALLOC: u64 = 2 << 30;
 
 /// The formats read, for messages.
@@ -31,8 +31,8 @@ pub fn decode(bytes: &[u8], name: &str) -> Result<DynamicImage, Error> {
 
 /// An image whose header has been read but whose pixels have not: its size
 /// and what decoding it will take are known before anything large is
-/// allocated, so the caller can reserve that memory first
-/// ([`crate::budget`]).
+/// allocated, so the caller can reserve that memory first (against the
+/// process's memory budget).
 pub struct Probe<'a> {
     decoder: Box<dyn ImageDecoder + 'a>,
     orientation: Orientation,
