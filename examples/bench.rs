@@ -6,7 +6,9 @@
 //! 1. **The job in process**: `scribgen::draw` at the defaults (the contour
 //!    style) and in the paper style, on 1 thread and on all cores; median
 //!    of the runs after an untimed warm-up, the styles and thread counts
-//!    taking turns so that a slow spell of the machine hits them alike.
+//!    taking turns so that a slow spell of the machine hits them alike;
+//!    and a composite of four independent runs (side by side, one thread
+//!    each, on all cores).
 //! 2. **The whole process, on an idle and on a busy machine**: this
 //!    program run as `scribgen draw IMAGE -o OUT.svg` (the binary's own
 //!    code path, `scribgen::cli::run`), with the default threads and with
@@ -101,6 +103,15 @@ fn in_process(image: &image::DynamicImage, cores: usize) {
     for (label, config, runs) in [
         ("default (contour style)", Config::default(), RUNS),
         ("paper style", Config::paper(), PAPER_RUNS),
+        (
+            "composite of 4 independent runs, 8000 points",
+            Config {
+                composite: 4,
+                points: 8000,
+                ..Config::default()
+            },
+            PAPER_RUNS,
+        ),
     ] {
         let mut times = [Vec::new(), Vec::new()];
         for run in 0..=runs {

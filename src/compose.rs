@@ -78,8 +78,16 @@ fn splitmix64(x: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Runs every spec in order on `target`. `progress` sees each generation
-/// with its index counted across all runs.
+/// Runs every spec on `target`. `progress` sees each generation, on the
+/// calling thread, with its index counted across all runs.
+///
+/// Independent runs share nothing, so with more than one scoring thread
+/// they run side by side, one thread each, and `progress` sees their
+/// generations in the order they finish, numbered by how many are done.
+/// That is a coarser grain than sharing one run's scoring: a run hands
+/// nothing over until it ends, so it holds on a busy machine too. Each
+/// run's points depend only on its seed, so the drawing is the same on any
+/// number of threads.
 pub fn compose(
     target: &Target,
     specs: &[RunSpec],
@@ -88,60 +96,153 @@ pub fn compose(
     progress: &mut dyn FnMut(&GenerationStats),
 ) -> Result<Composition, Error> {
     let space = SearchSpace::weighted(target.width(), target.demand());
-    let mut shared = InkCanvas::new(target);
-    let mut runs = Vec::with_capacity(specs.len());
-    let mut offset = 0;
-    for spec in specs {
-        let mut backbone = spec.algo.build(&common.backbone);
-        let params = ProgressiveParams {
-            points: spec.points,
-            pen_radius: spec.pen_radius,
-            grow: common.grow,
-            max_jump: common.max_jump,
-            lookahead: common.lookahead,
-            immigrants: common.immigrants,
-            fresh_ink: common.fresh_ink,
-            seek_unmet: common.seek_unmet,
-            turn_penalty: common.turn_penalty,
-            threads: crate::optimize::scoring_threads(),
-        };
-        let mut own;
-        let canvas = match mode {
-            CompositeMode::Shared => &mut shared,
-            CompositeMode::Independent => {
-                own = InkCanvas::new(target);
-                &mut own
-            }
-        };
-        let mut rng = Rng::seed_from_u64(spec.seed);
-        let run = optimize::progressive(
-            canvas,
-            &space,
-            backbone.as_mut(),
-            &params,
-            &mut rng,
-            &mut |s| {
+    let threads = crate::optimize::scoring_threads();
+    let parallel = mode == CompositeMode::Independent && specs.len() > 1 && threads > 1;
+    let runs = if parallel {
+        side_by_side(target, &space, specs, common, threads, progress)
+    } else {
+        let mut shared = InkCanvas::new(target);
+        let mut runs = Vec::with_capacity(specs.len());
+        let mut offset = 0;
+        for spec in specs {
+            let mut own;
+            let canvas = match mode {
+                CompositeMode::Shared => &mut shared,
+                CompositeMode::Independent => {
+                    own = InkCanvas::new(target);
+                    &mut own
+                }
+            };
+            runs.push(run(canvas, &space, spec, common, threads, &mut |s| {
                 progress(&GenerationStats {
                     generation: s.generation + offset,
                     ..s.clone()
                 })
-            },
-        );
-        offset += spec.points;
-        runs.push(run);
-    }
-    let canvas = match mode {
-        CompositeMode::Shared => shared,
-        CompositeMode::Independent => {
-            // The page shows the union of all layers.
-            let mut union = InkCanvas::new(target);
-            for (run, spec) in runs.iter().zip(specs) {
-                lay(&mut union, &run.points, spec.pen_radius, common.max_jump);
-            }
-            union
+            }));
+            offset += spec.points;
         }
+        if mode == CompositeMode::Shared {
+            return Ok(Composition {
+                runs,
+                canvas: shared,
+            });
+        }
+        runs
     };
-    Ok(Composition { runs, canvas })
+    // The page shows the union of all layers.
+    let mut union = InkCanvas::new(target);
+    for (run, spec) in runs.iter().zip(specs) {
+        lay(&mut union, &run.points, spec.pen_radius, common.max_jump);
+    }
+    Ok(Composition {
+        runs,
+        canvas: union,
+    })
+}
+
+/// One run of `spec` on `canvas`, scoring on `threads` threads.
+fn run(
+    canvas: &mut InkCanvas,
+    space: &SearchSpace,
+    spec: &RunSpec,
+    common: &Common,
+    threads: usize,
+    progress: &mut dyn FnMut(&GenerationStats),
+) -> RunResult {
+    let mut backbone = spec.algo.build(&common.backbone);
+    let params = ProgressiveParams {
+        points: spec.points,
+        pen_radius: spec.pen_radius,
+        grow: common.grow,
+        max_jump: common.max_jump,
+        lookahead: common.lookahead,
+        immigrants: common.immigrants,
+        fresh_ink: common.fresh_ink,
+        seek_unmet: common.seek_unmet,
+        turn_penalty: common.turn_penalty,
+        threads,
+    };
+    let mut rng = Rng::seed_from_u64(spec.seed);
+    optimize::progressive(
+        canvas,
+        space,
+        backbone.as_mut(),
+        &params,
+        &mut rng,
+        progress,
+    )
+}
+
+/// Independent runs on `threads` threads, the calling one among them: each
+/// takes the next run not yet started and scores it alone. The helpers'
+/// generations come back through a channel, and the caller passes them on
+/// to `progress` between its own (so it never sleeps on the channel, or
+/// wakes for every message, while there is a run to do).
+fn side_by_side(
+    target: &Target,
+    space: &SearchSpace,
+    specs: &[RunSpec],
+    common: &Common,
+    threads: usize,
+    progress: &mut dyn FnMut(&GenerationStats),
+) -> Vec<RunResult> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let next = AtomicUsize::new(0);
+    let next_run = || {
+        let k = next.fetch_add(1, Ordering::Relaxed);
+        specs.get(k).map(|spec| (k, spec))
+    };
+    let (sender, others) = std::sync::mpsc::channel::<GenerationStats>();
+    let mut done = 0;
+    let mut report = |s: &GenerationStats| {
+        progress(&GenerationStats {
+            generation: done,
+            ..s.clone()
+        });
+        done += 1;
+    };
+    std::thread::scope(|scope| {
+        let helpers: Vec<_> = (1..threads.min(specs.len()))
+            .map(|_| {
+                let sender = sender.clone();
+                scope.spawn(move || {
+                    let mut finished = Vec::new();
+                    while let Some((k, spec)) = next_run() {
+                        let mut own = InkCanvas::new(target);
+                        let result = run(&mut own, space, spec, common, 1, &mut |s| {
+                            // The receiver outlives every helper.
+                            let _ = sender.send(s.clone());
+                        });
+                        finished.push((k, result));
+                    }
+                    finished
+                })
+            })
+            .collect();
+        // From here only the helpers hold senders: the channel closes when
+        // the last of them is done.
+        drop(sender);
+        let mut finished = Vec::new();
+        while let Some((k, spec)) = next_run() {
+            let mut own = InkCanvas::new(target);
+            let result = run(&mut own, space, spec, common, 1, &mut |s| {
+                others.try_iter().for_each(|o| report(&o));
+                report(s);
+            });
+            finished.push((k, result));
+        }
+        others.iter().for_each(|o| report(&o));
+        for helper in helpers {
+            // A helper's panic is the run's own bug: pass it on.
+            finished.extend(
+                helper
+                    .join()
+                    .unwrap_or_else(|e| std::panic::resume_unwind(e)),
+            );
+        }
+        finished.sort_by_key(|&(k, _)| k);
+        finished.into_iter().map(|(_, result)| result).collect()
+    })
 }
 
 /// Commits the strokes of a path (pen-up jumps excepted) to `canvas`.

@@ -106,6 +106,54 @@ fn one_and_two_threads_give_identical_bytes() {
     }
 }
 
+/// Independent composite runs go side by side on separate threads: the
+/// layers, their order and the statistics are the same on any number.
+#[test]
+fn composite_runs_side_by_side_give_identical_bytes() {
+    let dir = scratch_dir("threads-composite");
+    let mut outputs = Vec::new();
+    for threads in ["1", "2", "3"] {
+        let out = dir.join(format!("c-{threads}.svg"));
+        let stats = dir.join(format!("c-{threads}.csv"));
+        let (code, _, err) = scribgen(&[
+            "--threads",
+            threads,
+            "draw",
+            &data("horse.png").display().to_string(),
+            "-o",
+            &out.display().to_string(),
+            "--stats",
+            &stats.display().to_string(),
+            "--composite",
+            "3",
+            "--algos",
+            "ga,de,pso",
+            "--points",
+            "600",
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        outputs.push((std::fs::read(&out).unwrap(), std::fs::read(&stats).unwrap()));
+    }
+    assert_eq!(outputs[0], outputs[1], "1 vs 2 threads");
+    assert_eq!(outputs[0], outputs[2], "1 vs 3 threads");
+}
+
+/// A library caller's progress sees every generation of a composite once,
+/// numbered 0, 1, 2, … however the runs were spread over threads.
+#[test]
+fn composite_progress_counts_every_generation_once() {
+    let image = common::load("horse.png");
+    let config = scribgen::Config {
+        composite: 3,
+        points: 300,
+        ..Default::default()
+    };
+    let mut seen = Vec::new();
+    scribgen::draw(&image, &config, &mut |s| seen.push(s.generation)).unwrap();
+    assert_eq!(seen, (0..300).collect::<Vec<_>>());
+}
+
 #[test]
 fn compare_writes_every_figure() {
     let dir = scratch_dir("compare");
