@@ -14,7 +14,8 @@
 //!    code path, `scribgen::cli::run`), with the default threads and with
 //!    `--threads 1`, while 0, 1 and 4 other processes spin on the CPU;
 //!    medians, the two thread settings taking turns; then the large job
-//!    (`--points 20000 --resolution 1024`) the same way.
+//!    (`--points 20000 --resolution 1024`) and a composite of four
+//!    independent runs (`--composite 4 --points 8000`) the same way.
 //! 3. **The scorer**: the incremental O(segment) score of 100 candidate
 //!    strokes against the full-frame reference evaluator (the tests'
 //!    oracle) on a canvas holding the first 1000 strokes of a default
@@ -72,6 +73,12 @@ fn main() {
     whole_process(
         &path,
         &["--points", "20000", "--resolution", "1024"],
+        LARGE_RUNS,
+        cores,
+    );
+    whole_process(
+        &path,
+        &["--composite", "4", "--points", "8000"],
         LARGE_RUNS,
         cores,
     );
