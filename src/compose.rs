@@ -32,6 +32,9 @@ pub struct RunSpec {
     pub points: usize,
     /// Pen radius, working pixels.
     pub pen_radius: f64,
+    /// The pen's colour as written (`black`, `#c02020`): runs in one
+    /// colour are one ink for the knots measure.
+    pub colour: String,
     /// Seed of the run's random generator ([`derive_seed`] in a composite).
     pub seed: u64,
 }
@@ -63,6 +66,10 @@ pub struct Composition {
     pub runs: Vec<RunResult>,
     /// The union of every run's strokes: what the page shows.
     pub canvas: InkCanvas,
+    /// Each pen colour's darkness alone, in the order of first use, when
+    /// there is more than one colour (for
+    /// [`crate::evaluate::metrics::knots_by_colour`]).
+    pub darkness_by_colour: Option<Vec<Vec<f32>>>,
 }
 
 /// The seed of run `k` of a composite: SplitMix64 of the run's seed and
@@ -122,9 +129,11 @@ pub fn compose(
             offset += spec.points;
         }
         if mode == CompositeMode::Shared {
+            let darkness_by_colour = darkness_by_colour(target, &runs, specs, common.max_jump);
             return Ok(Composition {
                 runs,
                 canvas: shared,
+                darkness_by_colour,
             });
         }
         runs
@@ -134,9 +143,41 @@ pub fn compose(
     for (run, spec) in runs.iter().zip(specs) {
         lay(&mut union, &run.points, spec.pen_radius, common.max_jump);
     }
+    let darkness_by_colour = darkness_by_colour(target, &runs, specs, common.max_jump);
     Ok(Composition {
         runs,
         canvas: union,
+        darkness_by_colour,
+    })
+}
+
+/// Each pen colour's ink on a canvas of its own, when the runs use more
+/// than one colour.
+fn darkness_by_colour(
+    target: &Target,
+    runs: &[RunResult],
+    specs: &[RunSpec],
+    max_jump: Option<f64>,
+) -> Option<Vec<Vec<f32>>> {
+    let mut colours: Vec<&str> = Vec::new();
+    for spec in specs {
+        if !colours.iter().any(|c| c.eq_ignore_ascii_case(&spec.colour)) {
+            colours.push(&spec.colour);
+        }
+    }
+    (colours.len() > 1).then(|| {
+        colours
+            .iter()
+            .map(|colour| {
+                let mut canvas = InkCanvas::new(target);
+                for (run, spec) in runs.iter().zip(specs) {
+                    if spec.colour.eq_ignore_ascii_case(colour) {
+                        lay(&mut canvas, &run.points, spec.pen_radius, max_jump);
+                    }
+                }
+                canvas.darkness()
+            })
+            .collect()
     })
 }
 

@@ -150,7 +150,7 @@ pub fn draw(
         &target,
         &darkness,
         &document,
-        &composition.runs,
+        &composition,
         &layout,
         config,
         &specs,
@@ -244,15 +244,17 @@ fn document_within(
 
 /// The measures of the optimiser's own drawing (its canvas, its polyline)
 /// and, when the strokes are smoothed, of `document` as resvg renders it.
+/// In more than one pen colour, knots are judged per colour.
 fn measure(
     target: &Target,
     darkness: &[f32],
     document: &Document,
-    runs: &[RunResult],
+    composition: &compose::Composition,
     layout: &Layout,
     config: &Config,
     specs: &[RunSpec],
 ) -> Result<(metrics::Quality, Option<metrics::Quality>), Error> {
+    let runs = &composition.runs;
     let smoothed = config.smoothing(layout.mm_per_px()) != Smoothing::None;
     // The optimiser's own drawing is its polyline: a fitted curve that
     // stands for many short strokes along a contour is not a long stroke.
@@ -272,7 +274,11 @@ fn measure(
     let (quality, smoothed_quality) = rayon::join(
         || {
             let own = polyline.as_ref().unwrap_or(document);
-            metrics::quality(target, darkness, Some((own, layout.frame())))
+            let mut quality = metrics::quality(target, darkness, Some((own, layout.frame())));
+            if let Some(colours) = &composition.darkness_by_colour {
+                quality.knots = metrics::knots_by_colour(colours, target.width(), target.height());
+            }
+            quality
         },
         || -> Result<Option<metrics::Quality>, Error> {
             if !smoothed {
@@ -285,11 +291,11 @@ fn measure(
                 target.height() as u32,
                 layout.frame(),
             )?;
-            Ok(Some(metrics::quality(
-                target,
-                &rendered,
-                Some((document, layout.frame())),
-            )))
+            let mut quality = metrics::quality(target, &rendered, Some((document, layout.frame())));
+            if let Some(knots) = evaluate::knots_by_colour(document, target, layout.frame())? {
+                quality.knots = knots;
+            }
+            Ok(Some(quality))
         },
     );
     Ok((quality, smoothed_quality?))
@@ -304,6 +310,7 @@ pub(crate) fn run_specs(config: &Config, layout: &Layout) -> Vec<RunSpec> {
             algo: config.algo_of_run(i),
             points: config.points / k + usize::from(i < config.points % k),
             pen_radius: layout.pen_width_px(config.pen_of_layer(i, layout).width_mm) / 2.0,
+            colour: config.pen_of_layer(i, layout).color,
             seed: if k == 1 {
                 config.seed
             } else {

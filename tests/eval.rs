@@ -375,3 +375,52 @@ fn a_profile_file_is_found_again_from_another_folder() {
         &elsewhere,
     );
 }
+
+/// A composite in four colours retraces the strongest outlines four times:
+/// a many-coloured line, which the blind panel preferred, not a knot; in
+/// one colour the same ink is. draw and eval of its SVG and HP-GL agree.
+#[test]
+fn composite_knots_are_judged_per_pen_colour() {
+    let dir = scratch_dir("eval-colour-knots");
+    let input = data("camera.png");
+    let mut knots = Vec::new();
+    for (name, pens) in [
+        ("colours", "black:0.3,#c02020:0.3,#2060c0:0.3,#20a040:0.3"),
+        ("black", "black:0.3,black:0.3,black:0.3,black:0.3"),
+    ] {
+        let (svg, hpgl) = (
+            dir.join(format!("{name}.svg")),
+            dir.join(format!("{name}.hpgl")),
+        );
+        let (code, out, err) = scribgen(&[
+            "draw",
+            &input.display().to_string(),
+            "-o",
+            &svg.display().to_string(),
+            "-o",
+            &hpgl.display().to_string(),
+            "--composite",
+            "4",
+            "--pens",
+            pens,
+            "--json",
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let own: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let mine = own["quality"]["knots"].as_f64().unwrap();
+        for file in [&svg, &hpgl] {
+            let theirs = eval_json(file, &input)["quality"]["knots"]
+                .as_f64()
+                .unwrap();
+            assert!(
+                (theirs - mine).abs() <= 0.075,
+                "{name} {}: {theirs:.3} vs draw's {mine:.3}",
+                file.display()
+            );
+        }
+        knots.push(mine);
+    }
+    assert!(knots[0] < 0.10, "four colours: {:.3}", knots[0]);
+    assert!(knots[1] > 0.15, "four black pens: {:.3}", knots[1]);
+}

@@ -4,7 +4,7 @@ use super::scribble_args::{PageArgs, RasterArgs};
 use crate::Error;
 use crate::document::PenSpec;
 use crate::evaluate::{Evaluation, Placement};
-use crate::output::record::{self, Record};
+use crate::output::record::{self, Record, SlotPen};
 use crate::profile::{Paper, PlotterChoice, Profile};
 use crate::target::{Target, TargetParams};
 use clap::Args;
@@ -224,8 +224,8 @@ struct HpglLayout {
     paper: Paper,
     target: Target,
     place: Placement,
-    /// The recorded pens' widths by slot, mm (none without a record).
-    slot_pens: Vec<(u32, f64)>,
+    /// The recorded pens by slot (none without a record).
+    slot_pens: Vec<SlotPen>,
 }
 
 /// The layout record draw wrote beside the HP-GL file, if there is one.
@@ -310,7 +310,7 @@ fn hpgl_layout(
         paper,
         target,
         place,
-        slot_pens: r.pens.iter().map(|p| (p.slot, p.width_mm)).collect(),
+        slot_pens: r.pens.clone(),
     })
 }
 
@@ -336,16 +336,24 @@ fn evaluate_hpgl(
         Size::new(place.page_mm.0, place.page_mm.1),
     );
     let mut doc = crate::read::hpgl::to_document(&plot.strokes, &frame, 0.0);
-    // HP-GL carries pen numbers, not widths: the --pens in turn, else the
-    // record's pen of each slot, else the default pen.
+    // HP-GL carries pen numbers, not widths or colours: the --pens in turn,
+    // else the record's pen of each slot, else the default pen in the
+    // slot's default colour (each slot is a pen of its own).
     for layer in &mut doc.layers {
         let slot = layer.pen.number;
-        layer.pen.width_mm = match pens {
-            Some(pens) if !pens.is_empty() => pens[(slot as usize - 1) % pens.len()].width_mm,
-            _ => slot_pens
-                .iter()
-                .find(|p| p.0 == slot)
-                .map_or(crate::Config::default().pen_width_mm, |p| p.1),
+        let recorded = slot_pens.iter().find(|p| p.slot == slot);
+        (layer.pen.width_mm, layer.pen.color) = match (pens, recorded) {
+            (Some(pens), _) if !pens.is_empty() => {
+                let pen = &pens[(slot as usize - 1) % pens.len()];
+                (pen.width_mm, pen.color.clone())
+            }
+            (_, Some(pen)) => (pen.width_mm, pen.color.clone()),
+            _ => (
+                crate::Config::default().pen_width_mm,
+                crate::document::DEFAULT_COLORS
+                    [(slot as usize - 1) % crate::document::DEFAULT_COLORS.len()]
+                .into(),
+            ),
         };
     }
     doc.width_mm = place.page_mm.0;
@@ -358,13 +366,12 @@ fn evaluate_hpgl(
         place.frame,
     )?;
     let plot_time = crate::profile::plot_time_s(&doc, &profile);
-    Ok((
-        crate::evaluate::with_document(
-            crate::evaluate::metrics::quality(&target, &darkness, Some((&doc, place.frame))),
-            &doc,
-        ),
-        plot_time,
-    ))
+    let mut quality =
+        crate::evaluate::metrics::quality(&target, &darkness, Some((&doc, place.frame)));
+    if let Some(knots) = crate::evaluate::knots_by_colour(&doc, &target, place.frame)? {
+        quality.knots = knots;
+    }
+    Ok((crate::evaluate::with_document(quality, &doc), plot_time))
 }
 
 /// `params` with the demand's peak draw would have set for the first of

@@ -48,7 +48,8 @@ pub struct Quality {
     /// The fraction of the ink mass within 2 px of the subject's pixels.
     pub precision: f64,
     /// The fraction of the ink mass in cells (about 1/256 of the long
-    /// side) darker than 0.75.
+    /// side) darker than 0.75; in a drawing of several pen colours, each
+    /// colour's ink judged alone ([`knots_by_colour`]).
     pub knots: f64,
     /// The fraction of the pen-down length in strokes longer than 10 % of
     /// the drawing's long side; `None` without paths (a PNG).
@@ -194,6 +195,25 @@ pub fn precision(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> f64 
 /// [`KNOT_RASTER`] (at least 1), its darkness their mean; cells cut by the
 /// border average the pixels they hold.
 pub fn knots(darkness: &[f32], w: usize, h: usize) -> f64 {
+    let (piled, ink) = piled(darkness, w, h);
+    ratio(piled, ink)
+}
+
+/// [`knots`] of a drawing in several pen colours, `colours` holding each
+/// colour's darkness alone: the ink piled within each colour over all the
+/// ink. Pens of different colours over one outline are a many-coloured
+/// line, not a solid black knot (the blind panel of composite modes
+/// preferred four runs retracing the outlines, QUALITY.md).
+pub fn knots_by_colour(colours: &[Vec<f32>], w: usize, h: usize) -> f64 {
+    let (piled, ink) = colours
+        .iter()
+        .map(|d| piled(d, w, h))
+        .fold((0.0, 0.0), |(p, i), (dp, di)| (p + dp, i + di));
+    ratio(piled, ink)
+}
+
+/// The ink in cells at least [`KNOT`] dark, and all the ink.
+fn piled(darkness: &[f32], w: usize, h: usize) -> (f64, f64) {
     assert_eq!(darkness.len(), w * h, "darkness must cover the raster");
     let k = (w.max(h) / KNOT_RASTER).max(1);
     let mut piled = 0.0;
@@ -210,7 +230,7 @@ pub fn knots(darkness: &[f32], w: usize, h: usize) -> f64 {
             }
         }
     }
-    ratio(piled, darkness.iter().map(|&d| d as f64).sum())
+    (piled, darkness.iter().map(|&d| d as f64).sum())
 }
 
 /// The fraction of the pen-down length of `doc` in strokes longer than
@@ -607,6 +627,22 @@ mod tests {
         assert!(t.edge_coverage > t.coverage + 0.2, "{seen}");
         assert!(h.edge_coverage < 0.2, "{seen}");
         assert!(h.coverage > h.edge_coverage + 0.2, "{seen}");
+    }
+
+    #[test]
+    fn two_colours_over_one_line_are_not_a_knot_and_one_colour_twice_is() {
+        // Two pens, each laying 0.5 on the same column: together solid.
+        let (w, h) = (16, 16);
+        let pen: Vec<f32> = (0..w * h)
+            .map(|i| if i % w == 8 { 0.5 } else { 0.0 })
+            .collect();
+        let union: Vec<f32> = pen.iter().map(|d| 2.0 * d).collect();
+        assert_eq!(knots(&union, w, h), 1.0);
+        assert_eq!(knots_by_colour(&[pen.clone(), pen], w, h), 0.0);
+        assert_eq!(
+            knots_by_colour(std::slice::from_ref(&union), w, h),
+            knots(&union, w, h)
+        );
     }
 
     #[test]

@@ -198,10 +198,11 @@ pub fn evaluate_svg(
         frame,
     )?;
     let doc = read::svg::document(text)?;
-    Ok(with_document(
-        crate::evaluate::metrics::quality(target, &darkness, Some((&doc, frame))),
-        &doc,
-    ))
+    let mut quality = metrics::quality(target, &darkness, Some((&doc, frame)));
+    if let Some(knots) = knots_by_colour(&doc, target, frame)? {
+        quality.knots = knots;
+    }
+    Ok(with_document(quality, &doc))
 }
 
 /// Evaluates a PNG rendering of the page (dark ink on light paper) placed by
@@ -218,6 +219,52 @@ pub fn evaluate_png(
         pen_up_mm: None,
         paths: None,
     })
+}
+
+/// Knots of `doc` judged per pen colour ([`metrics::knots_by_colour`]),
+/// each colour's layers rendered alone by resvg onto the working raster
+/// through `frame`; `None` when the document has one colour (then knots of
+/// the whole rendering are the same thing).
+pub fn knots_by_colour(
+    doc: &Document,
+    target: &Target,
+    frame: Affine,
+) -> Result<Option<f64>, Error> {
+    let mut colours: Vec<&str> = Vec::new();
+    for layer in &doc.layers {
+        if !colours
+            .iter()
+            .any(|c| c.eq_ignore_ascii_case(&layer.pen.color))
+        {
+            colours.push(&layer.pen.color);
+        }
+    }
+    if colours.len() < 2 {
+        return Ok(None);
+    }
+    let (w, h) = (target.width(), target.height());
+    let darkness = colours
+        .iter()
+        .map(|colour| {
+            let alone = Document {
+                layers: doc
+                    .layers
+                    .iter()
+                    .filter(|l| l.pen.color.eq_ignore_ascii_case(colour))
+                    .cloned()
+                    .collect(),
+                metadata: Vec::new(),
+                ..*doc
+            };
+            raster::svg_darkness(
+                &crate::output::svg::to_svg(&alone),
+                w as u32,
+                h as u32,
+                frame,
+            )
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    Ok(Some(metrics::knots_by_colour(&darkness, w, h)))
 }
 
 /// Attaches the vector facts of `doc` to a quality record.
