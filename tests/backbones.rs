@@ -76,33 +76,48 @@ fn every_backbone_beats_random_search_on_psnr() {
     }
 }
 
+/// The SVG and the statistics of `scribgen --threads THREADS draw` of the
+/// horse with `flags`, written in `dir` under `name`.
+fn drawn_on(
+    dir: &std::path::Path,
+    name: &str,
+    threads: &str,
+    flags: &[&str],
+) -> (Vec<u8>, Vec<u8>) {
+    let out = dir.join(format!("{name}-{threads}.svg"));
+    let stats = dir.join(format!("{name}-{threads}.csv"));
+    let (out_s, stats_s, horse) = (
+        out.display().to_string(),
+        stats.display().to_string(),
+        data("horse.png").display().to_string(),
+    );
+    let mut args = vec![
+        "--threads",
+        threads,
+        "draw",
+        &horse,
+        "-o",
+        &out_s,
+        "--stats",
+        &stats_s,
+        "--quiet",
+    ];
+    args.extend_from_slice(flags);
+    let (code, _, err) = scribgen(&args);
+    assert_eq!(code, 0, "{err}");
+    (std::fs::read(&out).unwrap(), std::fs::read(&stats).unwrap())
+}
+
 #[test]
 fn one_and_two_threads_give_identical_bytes() {
     let dir = scratch_dir("threads");
     for algo in ["ga", "de", "pso", "gsa", "hho", "random"] {
-        let mut outputs = Vec::new();
-        for threads in ["1", "2"] {
-            let out = dir.join(format!("{algo}-{threads}.svg"));
-            let stats = dir.join(format!("{algo}-{threads}.csv"));
-            let (code, _, err) = scribgen(&[
-                "--threads",
-                threads,
-                "draw",
-                &data("horse.png").display().to_string(),
-                "-o",
-                &out.display().to_string(),
-                "--stats",
-                &stats.display().to_string(),
-                "--algo",
-                algo,
-                "--points",
-                "400",
-                "--quiet",
-            ]);
-            assert_eq!(code, 0, "{err}");
-            outputs.push((std::fs::read(&out).unwrap(), std::fs::read(&stats).unwrap()));
-        }
-        assert_eq!(outputs[0], outputs[1], "{algo}: 1 vs 2 threads");
+        let flags = ["--algo", algo, "--points", "400"];
+        assert_eq!(
+            drawn_on(&dir, algo, "1", &flags),
+            drawn_on(&dir, algo, "2", &flags),
+            "{algo}: 1 vs 2 threads"
+        );
     }
 }
 
@@ -111,32 +126,22 @@ fn one_and_two_threads_give_identical_bytes() {
 #[test]
 fn composite_runs_side_by_side_give_identical_bytes() {
     let dir = scratch_dir("threads-composite");
-    let mut outputs = Vec::new();
-    for threads in ["1", "2", "3"] {
-        let out = dir.join(format!("c-{threads}.svg"));
-        let stats = dir.join(format!("c-{threads}.csv"));
-        let (code, _, err) = scribgen(&[
-            "--threads",
-            threads,
-            "draw",
-            &data("horse.png").display().to_string(),
-            "-o",
-            &out.display().to_string(),
-            "--stats",
-            &stats.display().to_string(),
-            "--composite",
-            "3",
-            "--algos",
-            "ga,de,pso",
-            "--points",
-            "600",
-            "--quiet",
-        ]);
-        assert_eq!(code, 0, "{err}");
-        outputs.push((std::fs::read(&out).unwrap(), std::fs::read(&stats).unwrap()));
+    let flags = [
+        "--composite",
+        "3",
+        "--algos",
+        "ga,de,pso",
+        "--points",
+        "600",
+    ];
+    let one = drawn_on(&dir, "c", "1", &flags);
+    for threads in ["2", "3"] {
+        assert_eq!(
+            one,
+            drawn_on(&dir, "c", threads, &flags),
+            "1 vs {threads} threads"
+        );
     }
-    assert_eq!(outputs[0], outputs[1], "1 vs 2 threads");
-    assert_eq!(outputs[0], outputs[2], "1 vs 3 threads");
 }
 
 /// A library caller's progress sees every generation of a composite once,
