@@ -66,10 +66,10 @@ pub struct Composition {
     pub runs: Vec<RunResult>,
     /// The union of every run's strokes: what the page shows.
     pub canvas: InkCanvas,
-    /// Each pen colour's darkness alone, in the order of first use, when
-    /// there is more than one colour (for
-    /// [`crate::evaluate::metrics::knots_by_colour`]).
-    pub darkness_by_colour: Option<Vec<Vec<f32>>>,
+    /// Each pen colour's darkness alone, with the width of its widest pen
+    /// (working pixels), in the order of first use, when there is more than
+    /// one colour (for [`crate::evaluate::metrics::knots_by_colour`]).
+    pub darkness_by_colour: Option<Vec<(Vec<f32>, f64)>>,
 }
 
 /// The seed of run `k` of a composite: SplitMix64 of the run's seed and
@@ -151,14 +151,14 @@ pub fn compose(
     })
 }
 
-/// Each pen colour's ink on a canvas of its own, when the runs use more
-/// than one colour.
+/// Each pen colour's ink on a canvas of its own, and its widest pen, when
+/// the runs use more than one colour.
 fn darkness_by_colour(
     target: &Target,
     runs: &[RunResult],
     specs: &[RunSpec],
     max_jump: Option<f64>,
-) -> Option<Vec<Vec<f32>>> {
+) -> Option<Vec<(Vec<f32>, f64)>> {
     let mut colours: Vec<&str> = Vec::new();
     for spec in specs {
         if !colours.iter().any(|c| c.eq_ignore_ascii_case(&spec.colour)) {
@@ -170,12 +170,14 @@ fn darkness_by_colour(
             .iter()
             .map(|colour| {
                 let mut canvas = InkCanvas::new(target);
+                let mut widest: f64 = 0.0;
                 for (run, spec) in runs.iter().zip(specs) {
                     if spec.colour.eq_ignore_ascii_case(colour) {
                         lay(&mut canvas, &run.points, spec.pen_radius, max_jump);
+                        widest = widest.max(2.0 * spec.pen_radius);
                     }
                 }
-                canvas.darkness()
+                (canvas.darkness(), widest)
             })
             .collect()
     })

@@ -276,7 +276,12 @@ fn measure(
             let own = polyline.as_ref().unwrap_or(document);
             let mut quality = metrics::quality(target, darkness, Some((own, layout.frame())));
             if let Some(colours) = &composition.darkness_by_colour {
-                quality.knots = metrics::knots_by_colour(colours, target.width(), target.height());
+                let (w, h) = (target.width(), target.height());
+                let cells: Vec<(&[f32], usize)> = colours
+                    .iter()
+                    .map(|(d, pen)| (d.as_slice(), metrics::knot_cell(Some(*pen), w, h)))
+                    .collect();
+                quality.knots = metrics::knots_by_colour(&cells, w, h);
             }
             quality
         },

@@ -143,7 +143,8 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             let place = placement(args, &target, &image, plotter.as_ref())?;
             let target =
                 Target::from_image(&image, &with_pen_peak(&fallback, &place, pens.as_deref()));
-            crate::evaluate::evaluate_png(&drawing, &target, place)?
+            let pen_px = first_pen_mm(pens.as_deref()) / frame_scale(place.frame);
+            crate::evaluate::evaluate_png(&drawing, &target, place, Some(pen_px))?
         }
         _ => {
             return Err(Error::usage(format!(
@@ -374,6 +375,17 @@ fn evaluate_hpgl(
     Ok((crate::evaluate::with_document(quality, &doc), plot_time))
 }
 
+/// The width of the first of `pens`, else of the default pen, mm.
+fn first_pen_mm(pens: Option<&[PenSpec]>) -> f64 {
+    pens.and_then(|p| p.first())
+        .map_or(crate::Config::default().pen_width_mm, |p| p.width_mm)
+}
+
+/// Millimetres per working pixel of a frame.
+fn frame_scale(frame: kurbo::Affine) -> f64 {
+    frame.determinant().abs().sqrt()
+}
+
 /// `params` with the demand's peak draw would have set for the first of
 /// `pens` (else the default pen) on `place`: what one pass of it lays, in
 /// working pixels (MSE and PSNR compare with that demand).
@@ -382,10 +394,8 @@ fn with_pen_peak(
     place: &Placement,
     pens: Option<&[PenSpec]>,
 ) -> TargetParams {
-    let pen_mm = pens
-        .and_then(|p| p.first())
-        .map_or(crate::Config::default().pen_width_mm, |p| p.width_mm);
-    let mm_per_px = place.frame.determinant().abs().sqrt();
+    let pen_mm = first_pen_mm(pens);
+    let mm_per_px = frame_scale(place.frame);
     TargetParams {
         peak: params.peak.or(Some((pen_mm / mm_per_px).min(1.0))),
         ..params.clone()

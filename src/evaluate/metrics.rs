@@ -26,11 +26,15 @@ pub const NEAR_PX: f64 = 2.0;
 pub const INKED: f32 = 0.05;
 /// Darkness from which a cell counts as a knot.
 pub const KNOT: f32 = 0.75;
-/// The long side, in cells, of the raster knots are judged on: the
-/// default working raster, whose 1 mm cells are three widths of the
-/// default pen. On a finer raster one clean line fills its cells (a 0.3 mm
-/// pen on the 0.25 mm cells of `--resolution 1024`), so darkness is
-/// averaged to cells of about 1/256 of the long side first.
+/// How many pen widths a knot's cell is across: one clean pass of the pen
+/// darkens it by 0.3, so a cell three-quarters black holds about two and a
+/// half passes. The default pen (0.3 mm) on the default raster (1 mm
+/// pixels) has cells of one pixel; a pen that fills its pixels (0.3 mm on
+/// the 0.25 mm pixels of `--resolution 1024`, a 0.5 mm pen on an A4 page)
+/// is judged on cells of several.
+pub const KNOT_CELL_PENS: f64 = 10.0 / 3.0;
+/// The long side, in cells, of the raster knots are judged on when the
+/// pen is not known (a PNG): the default working raster's.
 pub const KNOT_RASTER: usize = 256;
 /// A stroke longer than this fraction of the drawing's long side is long.
 pub const LONG_STROKE: f64 = 0.10;
@@ -108,7 +112,16 @@ pub fn quality(target: &Target, darkness: &[f32], paths: Option<(&Document, Affi
         coverage,
         edge_coverage,
         precision,
-        knots: knots(darkness, w, h),
+        knots: knots(
+            darkness,
+            w,
+            h,
+            knot_cell(
+                paths.and_then(|(doc, frame)| widest_pen_px(doc, frame)),
+                w,
+                h,
+            ),
+        ),
         long_strokes: paths
             .map(|(doc, frame)| long_strokes(doc, w.max(h) as f64 * frame_scale(frame))),
         ink: mean(darkness),
@@ -189,33 +202,51 @@ pub fn precision(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> f64 
     ratio(on, darkness.iter().map(|&d| d as f64).sum())
 }
 
+/// The side, in pixels, of the cells knots are judged on: [`KNOT_CELL_PENS`]
+/// widths of the pen (`pen_px` working pixels wide), rounded, at least 1;
+/// without a pen, 1/[`KNOT_RASTER`] of the raster's long side.
+pub fn knot_cell(pen_px: Option<f64>, w: usize, h: usize) -> usize {
+    match pen_px {
+        Some(px) if px.is_finite() => ((px * KNOT_CELL_PENS).round() as usize).max(1),
+        _ => (w.max(h) / KNOT_RASTER).max(1),
+    }
+}
+
 /// The fraction of the ink mass in cells at least [`KNOT`] dark: ink piled
 /// into solid black (the paper's published drawings: about 0.06). A cell is
-/// a square of `k` × `k` pixels, `k` the raster's long side ÷
-/// [`KNOT_RASTER`] (at least 1), its darkness their mean; cells cut by the
-/// border average the pixels they hold.
-pub fn knots(darkness: &[f32], w: usize, h: usize) -> f64 {
-    let (piled, ink) = piled(darkness, w, h);
+/// a square of `cell` × `cell` pixels ([`knot_cell`]), its darkness their
+/// mean; cells cut by the border average the pixels they hold.
+pub fn knots(darkness: &[f32], w: usize, h: usize, cell: usize) -> f64 {
+    let (piled, ink) = piled(darkness, w, h, cell);
     ratio(piled, ink)
 }
 
 /// [`knots`] of a drawing in several pen colours, `colours` holding each
-/// colour's darkness alone: the ink piled within each colour over all the
-/// ink. Pens of different colours over one outline are a many-coloured
-/// line, not a solid black knot (the blind panel of composite modes
-/// preferred four runs retracing the outlines, QUALITY.md).
-pub fn knots_by_colour(colours: &[Vec<f32>], w: usize, h: usize) -> f64 {
+/// colour's darkness alone with its cell: the ink piled within each colour
+/// over all the ink. Pens of different colours over one outline are a
+/// many-coloured line, not a solid black knot (the blind panel of
+/// composite modes preferred four runs retracing the outlines, QUALITY.md).
+pub fn knots_by_colour(colours: &[(&[f32], usize)], w: usize, h: usize) -> f64 {
     let (piled, ink) = colours
         .iter()
-        .map(|d| piled(d, w, h))
+        .map(|(d, cell)| piled(d, w, h, *cell))
         .fold((0.0, 0.0), |(p, i), (dp, di)| (p + dp, i + di));
     ratio(piled, ink)
 }
 
+/// The widest pen of `doc`, in the working pixels `frame` maps onto its
+/// page; `None` without layers.
+pub fn widest_pen_px(doc: &Document, frame: Affine) -> Option<f64> {
+    doc.layers
+        .iter()
+        .map(|l| l.pen.width_mm / frame_scale(frame))
+        .reduce(f64::max)
+}
+
 /// The ink in cells at least [`KNOT`] dark, and all the ink.
-fn piled(darkness: &[f32], w: usize, h: usize) -> (f64, f64) {
+fn piled(darkness: &[f32], w: usize, h: usize, k: usize) -> (f64, f64) {
     assert_eq!(darkness.len(), w * h, "darkness must cover the raster");
-    let k = (w.max(h) / KNOT_RASTER).max(1);
+    let k = k.max(1);
     let mut piled = 0.0;
     for cell_y in (0..h).step_by(k) {
         for cell_x in (0..w).step_by(k) {
@@ -637,23 +668,31 @@ mod tests {
             .map(|i| if i % w == 8 { 0.5 } else { 0.0 })
             .collect();
         let union: Vec<f32> = pen.iter().map(|d| 2.0 * d).collect();
-        assert_eq!(knots(&union, w, h), 1.0);
-        assert_eq!(knots_by_colour(&[pen.clone(), pen], w, h), 0.0);
+        assert_eq!(knots(&union, w, h, 1), 1.0);
+        assert_eq!(knots_by_colour(&[(&pen, 1), (&pen, 1)], w, h), 0.0);
         assert_eq!(
-            knots_by_colour(std::slice::from_ref(&union), w, h),
-            knots(&union, w, h)
+            knots_by_colour(&[(&union, 1)], w, h),
+            knots(&union, w, h, 1)
         );
     }
 
     #[test]
-    fn knots_are_judged_on_cells_of_a_256_raster() {
-        // One clean line, one pixel wide, on a 1024 raster (a 0.3 mm pen on
-        // 0.25 mm cells) is not a knot; a solid patch is.
+    fn knots_are_judged_on_cells_a_few_pen_widths_across() {
+        // One clean line, one pixel wide (a 0.3 mm pen on the 0.25 mm
+        // pixels of --resolution 1024: 1.2 px), is not a knot; a solid
+        // patch is.
         let (w, h) = (1024, 1024);
+        let cell = knot_cell(Some(1.2), w, h);
+        assert_eq!(cell, 4);
+        assert_eq!(
+            knot_cell(None, w, h),
+            4,
+            "without a pen: 1/256 of the long side"
+        );
         let line: Vec<f32> = (0..w * h)
             .map(|i| if i % w == 500 { 1.0 } else { 0.0 })
             .collect();
-        assert_eq!(knots(&line, w, h), 0.0);
+        assert_eq!(knots(&line, w, h, cell), 0.0);
         let mut patch = line;
         for y in 100..120 {
             for x in 100..120 {
@@ -662,12 +701,14 @@ mod tests {
         }
         let patch_ink = 400.0;
         let expected = patch_ink / (patch_ink + 1024.0);
-        assert!((knots(&patch, w, h) - expected).abs() < 1e-9);
-        // At 256 px, cells are pixels: the line alone is solid black.
+        assert!((knots(&patch, w, h, cell) - expected).abs() < 1e-9);
+        // The default pen on the default raster: cells are pixels, and a
+        // line laid solid black there is a knot.
+        assert_eq!(knot_cell(Some(0.3), 256, 256), 1);
         let small: Vec<f32> = (0..256 * 256)
             .map(|i| if i % 256 == 50 { 1.0 } else { 0.0 })
             .collect();
-        assert_eq!(knots(&small, 256, 256), 1.0);
+        assert_eq!(knots(&small, 256, 256, 1), 1.0);
     }
 
     #[test]

@@ -206,15 +206,20 @@ pub fn evaluate_svg(
 }
 
 /// Evaluates a PNG rendering of the page (dark ink on light paper) placed by
-/// `placement`.
+/// `placement`, drawn with a pen `pen_px` working pixels wide when known
+/// (knots are judged on cells a few pen widths across).
 pub fn evaluate_png(
     image: &image::DynamicImage,
     target: &Target,
     placement: Placement,
+    pen_px: Option<f64>,
 ) -> Result<Evaluation, Error> {
     let darkness = page_raster_darkness(image, target, placement)?;
+    let mut quality = metrics::quality(target, &darkness, None);
+    let (w, h) = (target.width(), target.height());
+    quality.knots = metrics::knots(&darkness, w, h, metrics::knot_cell(pen_px, w, h));
     Ok(Evaluation {
-        quality: crate::evaluate::metrics::quality(target, &darkness, None),
+        quality,
         pen_down_mm: None,
         pen_up_mm: None,
         paths: None,
@@ -256,15 +261,13 @@ pub fn knots_by_colour(
                 metadata: Vec::new(),
                 ..*doc
             };
-            raster::svg_darkness(
-                &crate::output::svg::to_svg(&alone),
-                w as u32,
-                h as u32,
-                frame,
-            )
+            let cell = metrics::knot_cell(metrics::widest_pen_px(&alone, frame), w, h);
+            let svg = crate::output::svg::to_svg(&alone);
+            Ok((raster::svg_darkness(&svg, w as u32, h as u32, frame)?, cell))
         })
-        .collect::<Result<Vec<_>, Error>>()?;
-    Ok(Some(metrics::knots_by_colour(&darkness, w, h)))
+        .collect::<Result<Vec<(Vec<f32>, usize)>, Error>>()?;
+    let colours: Vec<(&[f32], usize)> = darkness.iter().map(|(d, c)| (d.as_slice(), *c)).collect();
+    Ok(Some(metrics::knots_by_colour(&colours, w, h)))
 }
 
 /// Attaches the vector facts of `doc` to a quality record.
