@@ -229,7 +229,9 @@ pub fn evaluate_png(
 /// Knots of `doc` judged per pen colour ([`metrics::knots_by_colour`]),
 /// each colour's layers rendered alone by resvg onto the working raster
 /// through `frame`; `None` when the document has one colour (then knots of
-/// the whole rendering are the same thing).
+/// the whole rendering are the same thing) or more colours than a drawing
+/// has pens ([`crate::MAX_PENS`]: a foreign SVG with a colour per path
+/// would otherwise cost a rendering per path).
 pub fn knots_by_colour(
     doc: &Document,
     target: &Target,
@@ -241,6 +243,9 @@ pub fn knots_by_colour(
             .iter()
             .any(|c| c.eq_ignore_ascii_case(&layer.pen.color))
         {
+            if colours.len() == crate::MAX_PENS {
+                return Ok(None);
+            }
             colours.push(&layer.pen.color);
         }
     }
@@ -314,4 +319,52 @@ fn page_raster_darkness(
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::document::{Layer, Pen};
+
+    /// A 64 × 64 mm page whose layers are one short stroke each, in
+    /// `colours` colours.
+    fn page(colours: usize) -> Document {
+        let layers = (0..colours)
+            .map(|k| Layer {
+                pen: Pen {
+                    number: k as u32 + 1,
+                    color: format!("#{:06x}", k * 997),
+                    width_mm: 0.3,
+                },
+                paths: vec![crate::document::polyline(&[
+                    kurbo::Point::new(10.0, 10.0 + (k % 40) as f64),
+                    kurbo::Point::new(50.0, 10.0 + (k % 40) as f64),
+                ])],
+            })
+            .collect();
+        Document {
+            width_mm: 64.0,
+            height_mm: 64.0,
+            layers,
+            frame: Affine::IDENTITY,
+            metadata: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn knots_by_colour_renders_at_most_one_image_per_pen() {
+        let target = Target::from_demand(64, 64, vec![128; 64 * 64]);
+        let two = knots_by_colour(&page(2), &target, Affine::IDENTITY).unwrap();
+        assert_eq!(two, Some(0.0));
+        assert_eq!(
+            knots_by_colour(&page(1), &target, Affine::IDENTITY).unwrap(),
+            None
+        );
+        // A colour per path, as a foreign SVG may have: judged as a whole.
+        let many = page(crate::MAX_PENS + 1);
+        assert_eq!(
+            knots_by_colour(&many, &target, Affine::IDENTITY).unwrap(),
+            None
+        );
+    }
 }
