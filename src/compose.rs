@@ -4,6 +4,7 @@
 
 use crate::Error;
 use crate::canvas::{InkCanvas, Stamp};
+use crate::evaluate::metrics::{self, KnotsByColour};
 use crate::optimize::{
     self, BackboneParams, GenerationStats, Grow, ProgressiveParams, Rng, RunResult, SearchSpace,
 };
@@ -66,10 +67,9 @@ pub struct Composition {
     pub runs: Vec<RunResult>,
     /// The union of every run's strokes: what the page shows.
     pub canvas: InkCanvas,
-    /// Each pen colour's darkness alone, with the width of its widest pen
-    /// (working pixels), in the order of first use, when there is more than
-    /// one colour (for [`crate::evaluate::metrics::knots_by_colour`]).
-    pub darkness_by_colour: Option<Vec<(Vec<f32>, f64)>>,
+    /// Knots judged per pen colour ([`KnotsByColour`]), when the runs use
+    /// more than one colour.
+    pub knots_by_colour: Option<f64>,
 }
 
 /// The seed of run `k` of a composite: SplitMix64 of the run's seed and
@@ -129,11 +129,11 @@ pub fn compose(
             offset += spec.points;
         }
         if mode == CompositeMode::Shared {
-            let darkness_by_colour = darkness_by_colour(target, &runs, specs, common.max_jump);
+            let knots_by_colour = knots_by_colour(target, &runs, specs, common.max_jump);
             return Ok(Composition {
                 runs,
                 canvas: shared,
-                darkness_by_colour,
+                knots_by_colour,
             });
         }
         runs
@@ -143,44 +143,50 @@ pub fn compose(
     for (run, spec) in runs.iter().zip(specs) {
         lay(&mut union, &run.points, spec.pen_radius, common.max_jump);
     }
-    let darkness_by_colour = darkness_by_colour(target, &runs, specs, common.max_jump);
+    let knots_by_colour = knots_by_colour(target, &runs, specs, common.max_jump);
     Ok(Composition {
         runs,
         canvas: union,
-        darkness_by_colour,
+        knots_by_colour,
     })
 }
 
-/// Each pen colour's ink on a canvas of its own, and its widest pen, when
-/// the runs use more than one colour.
-fn darkness_by_colour(
+/// Knots judged per pen colour, each colour's ink laid on a canvas of its
+/// own (one at a time), when the runs use more than one colour.
+fn knots_by_colour(
     target: &Target,
     runs: &[RunResult],
     specs: &[RunSpec],
     max_jump: Option<f64>,
-) -> Option<Vec<(Vec<f32>, f64)>> {
+) -> Option<f64> {
     let mut colours: Vec<&str> = Vec::new();
     for spec in specs {
         if !colours.iter().any(|c| c.eq_ignore_ascii_case(&spec.colour)) {
             colours.push(&spec.colour);
         }
     }
-    (colours.len() > 1).then(|| {
-        colours
-            .iter()
-            .map(|colour| {
-                let mut canvas = InkCanvas::new(target);
-                let mut widest: f64 = 0.0;
-                for (run, spec) in runs.iter().zip(specs) {
-                    if spec.colour.eq_ignore_ascii_case(colour) {
-                        lay(&mut canvas, &run.points, spec.pen_radius, max_jump);
-                        widest = widest.max(2.0 * spec.pen_radius);
-                    }
-                }
-                (canvas.darkness(), widest)
-            })
-            .collect()
-    })
+    if colours.len() < 2 {
+        return None;
+    }
+    let (w, h) = (target.width(), target.height());
+    let mut knots = KnotsByColour::default();
+    for colour in colours {
+        let mut canvas = InkCanvas::new(target);
+        let mut widest: f64 = 0.0;
+        for (run, spec) in runs.iter().zip(specs) {
+            if spec.colour.eq_ignore_ascii_case(colour) {
+                lay(&mut canvas, &run.points, spec.pen_radius, max_jump);
+                widest = widest.max(2.0 * spec.pen_radius);
+            }
+        }
+        knots.add(
+            &canvas.darkness(),
+            w,
+            h,
+            metrics::knot_cell(Some(widest), w, h),
+        );
+    }
+    Some(knots.knots())
 }
 
 /// One run of `spec` on `canvas`, scoring on `threads` threads.

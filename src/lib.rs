@@ -275,13 +275,8 @@ fn measure(
         || {
             let own = polyline.as_ref().unwrap_or(document);
             let mut quality = metrics::quality(target, darkness, Some((own, layout.frame())));
-            if let Some(colours) = &composition.darkness_by_colour {
-                let (w, h) = (target.width(), target.height());
-                let cells: Vec<(&[f32], usize)> = colours
-                    .iter()
-                    .map(|(d, pen)| (d.as_slice(), metrics::knot_cell(Some(*pen), w, h)))
-                    .collect();
-                quality.knots = metrics::knots_by_colour(&cells, w, h);
+            if let Some(knots) = composition.knots_by_colour {
+                quality.knots = knots;
             }
             quality
         },

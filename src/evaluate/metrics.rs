@@ -53,7 +53,7 @@ pub struct Quality {
     pub precision: f64,
     /// The fraction of the ink mass in cells (about 1/256 of the long
     /// side) darker than 0.75; in a drawing of several pen colours, each
-    /// colour's ink judged alone ([`knots_by_colour`]).
+    /// colour's ink judged alone ([`KnotsByColour`]).
     pub knots: f64,
     /// The fraction of the pen-down length in strokes longer than 10 % of
     /// the drawing's long side; `None` without paths (a PNG).
@@ -221,17 +221,31 @@ pub fn knots(darkness: &[f32], w: usize, h: usize, cell: usize) -> f64 {
     ratio(piled, ink)
 }
 
-/// [`knots`] of a drawing in several pen colours, `colours` holding each
-/// colour's darkness alone with its cell: the ink piled within each colour
-/// over all the ink. Pens of different colours over one outline are a
-/// many-coloured line, not a solid black knot (the blind panel of
-/// composite modes preferred four runs retracing the outlines, QUALITY.md).
-pub fn knots_by_colour(colours: &[(&[f32], usize)], w: usize, h: usize) -> f64 {
-    let (piled, ink) = colours
-        .iter()
-        .map(|(d, cell)| piled(d, w, h, *cell))
-        .fold((0.0, 0.0), |(p, i), (dp, di)| (p + dp, i + di));
-    ratio(piled, ink)
+/// [`knots`] of a drawing in several pen colours, each colour's darkness
+/// added alone with its cell: the ink piled within each colour over all
+/// the ink. Pens of different colours over one outline are a many-coloured
+/// line, not a solid black knot (the blind panel of composite modes
+/// preferred four runs retracing the outlines, QUALITY.md). Colours are
+/// added one at a time, so that only one colour's raster need exist at
+/// once.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct KnotsByColour {
+    piled: f64,
+    ink: f64,
+}
+
+impl KnotsByColour {
+    /// Adds one colour's darkness, judged on cells of `cell` pixels.
+    pub fn add(&mut self, darkness: &[f32], w: usize, h: usize, cell: usize) {
+        let (piled, ink) = piled(darkness, w, h, cell);
+        self.piled += piled;
+        self.ink += ink;
+    }
+
+    /// The fraction of all the colours' ink piled within its own colour.
+    pub fn knots(&self) -> f64 {
+        ratio(self.piled, self.ink)
+    }
 }
 
 /// The widest pen of `doc`, in the working pixels `frame` maps onto its
@@ -669,11 +683,13 @@ mod tests {
             .collect();
         let union: Vec<f32> = pen.iter().map(|d| 2.0 * d).collect();
         assert_eq!(knots(&union, w, h, 1), 1.0);
-        assert_eq!(knots_by_colour(&[(&pen, 1), (&pen, 1)], w, h), 0.0);
-        assert_eq!(
-            knots_by_colour(&[(&union, 1)], w, h),
-            knots(&union, w, h, 1)
-        );
+        let mut two = KnotsByColour::default();
+        two.add(&pen, w, h, 1);
+        two.add(&pen, w, h, 1);
+        assert_eq!(two.knots(), 0.0);
+        let mut one = KnotsByColour::default();
+        one.add(&union, w, h, 1);
+        assert_eq!(one.knots(), knots(&union, w, h, 1));
     }
 
     #[test]

@@ -226,7 +226,7 @@ pub fn evaluate_png(
     })
 }
 
-/// Knots of `doc` judged per pen colour ([`metrics::knots_by_colour`]),
+/// Knots of `doc` judged per pen colour ([`metrics::KnotsByColour`]),
 /// each colour's layers rendered alone by resvg onto the working raster
 /// through `frame`; `None` when the document has one colour (then knots of
 /// the whole rendering are the same thing) or more colours than a drawing
@@ -253,26 +253,28 @@ pub fn knots_by_colour(
         return Ok(None);
     }
     let (w, h) = (target.width(), target.height());
-    let darkness = colours
-        .iter()
-        .map(|colour| {
-            let alone = Document {
-                layers: doc
-                    .layers
-                    .iter()
-                    .filter(|l| l.pen.color.eq_ignore_ascii_case(colour))
-                    .cloned()
-                    .collect(),
-                metadata: Vec::new(),
-                ..*doc
-            };
-            let cell = metrics::knot_cell(metrics::widest_pen_px(&alone, frame), w, h);
-            let svg = crate::output::svg::to_svg(&alone);
-            Ok((raster::svg_darkness(&svg, w as u32, h as u32, frame)?, cell))
-        })
-        .collect::<Result<Vec<(Vec<f32>, usize)>, Error>>()?;
-    let colours: Vec<(&[f32], usize)> = darkness.iter().map(|(d, c)| (d.as_slice(), *c)).collect();
-    Ok(Some(metrics::knots_by_colour(&colours, w, h)))
+    let mut knots = metrics::KnotsByColour::default();
+    for colour in colours {
+        let alone = Document {
+            layers: doc
+                .layers
+                .iter()
+                .filter(|l| l.pen.color.eq_ignore_ascii_case(colour))
+                .cloned()
+                .collect(),
+            metadata: Vec::new(),
+            ..*doc
+        };
+        let cell = metrics::knot_cell(metrics::widest_pen_px(&alone, frame), w, h);
+        let svg = crate::output::svg::to_svg(&alone);
+        knots.add(
+            &raster::svg_darkness(&svg, w as u32, h as u32, frame)?,
+            w,
+            h,
+            cell,
+        );
+    }
+    Ok(Some(knots.knots()))
 }
 
 /// Attaches the vector facts of `doc` to a quality record.
