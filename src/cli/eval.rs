@@ -3,6 +3,7 @@
 use super::scribble_args::{PageArgs, RasterArgs};
 use crate::Error;
 use crate::document::PenSpec;
+use crate::evaluate::metrics::frame_scale;
 use crate::evaluate::{Evaluation, Placement};
 use crate::output::record::{self, Record, SlotPen};
 use crate::profile::{Paper, PlotterChoice, Profile};
@@ -379,11 +380,6 @@ fn evaluate_hpgl(
 fn first_pen_mm(pens: Option<&[PenSpec]>) -> f64 {
     pens.and_then(|p| p.first())
         .map_or(crate::Config::default().pen_width_mm, |p| p.width_mm)
-}
-
-/// Millimetres per working pixel of a frame.
-fn frame_scale(frame: kurbo::Affine) -> f64 {
-    frame.determinant().abs().sqrt()
 }
 
 /// `params` with the demand's peak draw would have set for the first of

@@ -302,8 +302,9 @@ pub fn long_strokes(doc: &Document, long_side: f64) -> f64 {
     ratio(long, all)
 }
 
-/// The length scale of a frame (its uniform scale factor).
-fn frame_scale(frame: Affine) -> f64 {
+/// The length scale of a frame (its uniform scale factor): millimetres per
+/// working pixel of a layout's frame.
+pub(crate) fn frame_scale(frame: Affine) -> f64 {
     frame.determinant().abs().sqrt()
 }
 
