@@ -51,9 +51,9 @@ pub struct Quality {
     pub edge_coverage: f64,
     /// The fraction of the ink mass within 2 px of the subject's pixels.
     pub precision: f64,
-    /// The fraction of the ink mass in cells (about 1/256 of the long
-    /// side) darker than 0.75; in a drawing of several pen colours, each
-    /// colour's ink judged alone ([`KnotsByColour`]).
+    /// The fraction of the ink mass in cells ([`knot_cell`]: 10/3 pen
+    /// widths across) darker than 0.75; in a drawing of several pen
+    /// colours, each colour's ink judged alone ([`KnotsByColour`]).
     pub knots: f64,
     /// The fraction of the pen-down length in strokes longer than 10 % of
     /// the drawing's long side; `None` without paths (a PNG).
