@@ -291,11 +291,7 @@ fn measure(
                 target.height() as u32,
                 layout.frame(),
             )?;
-            let mut quality = metrics::quality(target, &rendered, Some((document, layout.frame())));
-            if let Some(knots) = evaluate::knots_by_colour(document, target, layout.frame())? {
-                quality.knots = knots;
-            }
-            Ok(Some(quality))
+            evaluate::document_quality(target, &rendered, document, layout.frame()).map(Some)
         },
     );
     Ok((quality, smoothed_quality?))

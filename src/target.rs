@@ -255,13 +255,19 @@ fn grayscale_over_white(image: &DynamicImage) -> ImageBuffer<Luma<f32>, Vec<f32>
     })
 }
 
+/// The pixel at (x, y), the nearest edge pixel outside the image.
+fn edge_replicated(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> impl Fn(i64, i64) -> f32 + '_ {
+    let (w, h) = (img.width() as i64, img.height() as i64);
+    move |x, y| {
+        img.get_pixel(x.clamp(0, w - 1) as u32, y.clamp(0, h - 1) as u32)
+            .0[0]
+    }
+}
+
 /// ∇²I with the 5-point stencil, edges replicated.
 fn laplacian(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
     let (w, h) = (img.width() as i64, img.height() as i64);
-    let at = |x: i64, y: i64| {
-        img.get_pixel(x.clamp(0, w - 1) as u32, y.clamp(0, h - 1) as u32)
-            .0[0]
-    };
+    let at = edge_replicated(img);
     let mut out = Vec::with_capacity((w * h) as usize);
     for y in 0..h {
         for x in 0..w {
@@ -303,10 +309,7 @@ fn contour_strength(
 /// |∇I| by central differences, edges replicated.
 fn gradient_magnitude(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
     let (w, h) = (img.width() as i64, img.height() as i64);
-    let at = |x: i64, y: i64| {
-        img.get_pixel(x.clamp(0, w - 1) as u32, y.clamp(0, h - 1) as u32)
-            .0[0]
-    };
+    let at = edge_replicated(img);
     let mut out = Vec::with_capacity((w * h) as usize);
     for y in 0..h {
         for x in 0..w {

@@ -368,11 +368,7 @@ fn evaluate_hpgl(
         place.frame,
     )?;
     let plot_time = crate::profile::plot_time_s(&doc, &profile);
-    let mut quality =
-        crate::evaluate::metrics::quality(&target, &darkness, Some((&doc, place.frame)));
-    if let Some(knots) = crate::evaluate::knots_by_colour(&doc, &target, place.frame)? {
-        quality.knots = knots;
-    }
+    let quality = crate::evaluate::document_quality(&target, &darkness, &doc, place.frame)?;
     Ok((crate::evaluate::with_document(quality, &doc), plot_time))
 }
 

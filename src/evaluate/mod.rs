@@ -198,11 +198,25 @@ pub fn evaluate_svg(
         frame,
     )?;
     let doc = read::svg::document(text)?;
-    let mut quality = metrics::quality(target, &darkness, Some((&doc, frame)));
-    if let Some(knots) = knots_by_colour(&doc, target, frame)? {
+    Ok(with_document(
+        document_quality(target, &darkness, &doc, frame)?,
+        &doc,
+    ))
+}
+
+/// The measures of `darkness`, the rendering of `doc` through `frame`,
+/// with knots judged per pen colour when it has several.
+pub fn document_quality(
+    target: &Target,
+    darkness: &[f32],
+    doc: &Document,
+    frame: Affine,
+) -> Result<Quality, Error> {
+    let mut quality = metrics::quality(target, darkness, Some((doc, frame)));
+    if let Some(knots) = knots_by_colour(doc, target, frame)? {
         quality.knots = knots;
     }
-    Ok(with_document(quality, &doc))
+    Ok(quality)
 }
 
 /// Evaluates a PNG rendering of the page (dark ink on light paper) placed by
@@ -232,11 +246,7 @@ pub fn evaluate_png(
 /// the whole rendering are the same thing) or more colours than a drawing
 /// has pens ([`crate::MAX_PENS`]: a foreign SVG with a colour per path
 /// would otherwise cost a rendering per path).
-pub fn knots_by_colour(
-    doc: &Document,
-    target: &Target,
-    frame: Affine,
-) -> Result<Option<f64>, Error> {
+fn knots_by_colour(doc: &Document, target: &Target, frame: Affine) -> Result<Option<f64>, Error> {
     let mut colours: Vec<&str> = Vec::new();
     for layer in &doc.layers {
         if !colours
