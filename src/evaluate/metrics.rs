@@ -156,15 +156,25 @@ pub(crate) fn percentile(values: &[f32], q: f64) -> f32 {
 /// The fraction of `subject` within [`NEAR_PX`] of a pixel darker than
 /// [`INKED`]: how much of the subject is drawn.
 pub fn coverage(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> f64 {
+    let total = subject.iter().filter(|&&s| s).count();
+    let missed = missed(subject, darkness, w, h)
+        .iter()
+        .filter(|&&m| m)
+        .count();
+    ratio((total - missed) as f64, total as f64)
+}
+
+/// The pixels of `subject` farther than [`NEAR_PX`] from ink: what
+/// [`coverage`] counts as not drawn, as a map to look at beside the drawing
+/// (`examples/coverage_map.rs`).
+pub fn missed(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> Vec<bool> {
     let inked: Vec<bool> = darkness.iter().map(|&d| d > INKED).collect();
     let near_ink = dilate(&inked, w, h, NEAR_PX);
-    let total = subject.iter().filter(|&&s| s).count();
-    let reached = subject
+    subject
         .iter()
         .zip(&near_ink)
-        .filter(|&(&s, &n)| s && n)
-        .count();
-    ratio(reached as f64, total as f64)
+        .map(|(&s, &n)| s && !n)
+        .collect()
 }
 
 /// The fraction of the subject's edges within [`NEAR_PX`] of ink, the edges
@@ -179,13 +189,24 @@ pub fn coverage(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> f64 {
 /// contour drawing puts its line, and at twice the scale fine texture
 /// merges while outlines hold.
 pub fn edge_coverage(target: &Target, darkness: &[f32]) -> f64 {
+    coverage(
+        &edge_pixels(target),
+        darkness,
+        target.width(),
+        target.height(),
+    )
+}
+
+/// The edges [`edge_coverage`] counts: pixels with the image's gradient
+/// magnitude at twice the LoG's σ at or above its 85th percentile (and
+/// above 0).
+pub fn edge_pixels(target: &Target) -> Vec<bool> {
     let g = target.gradient();
     if g.is_empty() {
-        return 0.0;
+        return Vec::new();
     }
     let threshold = percentile(g, SUBJECT_PERCENTILE);
-    let edges: Vec<bool> = g.iter().map(|&v| v > 0.0 && v >= threshold).collect();
-    coverage(&edges, darkness, target.width(), target.height())
+    g.iter().map(|&v| v > 0.0 && v >= threshold).collect()
 }
 
 /// The fraction of the ink mass within [`NEAR_PX`] of `subject`: how much
@@ -736,5 +757,18 @@ mod tests {
             .collect();
         assert_eq!(edge_score(&t, &shifted, 1.0).f1, 0.0);
         assert_eq!(edge_score(&t, &shifted, 2.0).f1, 1.0);
+    }
+
+    #[test]
+    fn missed_marks_the_subject_beyond_two_pixels_of_ink() {
+        // A subject row across a 9 × 1 strip, ink on its first pixel: the
+        // pixels 0..=2 are reached, 3.. are missed.
+        let subject = vec![true; 9];
+        let mut ink = vec![0.0f32; 9];
+        ink[0] = 1.0;
+        let missed = missed(&subject, &ink, 9, 1);
+        assert_eq!(missed.iter().position(|&m| m), Some(3));
+        assert_eq!(missed.iter().filter(|&&m| m).count(), 6);
+        assert_eq!(coverage(&subject, &ink, 9, 1), 3.0 / 9.0);
     }
 }
