@@ -346,13 +346,22 @@ impl Config {
             );
             return Err(serde::de::Error::custom(why));
         }
-        let table = serde_json::to_value(table).expect("a TOML table is JSON");
-        let mut merged = serde_json::to_value(Self::for_style(style.unwrap_or(preset.style)))
-            .expect("a config serialises");
-        merge_json(&mut merged, table);
-        merged["style"] =
-            serde_json::to_value(style.unwrap_or(preset.style)).expect("a style serialises");
-        Ok(Self::deserialize(merged).expect("a merged preset is a preset"))
+        let mut table = serde_json::to_value(table).expect("a TOML table is JSON");
+        let style = style.unwrap_or(preset.style);
+        table["style"] = serde_json::to_value(style).expect("a style serialises");
+        Ok(Self::for_style(style)
+            .merged(table)
+            .expect("a merged preset is a preset"))
+    }
+
+    /// These settings with `over`'s keys on top, nested tables merged key
+    /// by key, then read back as settings: the one way a preset and the
+    /// command line's flags (`cli::ScribbleArgs`) are laid over defaults.
+    /// An error is a key or value that no setting takes.
+    pub(crate) fn merged(&self, over: serde_json::Value) -> Result<Self, serde_json::Error> {
+        let mut merged = serde_json::to_value(self).expect("a config serialises");
+        merge_json(&mut merged, over);
+        Self::deserialize(merged)
     }
 
     /// The layout of a `raster` (working pixels, width and height) made from

@@ -44,6 +44,14 @@ fn main() {
             }
             std::process::exit(0);
         }
+        // A value its flag refuses: one line, like every other usage error
+        // (clap adds a blank line and a pointer to --help).
+        Err(e) if e.kind() == clap::error::ErrorKind::ValueValidation => {
+            let text = e.render().to_string();
+            let line = text.lines().next().unwrap_or_default();
+            let _ = writeln!(std::io::stderr(), "scribgen: {line} (see --help)");
+            std::process::exit(2);
+        }
         Err(e) => e.exit(),
     };
     let cli = scribgen::cli::Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());

@@ -6,6 +6,7 @@ use super::draw::render;
 use super::plotter::{PlotterArgs, Plotters, pen_notes};
 use super::{ScribbleArgs, check_png_size};
 use crate::batch::{Batch, Outcome, Render, Shard, Status};
+use crate::optimize::Algo;
 use crate::output::file::Format;
 use crate::{Config, Drawing, Error};
 use clap::Args;
@@ -46,7 +47,7 @@ pub struct BatchArgs {
     pub scribble: ScribbleArgs,
     /// Backbones of the composite runs, used in turn (e.g. ga,de,pso,hho).
     #[arg(long, value_delimiter = ',')]
-    pub algos: Vec<String>,
+    pub algos: Vec<Algo>,
     /// The plotter outputs' profile and paper.
     #[command(flatten)]
     pub plotter: PlotterArgs,
@@ -118,7 +119,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Error> {
         }
     }
     let plotters = Plotters::from_args(&args.plotter, &formats)?;
-    plotters.check_page(args.scribble.page.page.as_deref())?;
+    plotters.check_page(args.scribble.page.page)?;
     let mut config = args.scribble.config(plotters.page(), &args.algos)?;
     plotters.apply(&mut config)?;
     for note in pen_notes(&config, &plotters, &formats) {

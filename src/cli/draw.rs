@@ -3,6 +3,7 @@
 use super::plotter::{PlotterArgs, Plotters, pen_notes};
 use super::progress::Progress;
 use super::{ScribbleArgs, check_png_size, refuse_input_as_output, side_output_format};
+use crate::optimize::Algo;
 use crate::output::animation::{self, AnimationFormat};
 use crate::output::file::{Format, check_writable, write_set};
 use crate::output::plot::PlotterFrame;
@@ -34,7 +35,7 @@ pub struct DrawArgs {
     pub scribble: ScribbleArgs,
     /// Backbones of the composite runs, used in turn (e.g. ga,de,pso,hho).
     #[arg(long, value_delimiter = ',')]
-    pub algos: Vec<String>,
+    pub algos: Vec<Algo>,
     /// The plotter outputs' profile and paper.
     #[command(flatten)]
     pub plotter: PlotterArgs,
@@ -91,7 +92,7 @@ struct Plan<'a> {
 pub fn run(args: &DrawArgs) -> Result<(), Error> {
     let plan = plan_outputs(args)?;
     let plotters = Plotters::from_args(&args.plotter, &plan.formats)?;
-    plotters.check_page(args.scribble.page.page.as_deref())?;
+    plotters.check_page(args.scribble.page.page)?;
     let mut config = args.scribble.config(plotters.page(), &args.algos)?;
     plotters.apply(&mut config)?;
     let (image, _memory) = read_input(args, &plan, &config)?;

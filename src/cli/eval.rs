@@ -1,10 +1,11 @@
 //! `scribgen eval`: a written file measured against its input's target.
 
-use super::scribble_args::{PageArgs, RasterArgs};
+use super::scribble_args::{PageArgs, Pens, RasterArgs};
 use crate::Error;
 use crate::document::PenSpec;
 use crate::evaluate::metrics::frame_scale;
 use crate::evaluate::{Evaluation, Placement};
+use crate::layout::PageSize;
 use crate::output::record::{self, Record, SlotPen};
 use crate::profile::{Paper, PlotterChoice, Profile};
 use crate::target::{Target, TargetParams};
@@ -39,7 +40,7 @@ pub struct EvalArgs {
     /// The pens given to draw, colour:width_mm in turn (HP-GL has pen
     /// numbers, not widths) [default: the record's, else the default pen's].
     #[arg(long)]
-    pub pens: Option<String>,
+    pub pens: Option<Pens>,
     /// Print one JSON object on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -80,10 +81,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
         ..Default::default()
     }
     .validate()?;
-    let pens = match &args.pens {
-        Some(text) => Some(PenSpec::parse_list(text)?),
-        None => None,
-    };
+    let pens = args.pens.as_ref().map(|pens| pens.0.clone());
     let kind = args
         .file
         .extension()
@@ -121,8 +119,8 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             let text = text.as_deref().expect("read above");
             let target = Target::from_image(&image, &params);
             let plotter = plotter_of(args, None)?;
-            let placement = match (args.page.page.as_ref().or(args.paper.as_ref()), &plotter) {
-                (None, None) => None,
+            let placement = match (args.page.page.is_some() || args.paper.is_some(), &plotter) {
+                (false, None) => None,
                 _ => Some(placement(args, &target, &image, plotter.as_ref())?),
             };
             if let Some((profile, _, _)) = &plotter {
@@ -457,8 +455,11 @@ fn placement(
     plotter: Option<&(Profile, Paper, PlotterChoice)>,
 ) -> Result<Placement, Error> {
     let paper_page = match plotter {
-        Some((_, p, _)) => Some(format!("{}x{}mm", p.size_mm[0], p.size_mm[1])),
-        None => args.paper.clone(),
+        Some((_, p, _)) => Some(PageSize::Custom {
+            width_mm: p.size_mm[0],
+            height_mm: p.size_mm[1],
+        }),
+        None => args.paper.as_deref().map(str::parse).transpose()?,
     };
     if let (None, Some(paper), Some(page)) = (plotter, &args.paper, &args.page.page) {
         return Err(Error::usage(format!(
@@ -469,7 +470,7 @@ fn placement(
         plotters: plotter.map(|(_, _, c)| c.clone()).into_iter().collect(),
         ..crate::Config::default()
     };
-    args.page.apply(&mut config, paper_page)?;
+    args.page.apply(&mut config, paper_page);
     let layout = config.layout(
         (target.width() as u32, target.height() as u32),
         (image.width(), image.height()),

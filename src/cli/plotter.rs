@@ -5,6 +5,7 @@
 //! inside every chosen paper's plottable area (see
 //! [`crate::layout::Layout::fit_within`]).
 
+use crate::layout::PageSize;
 use crate::output::file::Format;
 use crate::output::plot::{PlotOptions, PlotterFrame, pen_slot};
 use crate::profile::{Language, Paper, PlotterChoice, Profile};
@@ -98,16 +99,16 @@ fn languages(formats: &[Format], given: Option<&Profile>) -> Result<Vec<Language
 }
 
 /// `--paper` naming the page, when there is no plotter.
-fn paper_page(args: &PlotterArgs) -> Result<Option<String>, Error> {
+fn paper_page(args: &PlotterArgs) -> Result<Option<PageSize>, Error> {
     Ok(match &args.paper {
         Some(name) => {
-            name.parse::<crate::layout::PageSize>().map_err(|_| {
+            let page = name.parse::<PageSize>().map_err(|_| {
                     Error::usage(format!(
                         "--paper '{name}': without a plotter profile or output, --paper names the page: \
                          use a4, a3, a5, letter, tabloid or WxHmm, or give --profile"
                     ))
                 })?;
-            Some(name.trim().to_string())
+            Some(page)
         }
         None => None,
     })
@@ -194,7 +195,7 @@ pub(super) struct Plotters {
     list: Vec<Plotter>,
     options: PlotOptions,
     /// `--paper` naming the page, when there is no plotter.
-    paper_page: Option<String>,
+    paper_page: Option<PageSize>,
 }
 
 impl Plotters {
@@ -244,7 +245,7 @@ impl Plotters {
 
     /// Refuses `--paper` naming the page beside a `--page` (one would be
     /// ignored).
-    pub fn check_page(&self, page: Option<&str>) -> Result<(), Error> {
+    pub fn check_page(&self, page: Option<PageSize>) -> Result<(), Error> {
         match (&self.paper_page, page) {
             (Some(paper), Some(page)) => Err(Error::usage(format!(
                 "--paper {paper} and --page {page} both name the page: give one"
@@ -260,10 +261,13 @@ impl Plotters {
 
     /// The page `--page` defaults to: the first plotter's paper size, or the
     /// page `--paper` names when there is no plotter.
-    pub fn page(&self) -> Option<String> {
+    pub fn page(&self) -> Option<PageSize> {
         match self.list.first() {
-            Some(p) => Some(format!("{}x{}mm", p.paper.size_mm[0], p.paper.size_mm[1])),
-            None => self.paper_page.clone(),
+            Some(p) => Some(PageSize::Custom {
+                width_mm: p.paper.size_mm[0],
+                height_mm: p.paper.size_mm[1],
+            }),
+            None => self.paper_page,
         }
     }
 
