@@ -40,7 +40,7 @@ pub mod canvas;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub(crate) mod compose;
-pub mod config;
+mod config;
 pub mod document;
 mod error;
 pub mod evaluate;

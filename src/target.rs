@@ -17,7 +17,7 @@ use image::{DynamicImage, GrayImage, ImageBuffer, Luma, imageops};
 
 /// How the target is computed. In a preset every field may be left out
 /// (it keeps its default); the ranges are checked by
-/// [`crate::config::check_target_params`].
+/// [`crate::check_target_params`].
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TargetParams {

@@ -81,7 +81,7 @@ pub fn target_params_from_svg_under(
 /// Target parameters recorded by `draw` among a drawing's facts (an SVG's
 /// metadata, a plotter file's layout record), else `fallback`'s. The facts
 /// are untrusted input (a file can say anything): their values are checked
-/// with the same ranges as the flags ([`crate::config::check_target_params`]) and a
+/// with the same ranges as the flags ([`crate::check_target_params`]) and a
 /// value out of range is refused, naming the flag that overrides it.
 pub fn target_params_from_metadata(
     meta: &serde_json::Map<String, serde_json::Value>,
