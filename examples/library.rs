@@ -4,7 +4,7 @@
 //! defaults to `scribgen-library` in the system's temporary folder, so a
 //! run leaves nothing in the repository).
 
-use scribgen::{Config, output};
+use scribgen::{Config, PageSize, PenSpec, Profile, Smooth, output};
 
 fn main() -> Result<(), scribgen::Error> {
     let input = std::env::args()
@@ -26,15 +26,15 @@ fn main() -> Result<(), scribgen::Error> {
     let config = Config {
         points: 1500,
         composite: 2,
-        pens: scribgen::document::PenSpec::parse_list("black:0.5,#c02020:0.5")?,
-        page: scribgen::layout::PageSize::A4,
+        pens: PenSpec::parse_list("black:0.5,#c02020:0.5")?,
+        page: PageSize::A4,
         margin_mm: 20.0,
-        smooth: scribgen::vector::smooth::Smooth::CatmullRom,
+        smooth: Smooth::CatmullRom,
         ..Config::default()
     };
     let drawing = scribgen::draw(&image, &config, &mut |_| {})?;
 
-    let profile = scribgen::profile::Profile::builtin("hp7550a")?;
+    let profile = Profile::builtin("hp7550a")?;
     let paper = profile.paper("a4")?.clone();
     let hpgl = output::hpgl::to_hpgl(&drawing.document, &profile, &paper, &Default::default())?;
     output::file::write_atomic(

@@ -60,13 +60,20 @@ pub use config::{
     MAX_POPULATION, MAX_RESOLUTION, MAX_SIGMA, Style, check_target_params,
 };
 pub use error::{Error, ErrorKind};
+// The facade: the types a caller fills a Config with or gets back from
+// draw, at the root, as kurbo and usvg do; the modules hold the rest.
+pub use document::{Document, PenSpec};
+pub use layout::{Orientation, PageSize};
+pub use optimize::{Algo, Grow};
+pub use profile::Profile;
+pub use target::TargetParams;
+pub use vector::smooth::Smooth;
 
 use compose::{Common, RunSpec};
-use document::Document;
 use evaluate::{metrics, raster};
 use layout::Layout;
 use optimize::{GenerationStats, RunResult};
-use target::{Target, TargetParams};
+use target::Target;
 use vector::smooth::Smoothing;
 
 /// A finished drawing: the target it was made for, the optimiser's runs, the
