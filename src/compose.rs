@@ -4,11 +4,13 @@
 
 use crate::Error;
 use crate::canvas::{InkCanvas, Stamp};
+use crate::document::Document;
 use crate::evaluate::metrics::{self, KnotsByColour};
 use crate::optimize::{
     self, BackboneParams, GenerationStats, Grow, ProgressiveParams, Rng, RunResult, SearchSpace,
 };
 use crate::target::Target;
+use kurbo::{Affine, PathEl};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
@@ -293,6 +295,44 @@ fn side_by_side(
         finished.into_iter().map(|(_, result)| result).collect()
     })
 }
+
+/// The darkness of `document` laid on a blank canvas for `target` by the
+/// optimiser's own ink model: each path flattened to within
+/// [`FLATTEN_PX`] and stamped with its layer's pen, `frame` mapping working
+/// pixels to the document's mm.
+///
+/// Why not resvg, as `eval` renders the written file: on the default job
+/// the SVG round trip (writing, usvg's parse, a 4× supersampled rendering)
+/// cost 24 ms of a 110 ms run, this about a millisecond, and it measures
+/// the smoothed drawing in the same model as the polyline it smooths. The
+/// two agree on the measures to within a hundredth (tests/vector_output.rs).
+pub(crate) fn lay_document(target: &Target, document: &Document, frame: Affine) -> Vec<f32> {
+    let mut canvas = InkCanvas::new(target);
+    let to_px = frame.inverse();
+    let px_per_mm = 1.0 / metrics::frame_scale(frame);
+    let mut points = Vec::new();
+    for layer in &document.layers {
+        let radius = layer.pen.width_mm * px_per_mm / 2.0;
+        for path in &layer.paths {
+            kurbo::flatten(to_px * path.clone(), FLATTEN_PX, |element| match element {
+                PathEl::MoveTo(p) => {
+                    lay(&mut canvas, &points, radius, None);
+                    points.clear();
+                    points.push(p);
+                }
+                PathEl::LineTo(p) => points.push(p),
+                PathEl::ClosePath => points.extend(points.first().copied()),
+                PathEl::QuadTo(..) | PathEl::CurveTo(..) => unreachable!("flattened"),
+            });
+            lay(&mut canvas, &points, radius, None);
+            points.clear();
+        }
+    }
+    canvas.darkness()
+}
+
+/// How far a flattened curve may stray from the curve, working pixels.
+const FLATTEN_PX: f64 = 0.1;
 
 /// Commits the strokes of a path (pen-up jumps excepted) to `canvas`.
 fn lay(canvas: &mut InkCanvas, points: &[kurbo::Point], radius: f64, max_jump: Option<f64>) {

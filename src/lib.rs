@@ -70,7 +70,7 @@ pub use target::TargetParams;
 pub use vector::smooth::Smooth;
 
 use compose::{Common, RunSpec};
-use evaluate::{metrics, raster};
+use evaluate::metrics;
 use layout::Layout;
 use optimize::{GenerationStats, RunResult};
 use target::Target;
@@ -250,7 +250,8 @@ fn document_within(
 }
 
 /// The measures of the optimiser's own drawing (its canvas, its polyline)
-/// and, when the strokes are smoothed, of `document` as resvg renders it.
+/// and, when the strokes are smoothed, of `document` laid by the same ink
+/// model ([`compose::lay_document`]).
 /// In more than one pen colour, knots are judged per colour.
 fn measure(
     target: &Target,
@@ -291,14 +292,8 @@ fn measure(
             if !smoothed {
                 return Ok(None);
             }
-            let svg = output::svg::to_svg(document);
-            let rendered = raster::svg_darkness(
-                &svg,
-                target.width() as u32,
-                target.height() as u32,
-                layout.frame(),
-            )?;
-            evaluate::document_quality(target, &rendered, document, layout.frame()).map(Some)
+            let laid = compose::lay_document(target, document, layout.frame());
+            evaluate::document_quality(target, &laid, document, layout.frame()).map(Some)
         },
     );
     Ok((quality, smoothed_quality?))

@@ -254,6 +254,45 @@ fn long_strokes_are_the_polylines_whatever_the_smoothing() {
     assert_eq!(measured("catmull-rom"), polyline);
 }
 
+/// draw measures its smoothed document by laying the flattened curves with
+/// the optimiser's ink model; eval renders the written SVG with resvg. On
+/// the same drawing the two must tell the same story.
+#[test]
+fn draws_smoothed_measures_agree_with_resvgs_rendering_of_the_file() {
+    for name in ["camera.png", "chelsea.png", "horse.png"] {
+        let config = Config {
+            smooth: scribgen::Smooth::Fit,
+            ..Config::default()
+        };
+        let d = scribgen::draw(&load(name), &config, &mut |_| {}).unwrap();
+        let laid = d.smoothed_quality.as_ref().expect("smoothing is re-scored");
+        let svg = scribgen::output::svg::to_svg(&d.document);
+        let rendered = scribgen::evaluate::evaluate_svg(&svg, &d.target, None)
+            .unwrap()
+            .quality;
+        for (measure, a, b, within) in [
+            ("coverage", laid.coverage, rendered.coverage, 0.01),
+            (
+                "edge coverage",
+                laid.edge_coverage,
+                rendered.edge_coverage,
+                0.01,
+            ),
+            ("precision", laid.precision, rendered.precision, 0.01),
+            // The canvas's 16 sub-samples make a pixel that a 1.2 px line
+            // crosses darker than resvg's anti-aliasing does: its knots come
+            // out about twice resvg's, as they do for the polyline itself.
+            ("knots", laid.knots, rendered.knots, 0.02),
+            ("ink", laid.ink, rendered.ink, 0.1 * rendered.ink),
+        ] {
+            assert!(
+                (a - b).abs() <= within,
+                "{name} {measure}: laid {a:.4}, rendered {b:.4}"
+            );
+        }
+    }
+}
+
 #[test]
 fn smoothing_keeps_coverage_and_precision_within_two_hundredths() {
     for name in ["camera.png", "chelsea.png"] {
