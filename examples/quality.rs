@@ -22,7 +22,7 @@ fn draw(path: &PathBuf, config: &Config) -> Row {
     let started = std::time::Instant::now();
     let drawing = scribgen::draw(&image, config, &mut |_| {}).expect("drawable image");
     Row {
-        quality: drawing.quality,
+        quality: drawing.written_quality().clone(),
         seconds: started.elapsed().as_secs_f64(),
     }
 }

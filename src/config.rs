@@ -132,7 +132,10 @@ impl Default for Config {
             margin_mm: layout::DEFAULT_MARGIN_MM,
             pens: Vec::new(),
             plotters: Vec::new(),
-            smooth: Smooth::None,
+            // Curves through the line's points: three judges preferred
+            // them to the polyline on all 11 photographs (QUALITY.md,
+            // round 8), and kurbo's fit makes fewer segments to plot.
+            smooth: Smooth::Fit,
             tolerance_mm: None,
             max_jump_mm: Some(12.0),
             split_dist_mm: None,
@@ -187,6 +190,8 @@ impl Config {
             seek_unmet: false,
             turn_penalty: 0.0,
             max_jump_mm: None,
+            // The published drawings are polylines.
+            smooth: Smooth::None,
             ..Self::default()
         }
     }

@@ -99,6 +99,13 @@ pub struct Drawing {
 }
 
 impl Drawing {
+    /// The measures of the drawing as written: the smoothed document's
+    /// when the strokes are smoothed (the contour style's default), else
+    /// the optimiser's own.
+    pub fn written_quality(&self) -> &metrics::Quality {
+        self.smoothed_quality.as_ref().unwrap_or(&self.quality)
+    }
+
     /// Points of all runs.
     pub fn point_count(&self) -> usize {
         self.runs.iter().map(|r| r.points.len()).sum()
@@ -220,33 +227,34 @@ fn check_pen_widths(config: &Config, layout: &Layout, specs: &[RunSpec]) -> Resu
 }
 
 /// The runs as a document on `layout`. Smoothed curves may bulge a
-/// fraction of a pixel past the raster's frame; a plotter's limit there
-/// would refuse the file, so for a plotter the drawing is made that much
-/// smaller instead (a curve refitted at a fixed tolerance may need a second
-/// look), and the layout it ends on is returned with it.
+/// fraction of a pixel past the raster's frame, out of the margins (where
+/// a plotter's limit would refuse the file, and an editor's image box
+/// ends), so the drawing is made that much smaller about the room's centre
+/// instead: the curves are mapped by the same shrink as the layout (not
+/// fitted again, which moved them again and cost a fit a pass), and the
+/// layout it ends on is returned with it.
 fn document_within(
     runs: &[RunResult],
-    mut layout: Layout,
+    layout: Layout,
     config: &Config,
     specs: &[RunSpec],
 ) -> Result<(Document, Layout), Error> {
     let mut document = scribble::document(runs, &layout, config, specs)?;
-    for _ in 0..3 {
-        let bounds = document
-            .layers
-            .iter()
-            .flat_map(|l| &l.paths)
-            .map(kurbo::Shape::bounding_box)
-            .reduce(|a, b| a.union(b));
-        match bounds.and_then(|b| layout.shrunk_to_hold(b)) {
-            Some(shrunk) if !config.plotters.is_empty() => {
-                layout = shrunk;
-                document = scribble::document(runs, &layout, config, specs)?;
-            }
-            _ => break,
-        }
+    let bounds = document
+        .layers
+        .iter()
+        .flat_map(|l| &l.paths)
+        .map(kurbo::Shape::bounding_box)
+        .reduce(|a, b| a.union(b));
+    let Some(shrunk) = bounds.and_then(|b| layout.shrunk_to_hold(b)) else {
+        return Ok((document, layout));
+    };
+    let shrink = shrunk.frame() * layout.frame().inverse();
+    for path in document.layers.iter_mut().flat_map(|l| &mut l.paths) {
+        path.apply_affine(shrink);
     }
-    Ok((document, layout))
+    document.frame = shrunk.frame();
+    Ok((document, shrunk))
 }
 
 /// The measures of the optimiser's own drawing (its canvas, its polyline)

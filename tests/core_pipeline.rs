@@ -13,8 +13,14 @@ fn default_drawing(name: &str) -> scribgen::Drawing {
 
 #[test]
 fn svg_rendered_by_resvg_matches_the_optimisers_canvas() {
+    // The polyline the optimiser scored, written unsmoothed (smoothed
+    // curves are held to it in tests/vector_output.rs).
+    let polyline = Config {
+        smooth: scribgen::Smooth::None,
+        ..Config::default()
+    };
     for name in ["camera.png", "horse.png"] {
-        let d = default_drawing(name);
+        let d = scribgen::draw(&load(name), &polyline, &mut |_| {}).unwrap();
         let psnr = common::written_vs_scored_psnr(&d);
         assert!(psnr >= 30.0, "{name}: resvg vs canvas PSNR {psnr:.2} dB");
     }

@@ -22,6 +22,15 @@ fn agree(a: [f64; 3], b: [f64; 3], tolerance: f64) -> bool {
         && (a[2] - b[2]).abs() <= 3.0 * tolerance
 }
 
+/// What draw said of the drawing it wrote: the smoothed document's
+/// measures when it smoothed (the default), else the optimiser's own.
+fn written(draw_json: &serde_json::Value) -> &serde_json::Value {
+    match &draw_json["smoothed_quality"] {
+        serde_json::Value::Null => &draw_json["quality"],
+        smoothed => smoothed,
+    }
+}
+
 fn eval_json(file: &std::path::Path, input: &std::path::Path) -> serde_json::Value {
     let (code, out, err) = scribgen(&[
         "eval",
@@ -51,7 +60,7 @@ fn svg_and_png_evaluations_agree_with_the_optimiser() {
     ]);
     assert_eq!(code, 0, "{err}");
     let own: serde_json::Value = serde_json::from_str(&out).unwrap();
-    let mine = measures(&own["quality"]);
+    let mine = measures(written(&own));
     for file in [&svg, &png] {
         let e = eval_json(file, &input);
         let theirs = measures(&e["quality"]);
@@ -63,7 +72,9 @@ fn svg_and_png_evaluations_agree_with_the_optimiser() {
     }
     let e = eval_json(&svg, &input);
     assert_eq!(e["paths"], own["paths"]);
-    assert_eq!(e["quality"]["long_strokes"], own["quality"]["long_strokes"]);
+    // The same curves, read back from the file's rounded coordinates.
+    let long = |q: &serde_json::Value| q["long_strokes"].as_f64().unwrap();
+    assert!((long(&e["quality"]) - long(written(&own))).abs() < 1e-4);
     assert!(e["pen_down_mm"].as_f64().unwrap() > 1000.0);
 }
 
@@ -150,7 +161,7 @@ fn svg_hpgl_and_png_of_one_plot_agree() {
     let (code, out, err) = scribgen(&argv);
     assert_eq!(code, 0, "{err}");
     let own: serde_json::Value = serde_json::from_str(&out).unwrap();
-    let mine = measures(&own["quality"]);
+    let mine = measures(written(&own));
     assert!(own["plot_time_s"].as_f64().unwrap() > 10.0);
     let mut all = Vec::new();
     for f in &files {
@@ -408,7 +419,7 @@ fn composite_knots_are_judged_per_pen_colour() {
         ]);
         assert_eq!(code, 0, "{err}");
         let own: serde_json::Value = serde_json::from_str(&out).unwrap();
-        let mine = own["quality"]["knots"].as_f64().unwrap();
+        let mine = written(&own)["knots"].as_f64().unwrap();
         for file in [&svg, &hpgl] {
             let theirs = eval_json(file, &input)["quality"]["knots"]
                 .as_f64()

@@ -87,8 +87,8 @@ fn parse_matrix(text: &str) -> Matrix {
     values.try_into().expect("six matrix coefficients")
 }
 
-/// Every point named in SVG path data (end points and control points, which
-/// bound the curves), absolute.
+/// The points SVG path data passes through (where each command ends; a
+/// curve's control points may lie off the drawing), absolute.
 fn path_points(d: &str) -> Vec<(f64, f64)> {
     let mut tokens: Vec<Token> = Vec::new();
     let bytes = d.as_bytes();
@@ -163,8 +163,10 @@ fn path_points(d: &str) -> Vec<(f64, f64)> {
                 .map(|p| (p[0] + origin.0, p[1] + origin.1))
                 .collect(),
         };
+        // The point each command ends on: control points of a curve may
+        // lie off the drawing.
         at = *pairs.last().unwrap();
-        points.extend(pairs);
+        points.push(at);
         match command {
             'M' => {
                 start = at;

@@ -16,6 +16,8 @@ fn composite4(mode: scribgen::CompositeMode) -> scribgen::Drawing {
         composite_mode: mode,
         pens: pens4(),
         points: 1200,
+        // The polylines, which the layers' canvas scored.
+        smooth: scribgen::Smooth::None,
         ..Config::default()
     };
     scribgen::draw(&load("horse.png"), &config, &mut |_| {}).unwrap()
@@ -167,6 +169,7 @@ fn pen_width_in_mm_is_what_the_optimiser_draws() {
             page: page.parse().unwrap(),
             pens: PenSpec::parse_list("black:0.5").unwrap(),
             points: 500,
+            smooth: scribgen::Smooth::None,
             ..Config::default()
         };
         let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
@@ -198,6 +201,8 @@ fn max_jump_lifts_the_pen_and_ordering_cuts_travel() {
     let config = Config {
         page: scribgen::layout::PageSize::A4,
         max_jump_mm: Some(8.0),
+        // Straight strokes, to measure each against the jump.
+        smooth: scribgen::Smooth::None,
         ..Config::default()
     };
     let d = scribgen::draw(&load("camera.png"), &config, &mut |_| {}).unwrap();

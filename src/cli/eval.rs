@@ -10,7 +10,7 @@ use crate::output::record::{self, Record, SlotPen};
 use crate::profile::{Paper, PlotterChoice, Profile};
 use crate::target::{Target, TargetParams};
 use clap::Args;
-use kurbo::Size;
+use kurbo::{Affine, Size};
 use std::path::PathBuf;
 
 /// The flags of `scribgen eval`.
@@ -424,8 +424,7 @@ fn agree_with_record(
     let agrees = same_target
         && same_plotter
         && placement(args, target, image, plotter.as_ref()).is_ok_and(|p| {
-            let (a, b) = (p.frame.as_coeffs(), recorded.frame.as_coeffs());
-            a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9)
+            same_or_shrunk(p.frame, recorded.frame)
                 && (p.page_mm.0 - recorded.page_mm.0).abs() < 1e-9
                 && (p.page_mm.1 - recorded.page_mm.1).abs() < 1e-9
         });
@@ -443,6 +442,20 @@ fn agree_with_record(
             if flags.len() == 1 { "it" } else { "them" },
         )))
     }
+}
+
+/// Whether `recorded` is the frame the flags give, or it shrunk uniformly
+/// by at most 2 % (draw shrinks a smoothed drawing whose curves bulge past
+/// the room about the room's centre: `Layout::shrunk_to_hold`). The page,
+/// the profile and the paper are compared apart.
+fn same_or_shrunk(flags: Affine, recorded: Affine) -> bool {
+    let ([a, b, c, d, e, f], [ra, rb, rc, rd, re, rf]) = (flags.as_coeffs(), recorded.as_coeffs());
+    let same = |x: f64, y: f64| (x - y).abs() < 1e-9;
+    if same(a, ra) && same(d, rd) {
+        return same(e, re) && same(f, rf) && same(b, rb) && same(c, rc);
+    }
+    let shrink = ra / a;
+    (0.98..1.0).contains(&shrink) && same(rd / d, shrink) && same(b, rb) && same(c, rc)
 }
 
 /// Where the page of a file without a record sits on the target: the

@@ -85,7 +85,8 @@ pub struct ScribbleArgs {
     #[command(flatten)]
     #[serde(skip)]
     pub page: PageArgs,
-    /// Smoothing of the strokes: none, catmull-rom or fit [default: none].
+    /// Smoothing of the strokes: none, catmull-rom or fit (curves fitted
+    /// through the points) [default: fit; paper: none].
     #[arg(long)]
     pub smooth: Option<Smooth>,
     /// Tolerance of --smooth fit, mm [default: one working pixel on the page].
@@ -320,7 +321,7 @@ mod tests {
         ("--page", "a4", "/page"),
         ("--orientation", "landscape", "/orientation"),
         ("--margin", "5", "/margin_mm"),
-        ("--smooth", "fit", "/smooth"),
+        ("--smooth", "catmull-rom", "/smooth"),
         ("--tolerance", "0.1", "/tolerance_mm"),
         ("--max-jump", "20", "/max_jump_mm"),
         ("--split-dist", "100", "/split_dist_mm"),

@@ -38,6 +38,10 @@ pub const KNOT_CELL_PENS: f64 = 10.0 / 3.0;
 pub const KNOT_RASTER: usize = 256;
 /// A stroke longer than this fraction of the drawing's long side is long.
 pub const LONG_STROKE: f64 = 0.10;
+/// A piece of a curve is straight when it keeps within this fraction of
+/// the drawing's long side of its chord (0.5 mm on the default 256 mm page,
+/// half a working pixel).
+pub const STRAIGHT_WITHIN: f64 = 0.002;
 
 /// Everything `eval` and the summaries report about one drawing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -299,26 +303,38 @@ fn piled(darkness: &[f32], w: usize, h: usize, k: usize) -> (f64, f64) {
     (piled, darkness.iter().map(|&d| d as f64).sum())
 }
 
-/// The fraction of the pen-down length of `doc` in strokes longer than
-/// [`LONG_STROKE`] × the drawing's long side, `long_side` in the document's
-/// units (mm). A stroke is one element of a path (a line, or a curve
-/// between two points of the scribble), judged by its chord: a smoothed
-/// long stroke is as long as the straight one.
+/// The fraction of the pen-down length of `doc` in straight strokes longer
+/// than [`LONG_STROKE`] × the drawing's long side, `long_side` in the
+/// document's units (mm). Curves are judged by their straight pieces: each
+/// path is flattened to within [`STRAIGHT_WITHIN`] × the long side, so a
+/// smoothed long stroke counts as the straight one does, and a curve
+/// fitted along a contour (one cubic for many short strokes round a cup's
+/// rim) does not.
 pub fn long_strokes(doc: &Document, long_side: f64) -> f64 {
-    use kurbo::{ParamCurve, ParamCurveArclen};
     let limit = LONG_STROKE * long_side;
     let (mut long, mut all) = (0.0, 0.0);
-    for segment in doc
-        .layers
-        .iter()
-        .flat_map(|l| &l.paths)
-        .flat_map(|p| p.segments())
-    {
-        let length = segment.arclen(1e-3);
-        all += length;
-        if segment.start().distance(segment.end()) > limit {
-            long += length;
-        }
+    for path in doc.layers.iter().flat_map(|l| &l.paths) {
+        let mut at = kurbo::Point::ZERO;
+        let mut start = at;
+        kurbo::flatten(path, STRAIGHT_WITHIN * long_side, |element| {
+            let to = match element {
+                kurbo::PathEl::MoveTo(p) => {
+                    (at, start) = (p, p);
+                    return;
+                }
+                kurbo::PathEl::LineTo(p) => p,
+                kurbo::PathEl::ClosePath => start,
+                kurbo::PathEl::QuadTo(..) | kurbo::PathEl::CurveTo(..) => {
+                    unreachable!("flattened")
+                }
+            };
+            let length = at.distance(to);
+            all += length;
+            if length > limit {
+                long += length;
+            }
+            at = to;
+        });
     }
     ratio(long, all)
 }
