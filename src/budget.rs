@@ -203,7 +203,7 @@ pub fn pngs_bytes(count: usize, long_side: u32) -> u64 {
 
 /// The memory a drawing of the image behind `probe` takes with `config`:
 /// the decoded image, the image shrunk for the target, the working raster
-/// on the scoring threads, and the smoothed drawing's rendering.
+/// on the scoring threads, and measuring the smoothed drawing.
 pub fn image_estimate(
     probe: &crate::read::image::Probe<'_>,
     config: &crate::config::Config,
@@ -229,8 +229,10 @@ pub fn image_estimate(
         drawing_bytes(working, crate::optimize::scoring_threads()),
     );
     if config.smooth != crate::vector::smooth::Smooth::None {
+        // A canvas to lay the curves on and the measures' rasters: less
+        // than a rendering back takes, which bounds it.
         estimate.add(
-            "rendering the smoothed drawing",
+            "measuring the smoothed drawing",
             working * BYTES_PER_RENDERED_PX,
         );
     }
