@@ -303,7 +303,7 @@ fn side_by_side(
 ///
 /// Why not resvg, as `eval` renders the written file: on the default job
 /// the SVG round trip (writing, usvg's parse, a 4× supersampled rendering)
-/// cost 24 ms of a 110 ms run, this about a millisecond, and it measures
+/// cost 24 ms of a 110 ms run, this under a millisecond, and it measures
 /// the smoothed drawing in the same model as the polyline it smooths. The
 /// two agree on the measures to within a hundredth (tests/vector_output.rs).
 pub(crate) fn lay_document(target: &Target, document: &Document, frame: Affine) -> Vec<f32> {
