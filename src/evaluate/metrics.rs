@@ -489,18 +489,39 @@ fn gaussian_filter(img: &[f64], w: usize, h: usize) -> Vec<f64> {
         let norm: f64 = kernel[first..first + hi - lo].iter().sum();
         (lo, hi, first, norm)
     };
-    // Along each row.
+    // Along each row: near the ends tap by tap per pixel; inside, where
+    // every tap falls in the row, a tap at a time over the whole stretch
+    // (the same sums in the same order, so the same floats, and the loop
+    // vectorises: this pass was most of SSIM's time).
     let mut across = vec![0.0; img.len()];
-    let spans_x: Vec<_> = (0..w).map(|x| span(x, w)).collect();
+    let inside = if w > 2 * RADIUS {
+        RADIUS..w - RADIUS
+    } else {
+        0..0
+    };
+    let norm_inside: f64 = kernel.iter().sum();
     for (row, out) in img.chunks_exact(w).zip(across.chunks_exact_mut(w)) {
-        for (o, &(lo, hi, first, norm)) in out.iter_mut().zip(&spans_x) {
-            let taps = &kernel[first..first + hi - lo];
-            *o = row[lo..hi]
+        for x in (0..w).filter(|x| !inside.contains(x)) {
+            let (lo, hi, first, norm) = span(x, w);
+            out[x] = row[lo..hi]
                 .iter()
-                .zip(taps)
+                .zip(&kernel[first..first + hi - lo])
                 .map(|(v, k)| v * k)
                 .sum::<f64>()
                 / norm;
+        }
+        if inside.is_empty() {
+            continue;
+        }
+        let dst = &mut out[inside.clone()];
+        let n = dst.len();
+        for (k, &tap) in kernel.iter().enumerate() {
+            for (d, s) in dst.iter_mut().zip(&row[k..k + n]) {
+                *d += tap * s;
+            }
+        }
+        for d in dst.iter_mut() {
+            *d /= norm_inside;
         }
     }
     // Down each column, a whole row at a time.
@@ -786,5 +807,57 @@ mod tests {
         assert_eq!(missed.iter().position(|&m| m), Some(3));
         assert_eq!(missed.iter().filter(|&&m| m).count(), 6);
         assert_eq!(coverage(&subject, &ink, 9, 1), 3.0 / 9.0);
+    }
+
+    #[test]
+    fn the_gaussian_filter_gives_the_same_floats_as_tap_by_tap_per_pixel() {
+        // The reference: every pixel summed tap by tap over the taps that
+        // fall inside, then normalised, both ways.
+        fn reference(img: &[f64], w: usize, h: usize) -> Vec<f64> {
+            let kernel: Vec<f64> = (0..11)
+                .map(|k| (-((k as f64 - 5.0).powi(2)) / (2.0 * 1.5 * 1.5)).exp())
+                .collect();
+            let pass = |get: &dyn Fn(usize) -> f64, i: usize, n: usize| {
+                let (lo, hi) = (i.saturating_sub(5), (i + 6).min(n));
+                let taps = &kernel[lo + 5 - i..hi + 5 - i];
+                let sum: f64 = (lo..hi).zip(taps).map(|(j, k)| get(j) * k).sum();
+                sum / taps.iter().sum::<f64>()
+            };
+            let mut across = vec![0.0; w * h];
+            for y in 0..h {
+                for x in 0..w {
+                    across[y * w + x] = pass(&|j| img[y * w + j], x, w);
+                }
+            }
+            let mut out = vec![0.0; w * h];
+            for y in 0..h {
+                for x in 0..w {
+                    let (lo, hi) = (y.saturating_sub(5), (y + 6).min(h));
+                    let taps = &kernel[lo + 5 - y..hi + 5 - y];
+                    let mut sum = 0.0;
+                    for (j, k) in (lo..hi).zip(taps) {
+                        sum += k * across[j * w + x];
+                    }
+                    out[y * w + x] = sum / taps.iter().sum::<f64>();
+                }
+            }
+            out
+        }
+        let mut seed = 7u64;
+        for (w, h) in [(1, 1), (3, 17), (10, 10), (11, 4), (12, 12), (40, 23)] {
+            let img: Vec<f64> = (0..w * h)
+                .map(|_| {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    (seed >> 11) as f64 / (1u64 << 53) as f64
+                })
+                .collect();
+            let (fast, slow) = (gaussian_filter(&img, w, h), reference(&img, w, h));
+            assert!(
+                fast.iter()
+                    .zip(&slow)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{w}×{h}"
+            );
+        }
     }
 }
