@@ -128,7 +128,7 @@ pub struct GaArgs {
     #[arg(long, value_parser = finite)]
     pub mutation_rate: Option<f64>,
     /// ScribGA: mutation step as a fraction of the long side [default:
-    /// 0.02; paper: 0.15].
+    /// 0.02; paper: 0.4].
     #[arg(long, value_parser = finite)]
     pub mutation_scale: Option<f64>,
     /// ScribGA: individuals carried unchanged into the next generation
