@@ -101,10 +101,12 @@ pub fn quality(target: &Target, darkness: &[f32], paths: Option<(&Document, Affi
         || ssim(w, h, &demand, darkness),
         || {
             let subject = subject_pixels(target);
+            // One dilation of the ink for both coverages.
+            let near = near_ink(darkness, w, h);
             (
                 (
-                    coverage(&subject, darkness, w, h),
-                    edge_coverage(target, darkness),
+                    reached(&subject, &near),
+                    reached(&edge_pixels(target), &near),
                 ),
                 precision(&subject, darkness, w, h),
                 edge_score(target, darkness, 1.0),
@@ -140,12 +142,17 @@ pub fn quality(target: &Target, darkness: &[f32], paths: Option<(&Document, Affi
 /// The subject: pixels with `M` at or above its 85th percentile (and
 /// `M` > 0), unweighted, so thin contours count as much as dense texture.
 pub fn subject_pixels(target: &Target) -> Vec<bool> {
-    let m = target.magnitude();
-    if m.is_empty() {
+    top_share(target.magnitude())
+}
+
+/// The pixels of `values` at or above their [`SUBJECT_PERCENTILE`] (and
+/// above 0).
+fn top_share(values: &[f32]) -> Vec<bool> {
+    if values.is_empty() {
         return Vec::new();
     }
-    let threshold = percentile(m, SUBJECT_PERCENTILE);
-    m.iter().map(|&v| v > 0.0 && v >= threshold).collect()
+    let threshold = percentile(values, SUBJECT_PERCENTILE);
+    values.iter().map(|&v| v > 0.0 && v >= threshold).collect()
 }
 
 /// The value at quantile `q` of `values` (the nearest rank), found by
@@ -160,23 +167,33 @@ pub(crate) fn percentile(values: &[f32], q: f64) -> f32 {
 /// The fraction of `subject` within [`NEAR_PX`] of a pixel darker than
 /// [`INKED`]: how much of the subject is drawn.
 pub fn coverage(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> f64 {
+    reached(subject, &near_ink(darkness, w, h))
+}
+
+/// The fraction of `subject` in `near_ink`.
+fn reached(subject: &[bool], near_ink: &[bool]) -> f64 {
     let total = subject.iter().filter(|&&s| s).count();
-    let missed = missed(subject, darkness, w, h)
+    let reached = subject
         .iter()
-        .filter(|&&m| m)
+        .zip(near_ink)
+        .filter(|&(&s, &n)| s && n)
         .count();
-    ratio((total - missed) as f64, total as f64)
+    ratio(reached as f64, total as f64)
+}
+
+/// The pixels within [`NEAR_PX`] of a pixel darker than [`INKED`].
+fn near_ink(darkness: &[f32], w: usize, h: usize) -> Vec<bool> {
+    let inked: Vec<bool> = darkness.iter().map(|&d| d > INKED).collect();
+    dilate(&inked, w, h, NEAR_PX)
 }
 
 /// The pixels of `subject` farther than [`NEAR_PX`] from ink: what
 /// [`coverage`] counts as not drawn, as a map to look at beside the drawing
 /// (`examples/coverage_map.rs`).
 pub fn missed(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> Vec<bool> {
-    let inked: Vec<bool> = darkness.iter().map(|&d| d > INKED).collect();
-    let near_ink = dilate(&inked, w, h, NEAR_PX);
     subject
         .iter()
-        .zip(&near_ink)
+        .zip(&near_ink(darkness, w, h))
         .map(|(&s, &n)| s && !n)
         .collect()
 }
@@ -205,12 +222,7 @@ pub fn edge_coverage(target: &Target, darkness: &[f32]) -> f64 {
 /// magnitude at twice the LoG's σ at or above its 85th percentile (and
 /// above 0).
 pub fn edge_pixels(target: &Target) -> Vec<bool> {
-    let g = target.gradient();
-    if g.is_empty() {
-        return Vec::new();
-    }
-    let threshold = percentile(g, SUBJECT_PERCENTILE);
-    g.iter().map(|&v| v > 0.0 && v >= threshold).collect()
+    top_share(target.gradient())
 }
 
 /// The fraction of the ink mass within [`NEAR_PX`] of `subject`: how much
