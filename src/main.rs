@@ -1,6 +1,15 @@
 use clap::{CommandFactory, FromArgMatches};
 use std::io::Write;
 
+/// mimalloc, not glibc's malloc: a run allocates and frees rasters of a
+/// few hundred kB by the dozen (the target, the measures' SSIM planes),
+/// and glibc hands each back to the kernel and faults it in again, with a
+/// TLB shoot-down to the other thread per page (about 7000 page faults per
+/// default run; with mimalloc about 260). The default job runs 0.84× as
+/// long for it (BENCHMARKS.md); the bytes written are the same.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     // SIGINT, SIGTERM and SIGHUP: outputs are only ever renamed into place
     // complete, so all there is to clean up is the temporary files being
