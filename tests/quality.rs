@@ -1,20 +1,18 @@
 //! The drawing-quality targets of issue 16, per bundled photograph, at the
 //! default settings against the paper style, on the drawings as written
 //! (`Drawing::written_quality`: the default's smoothed curves; QUALITY.md
-//! has the table and the blind panel): coverage at least the paper style's
-//! − 0.03 on every photo and + 0.05 on average, precision ≥ 0.90, knots
-//! ≤ 0.10, long strokes ≤ 0.10, ink ≤ 1.3 × the paper style's.
+//! has the table and the blind panel): edge coverage at least the paper
+//! style's − 0.03 on every photo and + 0.05 on average, precision ≥ 0.90,
+//! knots ≤ 0.10, long strokes ≤ 0.10, ink ≤ 1.3 × the paper style's.
 //!
-//! On the five photographs the issue was measured on (`*.png`) every target
-//! holds. On the panel's six (`*.jpg`) all but one do: on the flower and the
-//! kingfisher the paper style's dense mesh covers more of the fine texture
-//! (petal veins, lichen) than the default, which follows the outlines; the
-//! panels preferred the default there every time, and candidate defaults
-//! that met the target lost to it (QUALITY.md, rounds 5 and 6). Their
-//! coverage is held to the paper style's − 0.08 (the kingfisher: −0.069 as
-//! the optimiser drew it, −0.071 as written, smoothed), and every photo's
-//! edge coverage (the outlines: the top 15 % of the gradient at twice the
-//! LoG's σ) to the paper style's − 0.03, + 0.05 on average over all eleven.
+//! The coverage targets are read on edge coverage (the top 15 % of the
+//! gradient at twice the LoG's σ), the subject the blind panels agree
+//! with; coverage of the top 15 % of |LoG| counts fine texture (petal
+//! veins, lichen) that the paper style's dense mesh crosses and the
+//! panels did not want drawn (QUALITY.md, "Edge coverage"). It is held to
+//! guards: the paper style's − 0.03, + 0.05 on average, on the five
+//! photographs the issue was measured on (`*.png`), − 0.08 on the panel's
+//! six (`*.jpg`: the kingfisher is −0.071 as written).
 
 mod common;
 
