@@ -194,6 +194,42 @@ fn compare_writes_every_figure() {
     assert_eq!(rows.len(), 2);
     assert_eq!(rows[1]["algo"], "pso");
     assert!(rows[0]["edge_f1"].as_f64().unwrap() > 0.3);
+    // The table measures the drawing as written: the smoothed measures
+    // draw reports for the same settings, exactly (not the optimiser's
+    // polyline), and eval of ga.svg agrees.
+    let (code, out, err) = scribgen(&[
+        "draw",
+        &data("horse.png").display().to_string(),
+        "-o",
+        &dir.join("draw.svg").display().to_string(),
+        "--points",
+        "300",
+        "--json",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let drawn: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(rows[0]["coverage"], drawn["smoothed_quality"]["coverage"]);
+    assert_ne!(rows[0]["coverage"], drawn["quality"]["coverage"]);
+    let (code, out, err) = scribgen(&[
+        "eval",
+        &dir.join("ga.svg").display().to_string(),
+        "--target",
+        &data("horse.png").display().to_string(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let written: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in ["coverage", "edge_coverage", "precision"] {
+        let (table, eval) = (
+            rows[0][key].as_f64().unwrap(),
+            written["quality"][key].as_f64().unwrap(),
+        );
+        assert!(
+            (table - eval).abs() <= 0.01,
+            "{key}: summary {table:.3}, eval of ga.svg {eval:.3}"
+        );
+    }
     let sheet = image::open(dir.join("contact-sheet.png")).unwrap();
     assert!(
         sheet.width() > 4 * sheet.height(),

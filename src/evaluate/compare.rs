@@ -41,14 +41,19 @@ pub fn compare(
         .collect()
 }
 
-/// The per-backbone figures of `summary.json`: the measures that follow
-/// the eye (DESIGN.md, "Quality measures"), then the classic ones.
+/// The per-backbone figures of `summary.json`, of each drawing as written
+/// (its fitted curves, if smoothed: [`Drawing::written_quality`]): the
+/// measures that follow the eye (DESIGN.md, "Quality measures"), then the
+/// classic ones.
 #[derive(Clone, Debug, Serialize)]
 pub struct SummaryRow {
     /// The backbone's name.
     pub algo: String,
     /// The fraction of the subject's pixels within 2 px of ink.
     pub coverage: f64,
+    /// The fraction of the subject's edges (the top 15 % of the gradient)
+    /// within 2 px of ink.
+    pub edge_coverage: f64,
     /// The fraction of the ink mass within 2 px of the subject.
     pub precision: f64,
     /// The fraction of the ink mass in knots (cells darker than 0.75).
@@ -58,9 +63,9 @@ pub struct SummaryRow {
     pub long_strokes: Option<f64>,
     /// Ink mass: the mean darkness, 0 to 1.
     pub ink: f64,
-    /// PSNR of the optimiser's canvas against the demand, dB.
+    /// PSNR against the demand, dB.
     pub psnr: f64,
-    /// Mean SSIM of the optimiser's canvas against the demand.
+    /// Mean SSIM against the demand.
     pub ssim: f64,
     /// Edge F1 at r = 1 px.
     pub edge_f1: f64,
@@ -72,10 +77,11 @@ pub struct SummaryRow {
 
 impl From<&Entry> for SummaryRow {
     fn from(e: &Entry) -> Self {
-        let q = &e.drawing.quality;
+        let q = e.drawing.written_quality();
         Self {
             algo: e.algo.to_string(),
             coverage: q.coverage,
+            edge_coverage: q.edge_coverage,
             precision: q.precision,
             knots: q.knots,
             long_strokes: q.long_strokes,
@@ -105,13 +111,14 @@ pub fn summary_markdown(input: &str, config: &Config, entries: &[Entry]) -> Stri
         "# Backbone comparison: {input}\n\n{} points, population {}, seed {}, {} px working raster.\n\n",
         config.points, config.backbone.population, config.seed, config.target.resolution
     );
-    out.push_str("| backbone | coverage | precision | knots | long strokes | ink | PSNR (dB) | SSIM | edge F1 (r=1) | evaluations | seconds |\n");
-    out.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    out.push_str("| backbone | coverage | edge coverage | precision | knots | long strokes | ink | PSNR (dB) | SSIM | edge F1 (r=1) | evaluations | seconds |\n");
+    out.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &rows {
         out.push_str(&format!(
-            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {:.2} | {:.3} | {:.3} | {} | {:.2} |\n",
+            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {:.2} | {:.3} | {:.3} | {} | {:.2} |\n",
             r.algo,
             r.coverage,
+            r.edge_coverage,
             r.precision,
             r.knots,
             r.long_strokes.unwrap_or(0.0),

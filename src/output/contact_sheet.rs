@@ -80,11 +80,8 @@ pub fn contact_sheet(
         )?;
         let img = RgbaImage::from_raw(panel_w, panel_height, pixmap.data().to_vec())
             .expect("pixmap size");
-        let label = entry_label(
-            e.algo.name(),
-            e.drawing.quality.coverage,
-            e.drawing.quality.precision,
-        );
+        let quality = e.drawing.written_quality();
+        let label = entry_label(e.algo.name(), quality.coverage, quality.precision);
         panels.push((label, img));
     }
     let labels: Vec<Vec<String>> = panels.iter().map(|p| p.0.clone()).collect();
