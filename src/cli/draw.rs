@@ -350,7 +350,6 @@ fn report(
     plot_times: &[(String, f64)],
     seconds: f64,
 ) -> Result<(), Error> {
-    let q = &drawing.quality;
     let curves = curve_counts(drawing, config)?;
     if args.json {
         let summary = serde_json::json!({
@@ -359,7 +358,7 @@ fn report(
             "points": drawing.point_count(),
             "evaluations": drawing.evaluations(),
             "seconds": seconds,
-            "quality": q,
+            "quality": &drawing.quality,
             "smoothed_quality": &drawing.smoothed_quality,
             "pen_down_mm": drawing.document.pen_down_mm(),
             "pen_up_mm": drawing.document.pen_up_mm(),
@@ -374,16 +373,9 @@ fn report(
     if args.quiet {
         return Ok(());
     }
-    let smoothed = drawing
-        .smoothed_quality
-        .as_ref()
-        .map(|s| {
-            format!(
-                " (smoothed: coverage {:.2}, precision {:.2})",
-                s.coverage, s.precision
-            )
-        })
-        .unwrap_or_default();
+    // The measures of what was written (the fitted curves, if smoothed);
+    // --json has the optimiser's polyline's too.
+    let q = drawing.written_quality();
     let plot = match plot_times {
         [] => String::new(),
         [(_, t)] => format!(" · plot ≈ {}", minutes(*t)),
@@ -404,9 +396,10 @@ fn report(
         })
         .unwrap_or_default();
     log_line!(
-        "{} points · coverage {:.2} · precision {:.2} · knots {:.2} · long strokes {:.2} · ink {:.3}{smoothed} · PSNR {:.2} dB · pen down {:.0} mm, up {:.0} mm{fitted}{plot} · {:.2} s → {}",
+        "{} points · coverage {:.2} · edge coverage {:.2} · precision {:.2} · knots {:.2} · long strokes {:.2} · ink {:.3} · PSNR {:.2} dB · pen down {:.0} mm, up {:.0} mm{fitted}{plot} · {:.2} s → {}",
         drawing.point_count(),
         q.coverage,
+        q.edge_coverage,
         q.precision,
         q.knots,
         q.long_strokes.unwrap_or(0.0),
