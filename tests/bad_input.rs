@@ -3,43 +3,17 @@
 
 mod common;
 
-use common::{data, files_in, scratch_dir, scribgen};
+use common::{data, files_in, refused, scratch_dir, scribgen};
 use std::path::Path;
 
-/// Runs `draw` with `args`, writing to `out` in a fresh folder; checks the
-/// exit code, that stderr is one line mentioning `needle`, and that the
-/// folder holds exactly `before` afterwards.
+/// Makes a fresh folder for `test`, lets `setup` write what it needs there
+/// and give the command line, and holds the run to the bad-input contract
+/// (`common::refused`).
 fn refuses(test: &str, setup: impl FnOnce(&Path) -> Vec<String>, code: i32, needle: &str) {
     let dir = scratch_dir(test);
     let args = setup(&dir);
-    let before = files_in(&dir);
-    let contents: Vec<Option<Vec<u8>>> = before
-        .iter()
-        .map(|f| std::fs::read(dir.join(f)).ok())
-        .collect();
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
-    let (status, _, stderr) = scribgen(&argv);
-    assert_eq!(status, code, "{test}: exit code; stderr: {stderr}");
-    assert!(!stderr.contains("panicked"), "{test}: panic: {stderr}");
-    assert!(
-        stderr.to_lowercase().contains(&needle.to_lowercase()),
-        "{test}: message {stderr:?} lacks {needle:?}"
-    );
-    if code == 1 {
-        assert_eq!(
-            stderr.trim_end().lines().count(),
-            1,
-            "{test}: one line: {stderr:?}"
-        );
-    }
-    assert_eq!(files_in(&dir), before, "{test}: files changed");
-    for (f, c) in before.iter().zip(contents) {
-        assert_eq!(
-            std::fs::read(dir.join(f)).ok(),
-            c,
-            "{test}: {f} was overwritten"
-        );
-    }
+    refused(&dir, &argv, code, needle);
 }
 
 fn s(p: &Path) -> String {
@@ -331,38 +305,62 @@ fn every_bad_input_is_refused_and_changes_no_file() {
     }
 }
 
+/// Flags that are refused on their own: `draw CAMERA -o DIR/out.svg FLAGS…`
+/// with the exit code and a word the message must contain.
+const BAD_FLAGS: &[(&[&str], i32, &str)] = &[
+    (&["--sigma", "NaN"], 2, "--sigma"),
+    (&["--pen-width", "inf"], 2, "--pen-width"),
+    (&["--points", "-5"], 2, "--points"),
+    (&["--resolution", "100000"], 2, "--resolution"),
+    (&["--population", "20000"], 2, "--population"),
+    (
+        &["--points", "50000", "--population", "5000"],
+        2,
+        "candidate evaluations",
+    ),
+    (&["--png-size", "5"], 2, "--png-size"),
+    (&["--max-jump", "-1"], 2, "--max-jump"),
+    (&["--threads", "0"], 2, "--threads"),
+    (&["--page", "a5", "--margin", "80"], 2, "leaves no room"),
+    (&["--composite", "0"], 2, "--composite"),
+    (
+        &["--composite", "40", "--points", "20"],
+        2,
+        "at least one point per run",
+    ),
+    (
+        &["--composite", "2", "--algos", "ga,sa"],
+        2,
+        "unknown backbone 'sa'",
+    ),
+    (&["--pens", "black:0.3,red"], 2, "--pens"),
+    (&["--page", "a9"], 2, "a4, a3, a5, letter"),
+    (
+        &["--orientation", "sideways"],
+        2,
+        "portrait, landscape or auto",
+    ),
+    (&["--smooth", "wavy"], 2, "none, catmull-rom or fit"),
+    (&["--stats", "x.txt"], 2, ".json or .csv"),
+    (&["--animate", "x.mp4"], 2, ".gif, .apng or .png"),
+    (&["--animate", "x.gif", "--frames", "0"], 2, "--frames"),
+    (&["--profile", "hp9999"], 2, "hp7475a, hp7440a, hp7550a"),
+    (
+        &["--profile", "hp7440a", "--paper", "a3"],
+        2,
+        "choose one of a4",
+    ),
+];
+
 #[test]
-fn non_finite_number() {
-    refuses(
-        "nan",
-        |d| {
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("out.svg")),
-                "--sigma".into(),
-                "NaN".into(),
-            ]
-        },
-        2,
-        "--sigma",
-    );
-    refuses(
-        "inf",
-        |d| {
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("out.svg")),
-                "--pen-width".into(),
-                "inf".into(),
-            ]
-        },
-        2,
-        "--pen-width",
-    );
+fn every_bad_flag_is_refused_and_changes_no_file() {
+    let dir = scratch_dir("bad-flags");
+    let camera = camera();
+    for &(flags, code, needle) in BAD_FLAGS {
+        let mut args = vec!["draw", camera.as_str(), "-o", "out.svg"];
+        args.extend_from_slice(flags);
+        refused(&dir, &args, code, needle);
+    }
 }
 
 #[test]
@@ -388,21 +386,6 @@ fn a_good_run_writes_every_output_and_no_temporary_file() {
         std::fs::read_to_string(dir.join("a.svg"))
             .unwrap()
             .starts_with("<svg")
-    );
-}
-
-/// `draw CAMERA -o DIR/out.svg EXTRA…` must fail with `code` and `needle`.
-fn refuses_flags(test: &str, extra: &[&str], code: i32, needle: &str) {
-    let extra: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
-    refuses(
-        test,
-        move |d| {
-            let mut v = vec!["draw".into(), camera(), "-o".into(), s(&d.join("out.svg"))];
-            v.extend(extra);
-            v
-        },
-        code,
-        needle,
     );
 }
 
@@ -477,115 +460,5 @@ fn a_very_thin_image_draws_or_says_why() {
     assert!(
         code == 0 || (code == 1 && err.contains("nothing to draw")),
         "{code}: {err}"
-    );
-}
-
-#[test]
-fn negative_and_out_of_range_numbers() {
-    refuses_flags("neg-points", &["--points", "-5"], 2, "--points");
-    refuses_flags("resolution", &["--resolution", "100000"], 2, "--resolution");
-    refuses_flags("population", &["--population", "20000"], 2, "--population");
-    refuses_flags(
-        "budget",
-        &["--points", "50000", "--population", "5000"],
-        2,
-        "candidate evaluations",
-    );
-    refuses_flags("png-size", &["--png-size", "5"], 2, "--png-size");
-    refuses_flags("max-jump", &["--max-jump", "-1"], 2, "--max-jump");
-    refuses_flags("threads", &["--threads", "0"], 2, "--threads");
-    refuses_flags(
-        "margin",
-        &["--page", "a5", "--margin", "80"],
-        2,
-        "leaves no room",
-    );
-}
-
-#[test]
-fn composite_counts() {
-    refuses_flags("composite0", &["--composite", "0"], 2, "--composite");
-    refuses_flags(
-        "composite-big",
-        &["--composite", "40", "--points", "20"],
-        2,
-        "at least one point per run",
-    );
-    refuses_flags(
-        "algos",
-        &["--composite", "2", "--algos", "ga,sa"],
-        2,
-        "unknown backbone 'sa'",
-    );
-}
-
-#[test]
-fn bad_layout_and_style_words() {
-    refuses_flags("pens", &["--pens", "black:0.3,red"], 2, "--pens");
-    refuses_flags("page", &["--page", "a9"], 2, "a4, a3, a5, letter");
-    refuses_flags(
-        "orientation",
-        &["--orientation", "sideways"],
-        2,
-        "portrait, landscape or auto",
-    );
-    refuses_flags(
-        "smooth",
-        &["--smooth", "wavy"],
-        2,
-        "none, catmull-rom or fit",
-    );
-}
-
-#[test]
-fn bad_side_outputs() {
-    refuses_flags("stats-ext", &["--stats", "/tmp/x.txt"], 2, ".json or .csv");
-    refuses_flags(
-        "animate-ext",
-        &["--animate", "/tmp/x.mp4"],
-        2,
-        ".gif, .apng or .png",
-    );
-    refuses_flags(
-        "frames",
-        &["--animate", "/tmp/scribgen-never.gif", "--frames", "0"],
-        2,
-        "--frames",
-    );
-}
-
-#[test]
-fn unknown_profile_and_paper_list_the_valid_names() {
-    refuses(
-        "profile",
-        |d| {
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("p.hpgl")),
-                "--profile".into(),
-                "hp9999".into(),
-            ]
-        },
-        2,
-        "hp7475a, hp7440a, hp7550a",
-    );
-    refuses(
-        "paper",
-        |d| {
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("p.hpgl")),
-                "--profile".into(),
-                "hp7440a".into(),
-                "--paper".into(),
-                "a3".into(),
-            ]
-        },
-        2,
-        "choose one of a4",
     );
 }

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{data, files_in, scratch_dir};
+use common::{data, files_in, refused, scratch_dir, scribgen_in, snapshot};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
@@ -19,57 +19,6 @@ fn s(p: &Path) -> String {
 
 fn horse() -> String {
     s(&data("horse.png"))
-}
-
-/// Runs `args` in `dir`; (exit code, stdout, stderr).
-fn run_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
-    let out = bin()
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-/// Checks a refusal: `code`, one stderr line containing `needle`, no panic,
-/// and `dir` unchanged.
-fn refused(dir: &Path, args: &[&str], code: i32, needle: &str) {
-    let before = snapshot(dir);
-    let (status, _, stderr) = run_in(dir, args);
-    assert_eq!(status, code, "{args:?}: exit code; stderr: {stderr}");
-    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr:?}");
-    assert!(
-        stderr.to_lowercase().contains(&needle.to_lowercase()),
-        "{args:?}: {stderr:?} lacks {needle:?}"
-    );
-    assert_eq!(snapshot(dir), before, "{args:?}: files changed");
-}
-
-/// Every file in `dir` with its bytes.
-fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    files_in(dir)
-        .into_iter()
-        .map(|f| {
-            // Links (to /dev/zero, say) are named, not read.
-            let path = dir.join(&f);
-            // Only plain files are read (not a FIFO, nor a link to /dev/zero).
-            let plain = path
-                .symlink_metadata()
-                .is_ok_and(|m| m.file_type().is_file());
-            let bytes = if plain {
-                std::fs::read(&path).unwrap_or_default()
-            } else {
-                Vec::new()
-            };
-            (f, bytes)
-        })
-        .collect()
 }
 
 #[test]
@@ -120,7 +69,7 @@ fn preset_values_are_checked_like_their_flags() {
     }
     // A flag given on the command line wins over the preset's bad value.
     std::fs::write(dir.join("bad-sigma.toml"), "[target]\nsigma = -1.0\n").unwrap();
-    let (code, _, err) = run_in(
+    let (code, _, err) = scribgen_in(
         &dir,
         &[
             "draw",
@@ -186,7 +135,7 @@ fn unknown_pen_colours_are_usage_errors_naming_the_accepted_forms() {
             "CSS colour name",
         );
     }
-    let (code, _, err) = run_in(
+    let (code, _, err) = scribgen_in(
         &dir,
         &[
             "draw",
@@ -231,7 +180,7 @@ fn a_pen_wider_than_the_scorer_takes_is_refused() {
 fn svg_with(dir: &Path, key: &str, value: &str) -> String {
     let path = dir.join("h.svg");
     if !path.exists() {
-        let (code, _, err) = run_in(
+        let (code, _, err) = scribgen_in(
             dir,
             &["draw", &horse(), "-o", "h.svg", "--points", "50", "-q"],
         );
@@ -258,7 +207,7 @@ fn eval_metadata_is_untrusted_and_explicit_flags_win() {
     let dir = scratch_dir("hostile-eval-meta");
     let (_, reference, _) = {
         svg_with(&dir, "sigma", "1");
-        run_in(&dir, &["eval", "h.svg", "--target", &horse(), "--json"])
+        scribgen_in(&dir, &["eval", "h.svg", "--target", &horse(), "--json"])
     };
     for (key, value) in [
         ("sigma", "inf"),
@@ -282,7 +231,7 @@ fn eval_metadata_is_untrusted_and_explicit_flags_win() {
     }
     // The flag overrides the metadata, and scores equal the untouched file's.
     let name = svg_with(&dir, "sigma", "inf");
-    let (code, out, err) = run_in(
+    let (code, out, err) = scribgen_in(
         &dir,
         &[
             "eval",
@@ -502,7 +451,7 @@ fn output_names_of_up_to_255_bytes_can_be_written() {
     let dir = scratch_dir("hostile-long-names");
     for len in [234, 250, 255] {
         let name = "n".repeat(len - 4) + ".svg";
-        let (code, _, err) = run_in(
+        let (code, _, err) = scribgen_in(
             &dir,
             &["draw", &horse(), "-o", &name, "--points", "20", "-q"],
         );
@@ -684,7 +633,7 @@ fn hpgl_points_and_strokes_are_bounded() {
         "\x1b.(\x1b.I81;;17:\x1b.N;19:IN;DT*;LBscribgen*SP1;PU4000,3000;PD5000,4000,6000,3000;PU;SP0;\x1b.)",
     )
     .unwrap();
-    let (code, out, err) = run_in(
+    let (code, out, err) = scribgen_in(
         &dir,
         &[
             "eval",

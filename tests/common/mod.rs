@@ -35,6 +35,59 @@ pub fn scribgen(args: &[&str]) -> (i32, String, String) {
     )
 }
 
+/// Runs the binary with `args` in `dir` (stdin empty); returns (exit code,
+/// stdout, stderr).
+pub fn scribgen_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_scribgen"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("run scribgen");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The bad-input contract (README, "Bad input"): `args`, run in `dir`,
+/// exit with `code` (2 usage, 1 runtime), print one line on stderr that
+/// contains `needle` (case aside) and no panic, and leave every file in
+/// `dir` as it was: none created, none changed.
+pub fn refused(dir: &Path, args: &[&str], code: i32, needle: &str) {
+    let before = snapshot(dir);
+    let (status, _, stderr) = scribgen_in(dir, args);
+    assert_eq!(status, code, "{args:?}: exit code; stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr:?}");
+    assert!(
+        stderr.to_lowercase().contains(&needle.to_lowercase()),
+        "{args:?}: {stderr:?} lacks {needle:?}"
+    );
+    assert_eq!(snapshot(dir), before, "{args:?}: files changed");
+}
+
+/// Every file in `dir` with its bytes; links and other files that are not
+/// plain (a FIFO, a link to /dev/zero) are named, not read.
+pub fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    files_in(dir)
+        .into_iter()
+        .map(|f| {
+            let path = dir.join(&f);
+            let plain = path
+                .symlink_metadata()
+                .is_ok_and(|m| m.file_type().is_file());
+            let bytes = if plain {
+                std::fs::read(&path).unwrap_or_default()
+            } else {
+                Vec::new()
+            };
+            (f, bytes)
+        })
+        .collect()
+}
+
 /// Every file name in `dir`.
 pub fn files_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
