@@ -25,8 +25,7 @@ use clap::Parser;
 use kurbo::Point;
 use rand::{RngExt, SeedableRng};
 use scribgen::Config;
-use scribgen::canvas::{InkCanvas, Stamp};
-use scribgen::optimize::Rng;
+use scribgen::internals::{InkCanvas, Rng, Stamp};
 use std::process::{Child, Command, Stdio};
 use std::time::Instant;
 

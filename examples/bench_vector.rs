@@ -13,10 +13,9 @@
 
 use kurbo::{Point, Vec2};
 use scribgen::document::{Document, Layer, Pen};
-use scribgen::layout::{Layout, Orientation, PageSize};
+use scribgen::internals::{Smoothing, join, order, pen_up_mm, smooth};
 use scribgen::output::svg::to_svg;
-use scribgen::vector::order::{join, order, pen_up_mm};
-use scribgen::vector::smooth::{Smoothing, smooth};
+use scribgen::{Layout, Orientation, PageSize};
 use std::time::Instant;
 
 const STROKES: usize = 50;

@@ -42,7 +42,7 @@ pub struct Config {
     pub style: Style,
     /// How the photo becomes the ink demand: resolution, blur and edge detector.
     pub target: TargetParams,
-    /// Backbone name, one of [`optimize::backbone_names`].
+    /// The backbone: ga, de, pso, gsa, hho or random.
     pub algo: optimize::Algo,
     /// Backbones of the composite runs, used in turn; empty = `algo` for all.
     pub algos: Vec<optimize::Algo>,
@@ -56,19 +56,23 @@ pub struct Config {
     pub pen_width_px: Option<f64>,
     /// Where each new point may join the path.
     pub grow: Grow,
-    /// Lookahead weight (see [`optimize::ProgressiveParams::lookahead`]).
+    /// Weight of the lookahead term: a candidate's score is its stroke's
+    /// error change minus this × the error still to be won around its end.
+    /// 0 is the pure greedy rule.
     pub lookahead: f64,
     /// Fraction of the population replaced by random immigrants each
-    /// generation (see [`optimize::ProgressiveParams::immigrants`]).
+    /// generation: half drawn near the end of the drawing (strokes that can
+    /// continue it), half anywhere ink is wanted (new regions).
     pub immigrants: f64,
-    /// Candidates that lay no fresh ink rank below all others
-    /// ([`optimize::ProgressiveParams::fresh_ink`]).
+    /// Candidates that lay no fresh ink rank below all others; off is the
+    /// paper's pure rule.
     pub fresh_ink: bool,
-    /// Immigrants are drawn where demand is still unmet
-    /// ([`optimize::ProgressiveParams::seek_unmet`]).
+    /// Immigrants are drawn where demand is still unmet, not where the
+    /// target wanted ink before the drawing began.
     pub seek_unmet: bool,
-    /// How much of its gain a stroke that turns back on the last one loses
-    /// ([`optimize::ProgressiveParams::turn_penalty`]).
+    /// How much of its gain a stroke that turns straight back on the last
+    /// one loses (in proportion to how far it turns back beyond a right
+    /// angle): 0 scores by the error alone.
     pub turn_penalty: f64,
     /// Seed of the run's random generator.
     pub seed: u64,
@@ -309,7 +313,7 @@ impl Config {
     /// std::fs::write(&preset, "points = 500\ncomposite = 2\npage = \"a4\"\n").unwrap();
     /// let config = scribgen::Config::from_file(&preset, None).unwrap();
     /// assert_eq!((config.points, config.composite), (500, 2));
-    /// assert_eq!(config.page, scribgen::layout::PageSize::A4);
+    /// assert_eq!(config.page, scribgen::PageSize::A4);
     /// assert_eq!(config.seed, scribgen::Config::default().seed);
     /// // A preset of the paper style: its keys over that style's defaults.
     /// std::fs::write(&preset, "style = \"paper\"\npoints = 500\n").unwrap();
@@ -394,7 +398,7 @@ impl Config {
 
     /// The smoothing, for a layout of `mm_per_px` millimetres per working
     /// pixel (the default tolerance of `fit` is one working pixel).
-    pub fn smoothing(&self, mm_per_px: f64) -> Smoothing {
+    pub(crate) fn smoothing(&self, mm_per_px: f64) -> Smoothing {
         match self.smooth {
             Smooth::None => Smoothing::None,
             Smooth::CatmullRom => Smoothing::CatmullRom,

@@ -59,8 +59,7 @@ pub enum PageSize {
         /// Sheet height, mm.
         height_mm: f64,
     },
-    /// The photo's frame: its aspect, the long side
-    /// [`IMAGE_PAGE_LONG_SIDE_MM`].
+    /// The photo's frame: its aspect, the long side 256 mm.
     Image,
 }
 
@@ -251,7 +250,7 @@ impl Layout {
     ///
     /// Orientation turns every sheet, custom ones included: a `300x200mm`
     /// sheet in portrait is 200 mm wide. The `image` page is the photo's
-    /// aspect with its long side [`IMAGE_PAGE_LONG_SIDE_MM`]; it ignores the
+    /// aspect with its long side 256 mm; it ignores the
     /// orientation, the margin and the plotters (a plotter that cannot reach
     /// it refuses it when writing).
     ///

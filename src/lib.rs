@@ -2,16 +2,17 @@
 //! *ScribGen: Generating Scribble Art Through Metaheuristics* (Debnath,
 //! Tiwari, Raman; SIGGRAPH Asia 2024 Art Papers).
 //!
-//! The pipeline reads top to bottom:
+//! The pipeline reads top to bottom (the modules without links are behind
+//! the facade):
 //! 1. [`target`]: the Laplacian-of-Gaussian edge map says where ink is wanted;
-//! 2. [`canvas`]: accumulated ink and the exact running error, with
+//! 2. `canvas`: accumulated ink and the exact running error, with
 //!    O(segment) scoring of candidate strokes;
-//! 3. [`optimize`]: a metaheuristic backbone proposes points, the progressive
-//!    driver adds the best one per generation;
+//! 3. `optimize`: a metaheuristic backbone ([`Algo`]) proposes points, the
+//!    progressive driver adds the best one per generation;
 //! 4. composition: one run (continuous) or several (composite), each a pen
 //!    ([`CompositeMode`]);
-//! 5. the point sequences become a [`document`] of pen layers on a page in
-//!    mm ([`layout`]; smoothing, joining and ordering in [`vector`]);
+//! 5. the point sequences become a [`Document`] of pen layers on a page in
+//!    mm ([`Layout`]; smoothing, joining and ordering in `vector`);
 //! 6. [`output`]: writers for SVG, PNG, HPGL and G-code;
 //! 7. [`evaluate`]: what was written, rendered back and measured
 //!    ([`evaluate::metrics`], [`evaluate::raster`]).
@@ -33,10 +34,13 @@
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 // Issue 19: the public API is documented, and stays so.
 #![warn(missing_docs)]
+// Every type a caller meets (a field, a return value) can be named from
+// the facade: the modules behind it are private.
+#![warn(unnameable_types)]
 
 pub mod batch;
 pub(crate) mod budget;
-pub mod canvas;
+mod canvas;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub(crate) mod compose;
@@ -44,15 +48,15 @@ mod config;
 pub mod document;
 mod error;
 pub mod evaluate;
-pub mod layout;
+mod layout;
 pub(crate) mod limits;
-pub mod optimize;
+mod optimize;
 pub mod output;
 pub mod profile;
 pub mod read;
 pub(crate) mod scribble;
 pub mod target;
-pub mod vector;
+mod vector;
 
 pub use compose::CompositeMode;
 pub use config::{
@@ -63,16 +67,26 @@ pub use error::{Error, ErrorKind};
 // The facade: the types a caller fills a Config with or gets back from
 // draw, at the root, as kurbo and usvg do; the modules hold the rest.
 pub use document::{Document, PenSpec};
-pub use layout::{Orientation, PageSize};
-pub use optimize::{Algo, Grow};
+pub use layout::{Layout, Orientation, PageSize};
+pub use optimize::ga::GaParams;
+pub use optimize::{Algo, BackboneParams, GenerationStats, Grow, RunResult};
 pub use profile::Profile;
 pub use target::TargetParams;
 pub use vector::smooth::Smooth;
 
+/// The parts behind the facade that the benches measure on their own: the
+/// scorer beside its full-frame reference, the vector passes. Not part of
+/// the API: hidden from the documentation and free to change.
+#[doc(hidden)]
+pub mod internals {
+    pub use crate::canvas::{Delta, InkCanvas, Stamp};
+    pub use crate::optimize::Rng;
+    pub use crate::vector::order::{join, order, pen_up_mm};
+    pub use crate::vector::smooth::{Smoothing, smooth};
+}
+
 use compose::{Common, RunSpec};
 use evaluate::metrics;
-use layout::Layout;
-use optimize::{GenerationStats, RunResult};
 use target::Target;
 use vector::smooth::Smoothing;
 

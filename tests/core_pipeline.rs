@@ -87,7 +87,7 @@ fn insert_growth_lays_exactly_the_ink_it_scored() {
     let image = load("horse.png");
     let config = Config {
         points: 500,
-        grow: scribgen::optimize::Grow::Insert,
+        grow: scribgen::Grow::Insert,
         ..Config::default()
     };
     let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();

@@ -199,7 +199,7 @@ fn default_svg_takes_at_most_16_bytes_per_point() {
 #[test]
 fn max_jump_lifts_the_pen_and_ordering_cuts_travel() {
     let config = Config {
-        page: scribgen::layout::PageSize::A4,
+        page: scribgen::PageSize::A4,
         max_jump_mm: Some(8.0),
         // Straight strokes, to measure each against the jump.
         smooth: scribgen::Smooth::None,
@@ -223,12 +223,20 @@ fn max_jump_lifts_the_pen_and_ordering_cuts_travel() {
             );
         }
     }
-    // Ordered travel beats the drawing order.
+    // Ordered travel beats the drawing order: the pen-up moves of the
+    // points as drawn, cut at every step over the jump (pieces of one point
+    // draw nothing).
     let unordered: f64 = {
-        let mut strokes: Vec<(kurbo::Point, kurbo::Point)> = Vec::new();
         let pts: Vec<kurbo::Point> = d.runs[0].points.iter().map(|&p| doc.frame * p).collect();
-        for piece in scribgen::vector::split::split_jumps(&pts, 8.0) {
-            strokes.push((piece[0], *piece.last().unwrap()));
+        let mut strokes: Vec<(kurbo::Point, kurbo::Point)> = Vec::new();
+        let mut start = 0;
+        for i in 1..=pts.len() {
+            if i == pts.len() || pts[i - 1].distance(pts[i]) > 8.0 {
+                if i - start >= 2 {
+                    strokes.push((pts[start], pts[i - 1]));
+                }
+                start = i;
+            }
         }
         strokes.windows(2).map(|w| w[0].1.distance(w[1].0)).sum()
     };
@@ -331,7 +339,7 @@ fn smoothing_keeps_coverage_and_precision_within_two_hundredths() {
                 // Issue 4's goal: at the default tolerance (one working
                 // pixel) at least 40 % fewer curves than Catmull-Rom.
                 let spline = Config {
-                    smooth: scribgen::vector::smooth::Smooth::CatmullRom,
+                    smooth: scribgen::Smooth::CatmullRom,
                     ..config.clone()
                 };
                 // Smoothing does not change the optimiser's runs.

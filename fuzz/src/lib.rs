@@ -212,15 +212,15 @@ pub fn hpgl_with(bytes: &[u8], skip_known: bool) -> Vec<Error> {
     let profile = scribgen::profile::Profile::builtin("hp7475a").expect("built-in profile");
     let paper = &profile.papers[0];
     let (w, h) = SMALL_TARGET;
-    let page: scribgen::layout::PageSize = format!("{}x{}mm", paper.size_mm[0], paper.size_mm[1])
+    let page: scribgen::PageSize = format!("{}x{}mm", paper.size_mm[0], paper.size_mm[1])
         .parse()
         .expect("paper size as a page");
-    let layout = scribgen::layout::Layout::fit(
+    let layout = scribgen::Layout::fit(
         w as u32,
         h as u32,
         page,
-        scribgen::layout::Orientation::Auto,
-        scribgen::layout::DEFAULT_MARGIN_MM,
+        scribgen::Orientation::Auto,
+        scribgen::Config::default().margin_mm,
     )
     .expect("layout of the small target");
     let frame = scribgen::output::plot::PlotterFrame::new(

@@ -72,11 +72,6 @@ impl Stamp {
         self.cells.clear();
     }
 
-    /// True when the stroke covers no sub-pixel centre at all.
-    pub fn is_empty(&self) -> bool {
-        self.cells.is_empty()
-    }
-
     /// Replaces `self` with the union of `a` and `b` (both sorted).
     pub fn set_union(&mut self, a: &Stamp, b: &Stamp) {
         self.cells.clear();
@@ -266,18 +261,8 @@ impl InkCanvas {
         self.error
     }
 
-    /// Mean squared error between darkness and demand, both in \[0, 1\].
-    pub fn mse(&self) -> f64 {
-        mse_from_error(self.error, self.pixels())
-    }
-
     fn pixels(&self) -> usize {
         self.width * self.height
-    }
-
-    /// Peak signal-to-noise ratio in dB (data range 1).
-    pub fn psnr(&self) -> f64 {
-        crate::evaluate::metrics::psnr_from_mse(self.mse())
     }
 
     /// Darkness per pixel in \[0, 1\], row-major.
@@ -357,7 +342,7 @@ impl InkCanvas {
             return Delta::default();
         };
         let (coverage, demand, width) = (frame.coverage, frame.demand, frame.width);
-        match kernel {
+        Delta::of_sums(match kernel {
             Kernel::Scalar => {
                 let mut sums = RowSums::default();
                 walk.for_each_row(|spans| {
@@ -372,8 +357,7 @@ impl InkCanvas {
             Kernel::Avx2 => unsafe {
                 row_score::avx2::stroke(&walk, coverage, frame.weight, width)
             },
-        }
-        .into()
+        })
     }
 
     #[inline]
@@ -582,8 +566,9 @@ fn transpose(mask: u16) -> u16 {
     m ^ t ^ (t << 6)
 }
 
-impl From<RowSums> for Delta {
-    fn from(sums: RowSums) -> Self {
+impl Delta {
+    /// A stroke's row sums as its change of the error and fresh sub-pixels.
+    fn of_sums(sums: RowSums) -> Self {
         Self {
             error: 255 * sums.error_div_255,
             fresh: sums.fresh as u32,

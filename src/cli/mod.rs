@@ -36,7 +36,7 @@ pub use draw::DrawArgs;
 pub use eval::EvalArgs;
 pub use plotter::PlotterArgs;
 pub use profiles::ProfilesArgs;
-pub use scribble_args::ScribbleArgs;
+pub use scribble_args::{BackboneArgs, GaArgs, PageArgs, Pens, RasterArgs, ScribbleArgs};
 
 /// The parsed command line of the `scribgen` binary.
 #[derive(Parser, Debug)]

@@ -39,7 +39,7 @@ pub struct Placement {
 
 impl Placement {
     /// The `image` page of the target's raster: its aspect, the long side
-    /// [`crate::layout::IMAGE_PAGE_LONG_SIDE_MM`].
+    /// 256 mm.
     pub fn image_page(target: &Target) -> Self {
         let (w, h) = (target.width() as f64, target.height() as f64);
         let s = crate::layout::IMAGE_PAGE_LONG_SIDE_MM / w.max(h).max(1.0);

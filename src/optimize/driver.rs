@@ -191,7 +191,6 @@ fn generation<'a>(
         index,
         total: params.points,
         space: state.space,
-        anchor: state.end(),
         immigrants: params.immigrants,
     };
     let candidates = backbone.ask(&generation, rng);

@@ -200,9 +200,6 @@ pub struct Generation<'a> {
     pub total: usize,
     /// Where candidates live and how fresh ones are drawn.
     pub space: &'a SearchSpace,
-    /// Where the drawing currently ends (the next stroke starts there), if
-    /// anywhere yet. Static problems have none.
-    pub anchor: Option<Point>,
     /// How many members [`Backbone::immigrate`] will replace after this
     /// generation's `tell` (none on static problems): a backbone whose
     /// replaced members are known in advance need not produce them.
@@ -344,8 +341,8 @@ pub fn backbone_names() -> Vec<&'static str> {
     BACKBONES.iter().map(|b| b.0).collect()
 }
 
-/// A backbone by the name presets and the command line use (one of
-/// [`backbone_names`], read in any case); only a registered name can be
+/// A backbone by the name presets and the command line use (ga, de, pso,
+/// gsa, hho or random, read in any case); only a registered name can be
 /// held, so building one cannot fail.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Algo(&'static str);
@@ -360,7 +357,7 @@ impl Algo {
     }
 
     /// A fresh backbone of this kind.
-    pub fn build(self, params: &BackboneParams) -> Box<dyn Backbone> {
+    pub(crate) fn build(self, params: &BackboneParams) -> Box<dyn Backbone> {
         backbone(self.0, params).expect("an Algo names a registered backbone")
     }
 }
@@ -446,7 +443,6 @@ pub(crate) mod test_functions {
                 index,
                 total: generations,
                 space: &space,
-                anchor: None,
                 immigrants: 0,
             };
             let points = backbone.ask(&generation, &mut rng);
@@ -637,7 +633,6 @@ mod tests {
                     index,
                     total,
                     space: &space,
-                    anchor: Some(Point::new(50.0, 50.0)),
                     immigrants: 30,
                 };
                 let asked = backbone.ask(&generation, &mut rng);

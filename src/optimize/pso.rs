@@ -177,7 +177,6 @@ mod tests {
             index: 0,
             total: 10,
             space: &space,
-            anchor: None,
             immigrants: 2,
         };
         let mut rng = Rng::seed_from_u64(1);
