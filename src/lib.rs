@@ -300,11 +300,13 @@ fn measure(
         )?),
         false => None,
     };
-    // The two are scored independently, so on two threads at once.
+    // One judge of the target for both; the two are scored independently,
+    // so on two threads at once.
+    let judge = metrics::Judge::new(target);
     let (quality, smoothed_quality) = rayon::join(
         || {
             let own = polyline.as_ref().unwrap_or(document);
-            let mut quality = metrics::quality(target, darkness, Some((own, layout.frame())));
+            let mut quality = judge.quality(darkness, Some((own, layout.frame())));
             if let Some(knots) = composition.knots_by_colour {
                 quality.knots = knots;
             }
@@ -315,7 +317,7 @@ fn measure(
                 return Ok(None);
             }
             let laid = compose::lay_document(target, document, layout.frame());
-            evaluate::document_quality(target, &laid, document, layout.frame()).map(Some)
+            evaluate::document_quality(&judge, &laid, document, layout.frame()).map(Some)
         },
     );
     Ok((quality, smoothed_quality?))

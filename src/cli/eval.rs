@@ -366,7 +366,12 @@ fn evaluate_hpgl(
         place.frame,
     )?;
     let plot_time = crate::profile::plot_time_s(&doc, &profile);
-    let quality = crate::evaluate::document_quality(&target, &darkness, &doc, place.frame)?;
+    let quality = crate::evaluate::document_quality(
+        &crate::evaluate::metrics::Judge::new(&target),
+        &darkness,
+        &doc,
+        place.frame,
+    )?;
     Ok((crate::evaluate::with_document(quality, &doc), plot_time))
 }
 

@@ -91,51 +91,102 @@ pub struct EdgeScore {
 /// Measures `darkness` (row-major, the target's size) against `target`;
 /// long strokes are measured on `paths` when given: the document and the
 /// frame that maps the target's raster onto its page (see [`long_strokes`]).
+/// To measure several drawings of one target, make its [`Judge`] once.
 pub fn quality(target: &Target, darkness: &[f32], paths: Option<(&Document, Affine)>) -> Quality {
-    let demand = target.demand_unit();
-    let mse = mse(&demand, darkness);
-    let (w, h) = (target.width(), target.height());
-    // SSIM is half the work: beside the rest, on two threads when there
-    // are two.
-    let (ssim, ((coverage, edge_coverage), precision, edge_r1, edge_r2)) = rayon::join(
-        || ssim(w, h, &demand, darkness),
-        || {
-            let subject = subject_pixels(target);
-            // One dilation of the ink for both coverages.
-            let near = near_ink(darkness, w, h);
-            (
+    Judge::new(target).quality(darkness, paths)
+}
+
+/// What the measures need of one target, worked out once: its subject and
+/// the pixels near it, its edges, the strong edges of edge F1 and the
+/// target's side of SSIM. A drawing measured twice (the optimiser's
+/// polyline and the fitted curves written) shares them, so only the work
+/// that depends on the ink is done per drawing.
+pub struct Judge<'a> {
+    target: &'a Target,
+    demand: Vec<f32>,
+    subject: Vec<bool>,
+    near_subject: Vec<bool>,
+    edges: Vec<bool>,
+    strong: [StrongEdges; 2],
+    ssim: SsimReference,
+}
+
+impl<'a> Judge<'a> {
+    /// The judge of drawings of `target`.
+    pub fn new(target: &'a Target) -> Self {
+        let (w, h) = (target.width(), target.height());
+        let demand = target.demand_unit();
+        // SSIM's blurs of the target are about half of it: beside the rest.
+        let (ssim, (subject, near_subject, edges, strong)) = rayon::join(
+            || SsimReference::new(w, h, &demand),
+            || {
+                let subject = subject_pixels(target);
+                let near_subject = dilate(&subject, w, h, NEAR_PX);
+                let strong = [1.0, 2.0].map(|radius| StrongEdges::new(target, radius));
+                (subject, near_subject, edge_pixels(target), strong)
+            },
+        );
+        Self {
+            target,
+            demand,
+            subject,
+            near_subject,
+            edges,
+            strong,
+            ssim,
+        }
+    }
+
+    /// The target this judge measures drawings of.
+    pub fn target(&self) -> &'a Target {
+        self.target
+    }
+
+    /// Measures `darkness` (row-major, the target's size); long strokes on
+    /// `paths` when given, as [`quality`] does.
+    pub fn quality(&self, darkness: &[f32], paths: Option<(&Document, Affine)>) -> Quality {
+        let (w, h) = (self.target.width(), self.target.height());
+        assert_eq!(darkness.len(), w * h, "darkness must cover the raster");
+        let mse = mse(&self.demand, darkness);
+        // SSIM is half the work: beside the rest, on two threads when there
+        // are two.
+        let (ssim, ((coverage, edge_coverage), precision, [edge_r1, edge_r2])) = rayon::join(
+            || self.ssim.score(darkness),
+            || {
+                // One dilation of the ink for both coverages.
+                let near = near_ink(darkness, w, h);
                 (
-                    reached(&subject, &near),
-                    reached(&edge_pixels(target), &near),
-                ),
-                precision(&subject, darkness, w, h),
-                edge_score(target, darkness, 1.0),
-                edge_score(target, darkness, 2.0),
-            )
-        },
-    );
-    Quality {
-        coverage,
-        edge_coverage,
-        precision,
-        knots: knots(
-            darkness,
-            w,
-            h,
-            knot_cell(
-                paths.and_then(|(doc, frame)| widest_pen_px(doc, frame)),
+                    (reached(&self.subject, &near), reached(&self.edges, &near)),
+                    ink_within(&self.near_subject, darkness),
+                    self.strong
+                        .each_ref()
+                        .map(|edges| edges.score(darkness, w, h)),
+                )
+            },
+        );
+        Quality {
+            coverage,
+            edge_coverage,
+            precision,
+            knots: knots(
+                darkness,
                 w,
                 h,
+                knot_cell(
+                    paths.and_then(|(doc, frame)| widest_pen_px(doc, frame)),
+                    w,
+                    h,
+                ),
             ),
-        ),
-        long_strokes: paths
-            .map(|(doc, frame)| long_strokes(doc, w.max(h) as f64 * frame_scale(frame))),
-        ink: mean(darkness),
-        mse,
-        psnr: psnr_from_mse(mse),
-        ssim,
-        edge_r1,
-        edge_r2,
+            long_strokes: paths
+                .map(|(doc, frame)| long_strokes(doc, w.max(h) as f64 * frame_scale(frame))),
+            ink: mean(darkness),
+            mse,
+            psnr: psnr_from_mse(mse),
+            ssim,
+            edge_r1,
+            edge_r2,
+        }
     }
 }
 
@@ -229,10 +280,14 @@ pub fn edge_pixels(target: &Target) -> Vec<bool> {
 /// of the ink is on structure (a random scribble gets the share of the
 /// image near the subject).
 pub fn precision(subject: &[bool], darkness: &[f32], w: usize, h: usize) -> f64 {
-    let near = dilate(subject, w, h, NEAR_PX);
+    ink_within(&dilate(subject, w, h, NEAR_PX), darkness)
+}
+
+/// The fraction of the ink mass on the pixels of `near`.
+fn ink_within(near: &[bool], darkness: &[f32]) -> f64 {
     let on: f64 = darkness
         .iter()
-        .zip(&near)
+        .zip(near)
         .filter(|&(_, &n)| n)
         .map(|(&d, _)| d as f64)
         .sum();
@@ -394,45 +449,72 @@ pub fn psnr_from_mse(mse: f64) -> f64 {
 /// ÷ Σ D.
 pub fn edge_score(target: &Target, darkness: &[f32], radius: f64) -> EdgeScore {
     let (w, h) = (target.width(), target.height());
-    let m = target.magnitude();
     assert_eq!(darkness.len(), w * h);
-    let threshold = percentile(m, 0.95);
-    let is_edge: Vec<bool> = m.iter().map(|&v| v > 0.0 && v >= threshold).collect();
-    let inked: Vec<bool> = darkness.iter().map(|&d| d > 0.0).collect();
-    let near_ink = dilate(&inked, w, h, radius);
-    let near_edge = dilate(&is_edge, w, h, radius);
+    StrongEdges::new(target, radius).score(darkness, w, h)
+}
 
-    let (mut reached, mut weight) = (0.0f64, 0.0f64);
-    for i in 0..w * h {
-        if is_edge[i] {
-            weight += m[i] as f64;
-            if near_ink[i] {
-                reached += m[i] as f64;
+/// The target's side of [`edge_score`] at one radius: the strong edge
+/// pixels with their weights, and the pixels within the radius of one.
+struct StrongEdges {
+    radius: f64,
+    /// `M` of each strong edge pixel, 0 elsewhere.
+    weight: Vec<f32>,
+    near: Vec<bool>,
+}
+
+impl StrongEdges {
+    fn new(target: &Target, radius: f64) -> Self {
+        let (w, h) = (target.width(), target.height());
+        let m = target.magnitude();
+        let threshold = percentile(m, 0.95);
+        let is_edge: Vec<bool> = m.iter().map(|&v| v > 0.0 && v >= threshold).collect();
+        let weight = m
+            .iter()
+            .zip(&is_edge)
+            .map(|(&v, &e)| if e { v } else { 0.0 })
+            .collect();
+        Self {
+            radius,
+            weight,
+            near: dilate(&is_edge, w, h, radius),
+        }
+    }
+
+    fn score(&self, darkness: &[f32], w: usize, h: usize) -> EdgeScore {
+        let inked: Vec<bool> = darkness.iter().map(|&d| d > 0.0).collect();
+        let near_ink = dilate(&inked, w, h, self.radius);
+        let (mut reached, mut weight) = (0.0f64, 0.0f64);
+        for (&m, &near) in self.weight.iter().zip(&near_ink) {
+            if m > 0.0 {
+                weight += m as f64;
+                if near {
+                    reached += m as f64;
+                }
             }
         }
-    }
-    let (mut good_ink, mut all_ink) = (0.0f64, 0.0f64);
-    for i in 0..w * h {
-        all_ink += darkness[i] as f64;
-        if near_edge[i] {
-            good_ink += darkness[i] as f64;
+        let (mut good_ink, mut all_ink) = (0.0f64, 0.0f64);
+        for (&d, &near) in darkness.iter().zip(&self.near) {
+            all_ink += d as f64;
+            if near {
+                good_ink += d as f64;
+            }
         }
-    }
-    let recall = if weight > 0.0 { reached / weight } else { 0.0 };
-    let precision = if all_ink > 0.0 {
-        good_ink / all_ink
-    } else {
-        0.0
-    };
-    let f1 = if precision + recall > 0.0 {
-        2.0 * precision * recall / (precision + recall)
-    } else {
-        0.0
-    };
-    EdgeScore {
-        precision,
-        recall,
-        f1,
+        let recall = if weight > 0.0 { reached / weight } else { 0.0 };
+        let precision = if all_ink > 0.0 {
+            good_ink / all_ink
+        } else {
+            0.0
+        };
+        let f1 = if precision + recall > 0.0 {
+            2.0 * precision * recall / (precision + recall)
+        } else {
+            0.0
+        };
+        EdgeScore {
+            precision,
+            recall,
+            f1,
+        }
     }
 }
 
@@ -464,23 +546,46 @@ fn dilate(set: &[bool], w: usize, h: usize, radius: f64) -> Vec<bool> {
 /// 11 × 11, σ = 1.5, K1 = 0.01, K2 = 0.03, data range 1. The window is
 /// truncated at the image border and renormalised.
 pub fn ssim(w: usize, h: usize, target: &[f32], darkness: &[f32]) -> f64 {
-    let x: Vec<f64> = target.iter().map(|&v| 1.0 - v as f64).collect();
-    let y: Vec<f64> = darkness.iter().map(|&v| 1.0 - v as f64).collect();
-    let xx: Vec<f64> = x.iter().map(|v| v * v).collect();
-    let yy: Vec<f64> = y.iter().map(|v| v * v).collect();
-    let xy: Vec<f64> = x.iter().zip(&y).map(|(a, b)| a * b).collect();
-    let [mx, my, sxx, syy, sxy] = [&x, &y, &xx, &yy, &xy].map(|img| gaussian_filter(img, w, h));
-    let (c1, c2) = (0.01f64.powi(2), 0.03f64.powi(2));
-    let mut total = 0.0;
-    for i in 0..w * h {
-        let (ux, uy) = (mx[i], my[i]);
-        let vx = sxx[i] - ux * ux;
-        let vy = syy[i] - uy * uy;
-        let cxy = sxy[i] - ux * uy;
-        total +=
-            ((2.0 * ux * uy + c1) * (2.0 * cxy + c2)) / ((ux * ux + uy * uy + c1) * (vx + vy + c2));
+    SsimReference::new(w, h, target).score(darkness)
+}
+
+/// The target's side of [`ssim`]: `x = 1 − T` and its blurred mean and
+/// second moment.
+struct SsimReference {
+    w: usize,
+    h: usize,
+    x: Vec<f64>,
+    mx: Vec<f64>,
+    sxx: Vec<f64>,
+}
+
+impl SsimReference {
+    fn new(w: usize, h: usize, target: &[f32]) -> Self {
+        let x: Vec<f64> = target.iter().map(|&v| 1.0 - v as f64).collect();
+        let xx: Vec<f64> = x.iter().map(|v| v * v).collect();
+        let [mx, sxx] = [&x, &xx].map(|img| gaussian_filter(img, w, h));
+        Self { w, h, x, mx, sxx }
     }
-    total / (w * h).max(1) as f64
+
+    fn score(&self, darkness: &[f32]) -> f64 {
+        let (w, h) = (self.w, self.h);
+        let y: Vec<f64> = darkness.iter().map(|&v| 1.0 - v as f64).collect();
+        let yy: Vec<f64> = y.iter().map(|v| v * v).collect();
+        let xy: Vec<f64> = self.x.iter().zip(&y).map(|(a, b)| a * b).collect();
+        let [my, syy, sxy] = [&y, &yy, &xy].map(|img| gaussian_filter(img, w, h));
+        let (mx, sxx) = (&self.mx, &self.sxx);
+        let (c1, c2) = (0.01f64.powi(2), 0.03f64.powi(2));
+        let mut total = 0.0;
+        for i in 0..w * h {
+            let (ux, uy) = (mx[i], my[i]);
+            let vx = sxx[i] - ux * ux;
+            let vy = syy[i] - uy * uy;
+            let cxy = sxy[i] - ux * uy;
+            total += ((2.0 * ux * uy + c1) * (2.0 * cxy + c2))
+                / ((ux * ux + uy * uy + c1) * (vx + vy + c2));
+        }
+        total / (w * h).max(1) as f64
+    }
 }
 
 /// Separable 11-tap Gaussian (σ = 1.5), normalised over the in-image taps.
@@ -796,6 +901,48 @@ mod tests {
             .map(|i| if i % 256 == 50 { 1.0 } else { 0.0 })
             .collect();
         assert_eq!(knots(&small, 256, 256, 1), 1.0);
+    }
+
+    #[test]
+    fn a_judge_measures_as_the_measures_do_each_on_its_own() {
+        // A photo-like target and a scribble across it: the judge's shared
+        // work must not change a single float of any measure.
+        let img = image::GrayImage::from_fn(48, 40, |x, y| {
+            image::Luma([((x * 7 + y * 13) % 61 * 4 + if x > 20 { 10 } else { 0 }) as u8])
+        });
+        let target = Target::from_image(
+            &image::DynamicImage::ImageLuma8(img),
+            &crate::target::TargetParams {
+                resolution: 48,
+                ..crate::target::TargetParams::log()
+            },
+        );
+        let (w, h) = (target.width(), target.height());
+        let darkness: Vec<f32> = (0..w * h)
+            .map(|i| {
+                if (i * 31) % 7 < 2 {
+                    ((i % 5) as f32) / 4.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let judge = Judge::new(&target);
+        let q = judge.quality(&darkness, None);
+        let subject = subject_pixels(&target);
+        assert_eq!(q.coverage, coverage(&subject, &darkness, w, h));
+        assert_eq!(q.edge_coverage, edge_coverage(&target, &darkness));
+        assert_eq!(q.precision, precision(&subject, &darkness, w, h));
+        assert_eq!(q.edge_r1, edge_score(&target, &darkness, 1.0));
+        assert_eq!(q.edge_r2, edge_score(&target, &darkness, 2.0));
+        assert_eq!(q.ssim, ssim(w, h, &target.demand_unit(), &darkness));
+        assert!(q.coverage > 0.0 && q.coverage < 1.0, "{q:?}");
+        // The same judge again, on another drawing, as a fresh one does.
+        let other: Vec<f32> = darkness.iter().map(|d| 1.0 - d).collect();
+        assert_eq!(
+            judge.quality(&other, None),
+            Judge::new(&target).quality(&other, None)
+        );
     }
 
     #[test]

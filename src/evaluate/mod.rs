@@ -199,21 +199,22 @@ pub fn evaluate_svg(
     )?;
     let doc = read::svg::document(text)?;
     Ok(with_document(
-        document_quality(target, &darkness, &doc, frame)?,
+        document_quality(&metrics::Judge::new(target), &darkness, &doc, frame)?,
         &doc,
     ))
 }
 
-/// The measures of `darkness`, the rendering of `doc` through `frame`,
-/// with knots judged per pen colour when it has several.
+/// The measures of `darkness`, the rendering of `doc` through `frame`, by
+/// `judge` (of the target), with knots judged per pen colour when it has
+/// several.
 pub fn document_quality(
-    target: &Target,
+    judge: &metrics::Judge,
     darkness: &[f32],
     doc: &Document,
     frame: Affine,
 ) -> Result<Quality, Error> {
-    let mut quality = metrics::quality(target, darkness, Some((doc, frame)));
-    if let Some(knots) = knots_by_colour(doc, target, frame)? {
+    let mut quality = judge.quality(darkness, Some((doc, frame)));
+    if let Some(knots) = knots_by_colour(doc, judge.target(), frame)? {
         quality.knots = knots;
     }
     Ok(quality)
