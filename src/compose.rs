@@ -296,25 +296,32 @@ fn side_by_side(
     })
 }
 
-/// The darkness of `document` laid on a blank canvas for `target` by the
-/// optimiser's own ink model: each path flattened to within
-/// [`FLATTEN_PX`] and stamped with its layer's pen, `frame` mapping working
-/// pixels to the document's mm.
+/// The darkness of `document` laid by the optimiser's own ink model on a
+/// blank canvas [`LAY_SCALE`] times finer than `target`'s raster, averaged
+/// back onto it: each path flattened to within [`FLATTEN_PX`] and stamped
+/// with its layer's pen, `frame` mapping working pixels to the document's
+/// mm.
 ///
 /// Why not resvg, as `eval` renders the written file: on the default job
 /// the SVG round trip (writing, usvg's parse, a 4× supersampled rendering)
-/// cost 24 ms of a 110 ms run, this under a millisecond, and it measures
-/// the smoothed drawing in the same model as the polyline it smooths. The
-/// two agree on the measures to within a hundredth (tests/vector_output.rs).
+/// cost 24 ms of a 110 ms run, this about 2 ms. Why finer: on the
+/// optimiser's 16 sub-samples a pixel, a line thinner than a pixel darkens
+/// its pixels by whole rows of samples, and more of them pass the knots'
+/// 0.75 than in resvg's anti-aliasing (the camera on A4, a 0.4 px pen:
+/// knots 0.153 against resvg's 0.093; laid twice as fine, 0.104). The two
+/// agree on the measures to within 0.015 (tests/vector_output.rs).
 pub(crate) fn lay_document(target: &Target, document: &Document, frame: Affine) -> Vec<f32> {
-    let mut canvas = InkCanvas::new(target);
+    let (w, h, k) = (target.width(), target.height(), LAY_SCALE);
+    let mut canvas = InkCanvas::new(&Target::from_demand(k * w, k * h, vec![0; k * k * w * h]));
+    let frame = frame * Affine::scale(1.0 / k as f64);
     let to_px = frame.inverse();
     let px_per_mm = 1.0 / metrics::frame_scale(frame);
     let mut points = Vec::new();
     for layer in &document.layers {
         let radius = layer.pen.width_mm * px_per_mm / 2.0;
         for path in &layer.paths {
-            kurbo::flatten(to_px * path.clone(), FLATTEN_PX, |element| match element {
+            let tolerance = FLATTEN_PX * k as f64;
+            kurbo::flatten(to_px * path.clone(), tolerance, |element| match element {
                 PathEl::MoveTo(p) => {
                     lay(&mut canvas, &points, radius, None);
                     points.clear();
@@ -328,8 +335,21 @@ pub(crate) fn lay_document(target: &Target, document: &Document, frame: Affine) 
             points.clear();
         }
     }
-    canvas.darkness()
+    let fine = canvas.darkness();
+    let cell = |x: usize, y: usize| -> f32 {
+        let rows =
+            (k * y..k * (y + 1)).map(|fy| &fine[fy * k * w + k * x..fy * k * w + k * (x + 1)]);
+        rows.flatten().sum::<f32>() / (k * k) as f32
+    };
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| cell(x, y))
+        .collect()
 }
+
+/// How many times finer than the working raster [`lay_document`] lays a
+/// document (in each direction).
+const LAY_SCALE: usize = 2;
 
 /// How far a flattened curve may stray from the curve, working pixels.
 const FLATTEN_PX: f64 = 0.1;

@@ -12,7 +12,7 @@
 //! panels did not want drawn (QUALITY.md, "Edge coverage"). It is held to
 //! guards: the paper style's − 0.03, + 0.05 on average, on the five
 //! photographs the issue was measured on (`*.png`), − 0.08 on the panel's
-//! six (`*.jpg`: the kingfisher is −0.071 as written).
+//! six (`*.jpg`: the kingfisher is −0.073 as written).
 
 mod common;
 

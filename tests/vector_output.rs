@@ -272,9 +272,19 @@ fn long_strokes_are_the_polylines_whatever_the_smoothing() {
 /// the same drawing the two must tell the same story.
 #[test]
 fn draws_smoothed_measures_agree_with_resvgs_rendering_of_the_file() {
-    for name in ["camera.png", "chelsea.png", "horse.png"] {
+    // The default page (1 mm pixels, a pen 0.3 px wide) and A4 (0.74 mm
+    // pixels, 0.4 px), where the thin pen's sub-samples matter most.
+    let a4 = scribgen::PageSize::A4;
+    for (name, page) in [
+        ("camera.png", None),
+        ("chelsea.png", None),
+        ("horse.png", None),
+        ("camera.png", Some(a4)),
+        ("astronaut.png", Some(a4)),
+    ] {
         let config = Config {
             smooth: scribgen::Smooth::Fit,
+            page: page.unwrap_or(Config::default().page),
             ..Config::default()
         };
         let d = scribgen::draw(&load(name), &config, &mut |_| {}).unwrap();
@@ -292,15 +302,17 @@ fn draws_smoothed_measures_agree_with_resvgs_rendering_of_the_file() {
                 0.01,
             ),
             ("precision", laid.precision, rendered.precision, 0.01),
-            // The canvas's 16 sub-samples make a pixel that a 1.2 px line
-            // crosses darker than resvg's anti-aliasing does: its knots come
-            // out about twice resvg's, as they do for the polyline itself.
-            ("knots", laid.knots, rendered.knots, 0.02),
+            // Laid on the optimiser's 16 sub-samples a pixel, a thin line's
+            // pixels come out darker or lighter by whole rows of samples,
+            // and more of them pass the knots' 0.75 than in resvg's
+            // anti-aliasing (on A4: 0.153 against 0.093); laid on 64 they
+            // agree (0.104).
+            ("knots", laid.knots, rendered.knots, 0.015),
             ("ink", laid.ink, rendered.ink, 0.1 * rendered.ink),
         ] {
             assert!(
                 (a - b).abs() <= within,
-                "{name} {measure}: laid {a:.4}, rendered {b:.4}"
+                "{name} on {page:?} {measure}: laid {a:.4}, rendered {b:.4}"
             );
         }
     }
