@@ -229,8 +229,9 @@ pub fn image_estimate(
         drawing_bytes(working, crate::optimize::scoring_threads()),
     );
     if config.smooth != crate::vector::smooth::Smooth::None {
-        // A canvas to lay the curves on and the measures' rasters: less
-        // than a rendering back takes, which bounds it.
+        // A canvas twice as fine to lay the curves on (40 B a working
+        // pixel) and the second measure's rasters: measured 41 and 72 B a
+        // working pixel above `--smooth none` on 2048² and 1024² rasters.
         estimate.add(
             "measuring the smoothed drawing",
             working * BYTES_PER_RENDERED_PX,

@@ -312,7 +312,7 @@ fn side_by_side(
 /// agree on the measures to within 0.015 (tests/vector_output.rs).
 pub(crate) fn lay_document(target: &Target, document: &Document, frame: Affine) -> Vec<f32> {
     let (w, h, k) = (target.width(), target.height(), LAY_SCALE);
-    let mut canvas = InkCanvas::new(&Target::from_demand(k * w, k * h, vec![0; k * k * w * h]));
+    let mut canvas = InkCanvas::blank(k * w, k * h);
     let frame = frame * Affine::scale(1.0 / k as f64);
     let to_px = frame.inverse();
     let px_per_mm = 1.0 / metrics::frame_scale(frame);
@@ -335,16 +335,7 @@ pub(crate) fn lay_document(target: &Target, document: &Document, frame: Affine) 
             points.clear();
         }
     }
-    let fine = canvas.darkness();
-    let cell = |x: usize, y: usize| -> f32 {
-        let rows =
-            (k * y..k * (y + 1)).map(|fy| &fine[fy * k * w + k * x..fy * k * w + k * (x + 1)]);
-        rows.flatten().sum::<f32>() / (k * k) as f32
-    };
-    (0..h)
-        .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .map(|(x, y)| cell(x, y))
-        .collect()
+    canvas.darkness_pooled(k)
 }
 
 /// How many times finer than the working raster [`lay_document`] lays a

@@ -62,6 +62,7 @@ impl Stamp {
         Self::default()
     }
 
+    #[cfg(any(test, feature = "internals"))]
     /// The covered pixels and their sub-pixel masks, sorted by pixel index.
     pub fn cells(&self) -> &[(u32, u16)] {
         &self.cells
@@ -156,6 +157,16 @@ pub const UNMET_BLOCK: usize = 8;
 impl InkCanvas {
     /// A blank canvas for `target`.
     pub fn new(target: &Target) -> Self {
+        Self::with_demand(target.width(), target.height(), target.demand().to_vec())
+    }
+
+    /// A blank canvas of `width` × `height` pixels that wants no ink: to
+    /// lay strokes on and read their darkness back.
+    pub fn blank(width: usize, height: usize) -> Self {
+        Self::with_demand(width, height, vec![0; width * height])
+    }
+
+    fn with_demand(width: usize, height: usize, mut demand: Vec<u8>) -> Self {
         let mut pixel_error = Box::new([[0i32; 17]; 256]);
         for (t, row) in pixel_error.iter_mut().enumerate() {
             for (c, e) in row.iter_mut().enumerate() {
@@ -171,13 +182,11 @@ impl InkCanvas {
                 reachable[t][c] = pixel_error[t][c] - best;
             }
         }
-        let mut demand = target.demand().to_vec();
         let pixels = demand.len();
         let error = demand
             .iter()
             .map(|&t| pixel_error[t as usize][0] as i64)
             .sum();
-        let (width, height) = (target.width(), target.height());
         let unmet_cols = width.div_ceil(UNMET_BLOCK);
         let mut unmet = vec![0i64; unmet_cols * height.div_ceil(UNMET_BLOCK)];
         for (p, &t) in demand.iter().enumerate() {
@@ -263,6 +272,26 @@ impl InkCanvas {
 
     fn pixels(&self) -> usize {
         self.width * self.height
+    }
+
+    /// Darkness in \[0, 1\] of each block of `k` × `k` pixels, row-major:
+    /// a canvas laid `k` times finer than the raster it is read back onto.
+    pub fn darkness_pooled(&self, k: usize) -> Vec<f32> {
+        let (w, h) = (self.width / k, self.height / k);
+        let samples = (SUB_PER_PIXEL as usize * k * k) as f32;
+        let mut out = Vec::with_capacity(w * h);
+        for y in 0..h {
+            for x in 0..w {
+                let covered: u32 = (k * y..k * (y + 1))
+                    .flat_map(|fy| {
+                        &self.coverage[fy * self.width + k * x..fy * self.width + k * (x + 1)]
+                    })
+                    .map(|m| m.count_ones())
+                    .sum();
+                out.push(covered as f32 / samples);
+            }
+        }
+        out
     }
 
     /// Darkness per pixel in \[0, 1\], row-major.
@@ -360,6 +389,7 @@ impl InkCanvas {
         })
     }
 
+    #[cfg(any(test, feature = "internals"))]
     #[inline]
     fn accumulate(&self, delta: &mut Delta, p: u32, mask: u16) {
         let old = self.coverage[p as usize];
@@ -373,6 +403,7 @@ impl InkCanvas {
         }
     }
 
+    #[cfg(any(test, feature = "internals"))]
     /// What committing `stamp` would change.
     pub fn delta(&self, stamp: &Stamp) -> Delta {
         let mut delta = Delta::default();
@@ -501,6 +532,7 @@ impl InkCanvas {
         }
     }
 
+    #[cfg(any(test, feature = "internals"))]
     /// Full-frame reference (the oracle for tests and benchmarks): the error
     /// the canvas would have with `stamp` committed, recomputed over every
     /// pixel. O(image) — never use it to score candidates.
