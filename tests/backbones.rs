@@ -209,8 +209,20 @@ fn compare_writes_every_figure() {
     ]);
     assert_eq!(code, 0, "{err}");
     let drawn: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(rows[0]["coverage"], drawn["smoothed_quality"]["coverage"]);
-    assert_ne!(rows[0]["coverage"], drawn["quality"]["coverage"]);
+    let (written, polyline) = (&drawn["smoothed_quality"], &drawn["quality"]);
+    for key in [
+        "coverage",
+        "edge_coverage",
+        "precision",
+        "knots",
+        "long_strokes",
+        "ink",
+        "psnr",
+        "ssim",
+    ] {
+        assert_eq!(rows[0][key], written[key], "{key}");
+    }
+    assert_ne!(rows[0]["psnr"], polyline["psnr"], "not the polyline's");
     let (code, out, err) = scribgen(&[
         "eval",
         &dir.join("ga.svg").display().to_string(),

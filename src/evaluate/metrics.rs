@@ -1,5 +1,5 @@
 //! Quality measures of a drawing against its target, with the project's
-//! fixed definitions (DESIGN.md, "Quality measures"). All but one work on the
+//! fixed definitions (QUALITY.md, "Definitions"). All but one work on the
 //! working raster: the drawing's darkness `D` in \[0, 1\] against the LoG
 //! magnitude `M` (and the target's demand `T` for MSE, PSNR and SSIM); long
 //! strokes are measured on the paths.
@@ -101,6 +101,7 @@ pub fn quality(target: &Target, darkness: &[f32], paths: Option<(&Document, Affi
 /// target's side of SSIM. A drawing measured twice (the optimiser's
 /// polyline and the fitted curves written) shares them, so only the work
 /// that depends on the ink is done per drawing.
+#[derive(Debug)]
 pub struct Judge<'a> {
     target: &'a Target,
     demand: Vec<f32>,
@@ -455,6 +456,7 @@ pub fn edge_score(target: &Target, darkness: &[f32], radius: f64) -> EdgeScore {
 
 /// The target's side of [`edge_score`] at one radius: the strong edge
 /// pixels with their weights, and the pixels within the radius of one.
+#[derive(Debug)]
 struct StrongEdges {
     radius: f64,
     /// `M` of each strong edge pixel, 0 elsewhere.
@@ -551,6 +553,7 @@ pub fn ssim(w: usize, h: usize, target: &[f32], darkness: &[f32]) -> f64 {
 
 /// The target's side of [`ssim`]: `x = 1 − T` and its blurred mean and
 /// second moment.
+#[derive(Debug)]
 struct SsimReference {
     w: usize,
     h: usize,
@@ -928,21 +931,103 @@ mod tests {
             })
             .collect();
         let judge = Judge::new(&target);
-        let q = judge.quality(&darkness, None);
         let subject = subject_pixels(&target);
-        assert_eq!(q.coverage, coverage(&subject, &darkness, w, h));
-        assert_eq!(q.edge_coverage, edge_coverage(&target, &darkness));
-        assert_eq!(q.precision, precision(&subject, &darkness, w, h));
-        assert_eq!(q.edge_r1, edge_score(&target, &darkness, 1.0));
-        assert_eq!(q.edge_r2, edge_score(&target, &darkness, 2.0));
-        assert_eq!(q.ssim, ssim(w, h, &target.demand_unit(), &darkness));
-        assert!(q.coverage > 0.0 && q.coverage < 1.0, "{q:?}");
-        // The same judge again, on another drawing, as a fresh one does.
-        let other: Vec<f32> = darkness.iter().map(|d| 1.0 - d).collect();
-        assert_eq!(
-            judge.quality(&other, None),
-            Judge::new(&target).quality(&other, None)
-        );
+        // Two drawings by one judge: its shared work is not changed by a
+        // measure.
+        for drawing in [darkness.clone(), darkness.iter().map(|d| 1.0 - d).collect()] {
+            let q = judge.quality(&drawing, None);
+            assert!(q.coverage > 0.0 && q.coverage <= 1.0, "{q:?}");
+            // Against the measures written out pixel by pixel, as they were
+            // before the judge shared their work.
+            let near_ink = dilate(
+                &drawing.iter().map(|&d| d > INKED).collect::<Vec<_>>(),
+                w,
+                h,
+                NEAR_PX,
+            );
+            let reached = |set: &[bool]| {
+                let n = set.iter().filter(|&&s| s).count();
+                ratio(
+                    (0..w * h).filter(|&i| set[i] && near_ink[i]).count() as f64,
+                    n as f64,
+                )
+            };
+            assert_eq!(q.coverage, reached(&subject));
+            assert_eq!(q.edge_coverage, reached(&edge_pixels(&target)));
+            let near_subject = dilate(&subject, w, h, NEAR_PX);
+            let on: f64 = (0..w * h)
+                .filter(|&i| near_subject[i])
+                .map(|i| drawing[i] as f64)
+                .sum();
+            let all: f64 = drawing.iter().map(|&d| d as f64).sum();
+            assert_eq!(q.precision, ratio(on, all));
+            assert_eq!(q.edge_r1, reference_edge_score(&target, &drawing, 1.0));
+            assert_eq!(q.edge_r2, reference_edge_score(&target, &drawing, 2.0));
+            assert_eq!(
+                q.ssim,
+                reference_ssim(w, h, &target.demand_unit(), &drawing)
+            );
+        }
+    }
+
+    /// [`edge_score`] as one pass over the pixels.
+    fn reference_edge_score(target: &Target, darkness: &[f32], radius: f64) -> EdgeScore {
+        let (w, h) = (target.width(), target.height());
+        let m = target.magnitude();
+        let threshold = percentile(m, 0.95);
+        let is_edge: Vec<bool> = m.iter().map(|&v| v > 0.0 && v >= threshold).collect();
+        let inked: Vec<bool> = darkness.iter().map(|&d| d > 0.0).collect();
+        let (near_ink, near_edge) = (dilate(&inked, w, h, radius), dilate(&is_edge, w, h, radius));
+        let (mut reached, mut weight, mut good_ink, mut all_ink) = (0.0, 0.0, 0.0, 0.0);
+        for i in 0..w * h {
+            if is_edge[i] {
+                weight += m[i] as f64;
+                if near_ink[i] {
+                    reached += m[i] as f64;
+                }
+            }
+            all_ink += darkness[i] as f64;
+            if near_edge[i] {
+                good_ink += darkness[i] as f64;
+            }
+        }
+        let (recall, precision) = (ratio(reached, weight), ratio(good_ink, all_ink));
+        let f1 = if precision + recall > 0.0 {
+            2.0 * precision * recall / (precision + recall)
+        } else {
+            0.0
+        };
+        EdgeScore {
+            precision,
+            recall,
+            f1,
+        }
+    }
+
+    /// [`ssim`] with all five blurs of its own.
+    fn reference_ssim(w: usize, h: usize, target: &[f32], darkness: &[f32]) -> f64 {
+        let x: Vec<f64> = target.iter().map(|&v| 1.0 - v as f64).collect();
+        let y: Vec<f64> = darkness.iter().map(|&v| 1.0 - v as f64).collect();
+        let products =
+            |a: &[f64], b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(p, q)| p * q).collect() };
+        let [mx, my, sxx, syy, sxy] = [
+            x.clone(),
+            y.clone(),
+            products(&x, &x),
+            products(&y, &y),
+            products(&x, &y),
+        ]
+        .map(|img| gaussian_filter(&img, w, h));
+        let (c1, c2) = (0.01f64.powi(2), 0.03f64.powi(2));
+        let total: f64 = (0..w * h)
+            .map(|i| {
+                let (ux, uy) = (mx[i], my[i]);
+                let (vx, vy, cxy) = (sxx[i] - ux * ux, syy[i] - uy * uy, sxy[i] - ux * uy);
+                ((2.0 * ux * uy + c1) * (2.0 * cxy + c2))
+                    / ((ux * ux + uy * uy + c1) * (vx + vy + c2))
+            })
+            .sum();
+        total / (w * h) as f64
     }
 
     #[test]

@@ -51,7 +51,7 @@ pub fn scribgen_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
     )
 }
 
-/// The bad-input contract (README, "Bad input"): `args`, run in `dir`,
+/// The bad-input contract (TESTING.md, "Bad input"): `args`, run in `dir`,
 /// exit with `code` (2 usage, 1 runtime), print one line on stderr that
 /// contains `needle` (case aside) and no panic, and leave every file in
 /// `dir` as it was: none created, none changed.
