@@ -1,6 +1,6 @@
 //! Benchmarks of a drawing, printed as Markdown tables for BENCHMARKS.md.
 //!
-//! `cargo run --release --example bench [-- IMAGE]` (default
+//! `cargo run --release --features internals --example bench [-- IMAGE]` (default
 //! `examples/camera.png`)
 //!
 //! 1. **The job in process**: `scribgen::draw` at the defaults (the contour

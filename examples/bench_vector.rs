@@ -1,7 +1,7 @@
 //! Benchmark of the vector stage, printed as Markdown lines for
 //! BENCHMARKS.md.
 //!
-//! `cargo run --release --example bench_vector`
+//! `cargo run --release --features internals --example bench_vector`
 //!
 //! A seeded drawing of 20,000 points in 50 strokes on A4 (a 256 × 256 px
 //! working raster inside 10 mm margins): each stroke is smoothed and fitted

@@ -1,6 +1,6 @@
 //! The quality table of QUALITY.md: every bundled photograph drawn at the
 //! default settings (the contour style) and in the paper style, with the
-//! measures of DESIGN.md and the targets of issue 16 checked.
+//! measures of QUALITY.md ("Definitions") and the targets of issue 16 checked.
 //!
 //! The coverage targets are read on edge coverage, the measure of the
 //! subject the blind panels agree with (QUALITY.md, "Edge coverage");

@@ -338,7 +338,7 @@ fn is_image_name(path: &Path) -> bool {
 /// The measures of a drawing the manifest keeps.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
-    /// The measures of DESIGN.md ("Quality measures"); absent (0) in the
+    /// The measures of QUALITY.md ("Definitions"); absent (0) in the
     /// manifests of scribgen before them.
     #[serde(default)]
     pub coverage: f64,

@@ -1,21 +1,4 @@
-//! Paper layout: where the working raster lands on the page.
-//!
-//! The optimiser works in pixels of its working raster; the plotter draws in
-//! millimetres on a sheet. A [`Layout`] fits the raster inside the page's
-//! margins, as large as it goes with its aspect kept, and centres it. Its
-//! [`frame`](Layout::frame) maps working pixels to page millimetres, and
-//! [`pen_width_px`](Layout::pen_width_px) gives the pen's width in working
-//! pixels, so the optimiser scores the line that will really be drawn.
-//!
-//! With a plotter, the drawing must also stay inside the paper's plottable
-//! area: [`Layout::fit_within`] fits it inside the intersection of the
-//! margins and every plotter's plottable area, centred there, so the
-//! default layout never leaves what the plotter can reach.
-//!
-//! The `image` page is the photo's frame: its aspect, the long side
-//! [`IMAGE_PAGE_LONG_SIDE_MM`] whatever the working resolution, no margin.
-//! The resolution is a computation setting; the page, the drawing's size and
-//! the pens in mm never depend on it.
+//! Paper layout: where the working raster lands on the page ([`Layout`]).
 
 use crate::Error;
 use crate::output::plot::PlotterFrame;
@@ -207,6 +190,22 @@ impl fmt::Display for Orientation {
 }
 
 /// A page and where the working raster sits on it.
+///
+/// The optimiser works in pixels of its working raster; the plotter draws
+/// in millimetres on a sheet. A layout fits the raster inside the page's
+/// margins, as large as it goes with its aspect kept, and centres it. Its
+/// [`frame`](Layout::frame) maps working pixels to page millimetres, and
+/// [`pen_width_px`](Layout::pen_width_px) gives the pen's width in working
+/// pixels, so the optimiser scores the line that will really be drawn.
+///
+/// With a plotter, the drawing must also stay inside the paper's plottable
+/// area: [`fit_within`](Layout::fit_within) fits it inside the intersection
+/// of the margins and every plotter's plottable area, centred there.
+///
+/// The `image` page is the photo's frame: its aspect, the long side 256 mm
+/// whatever the working resolution, no margin. The resolution is a
+/// computation setting; the page, the drawing's size and the pens in mm
+/// never depend on it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Layout {
     width_mm: f64,

@@ -75,8 +75,9 @@ pub use target::TargetParams;
 pub use vector::smooth::Smooth;
 
 /// The parts behind the facade that the benches measure on their own: the
-/// scorer beside its full-frame reference, the vector passes. Not part of
-/// the API: hidden from the documentation and free to change.
+/// scorer beside its full-frame reference, the vector passes. Only with
+/// the `internals` feature; not part of the API, free to change.
+#[cfg(feature = "internals")]
 #[doc(hidden)]
 pub mod internals {
     pub use crate::canvas::{Delta, InkCanvas, Stamp};
@@ -105,7 +106,9 @@ pub struct Drawing {
     pub darkness: Vec<f32>,
     /// Quality of the optimiser's canvas (the polylines it scored).
     pub quality: metrics::Quality,
-    /// Quality of the smoothed document as resvg renders it, when smoothed.
+    /// Quality of the smoothed document, when smoothed: its curves laid by
+    /// the optimiser's ink model on a raster twice as fine, averaged back
+    /// (within 0.015 of resvg's rendering of the written file).
     pub smoothed_quality: Option<metrics::Quality>,
     /// The pen layers on the page in mm, as the writers take them (smoothed
     /// when `smooth` asks for it).

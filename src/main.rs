@@ -5,7 +5,7 @@ use std::io::Write;
 /// few hundred kB by the dozen (the target, the measures' SSIM planes),
 /// and glibc hands each back to the kernel and faults it in again, with a
 /// TLB shoot-down to the other thread per page (about 7000 page faults per
-/// default run; with mimalloc about 260). The default job runs 0.84× as
+/// default run; with mimalloc about 260). The default job runs 0.88× as
 /// long for it (BENCHMARKS.md); the bytes written are the same.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

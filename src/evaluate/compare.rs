@@ -43,7 +43,7 @@ pub fn compare(
 
 /// The per-backbone figures of `summary.json`, of each drawing as written
 /// (its fitted curves, if smoothed: [`Drawing::written_quality`]): the
-/// measures that follow the eye (DESIGN.md, "Quality measures"), then the
+/// measures that follow the eye (QUALITY.md, "Definitions"), then the
 /// classic ones.
 #[derive(Clone, Debug, Serialize)]
 pub struct SummaryRow {

@@ -60,6 +60,7 @@ const MIN_GAIN_MM: f64 = 1e-9;
 /// from each path's end to the next one's start. (Unlike
 /// [`Document::pen_up_mm`](crate::document::Document::pen_up_mm), this
 /// counts the first move from the origin, which [`order`] also minimises.)
+#[cfg(any(test, feature = "internals"))]
 pub fn pen_up_mm(paths: &[BezPath]) -> f64 {
     let mut at = Point::ZERO;
     let mut travel = 0.0;

@@ -50,8 +50,8 @@ use crate::document::polyline;
 use kurbo::{BezPath, Point, Vec2};
 
 /// The smoothing a user names, `none`, `catmull-rom` or `fit` (in any
-/// case); `fit`'s tolerance is a setting of its own, resolved into
-/// [`Smoothing`] once the page's scale is known.
+/// case); `fit`'s tolerance is a setting of its own (`Config::tolerance_mm`),
+/// resolved in mm once the page's scale is known.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(try_from = "String", into = "String")]
 pub enum Smooth {
