@@ -501,18 +501,19 @@ impl StrongEdges {
                 good_ink += d as f64;
             }
         }
-        let recall = if weight > 0.0 { reached / weight } else { 0.0 };
-        let precision = if all_ink > 0.0 {
-            good_ink / all_ink
-        } else {
-            0.0
-        };
+        EdgeScore::of(ratio(good_ink, all_ink), ratio(reached, weight))
+    }
+}
+
+impl EdgeScore {
+    /// The score of `precision` and `recall`, with their F1.
+    fn of(precision: f64, recall: f64) -> Self {
         let f1 = if precision + recall > 0.0 {
             2.0 * precision * recall / (precision + recall)
         } else {
             0.0
         };
-        EdgeScore {
+        Self {
             precision,
             recall,
             f1,
@@ -991,17 +992,7 @@ mod tests {
                 good_ink += darkness[i] as f64;
             }
         }
-        let (recall, precision) = (ratio(reached, weight), ratio(good_ink, all_ink));
-        let f1 = if precision + recall > 0.0 {
-            2.0 * precision * recall / (precision + recall)
-        } else {
-            0.0
-        };
-        EdgeScore {
-            precision,
-            recall,
-            f1,
-        }
+        EdgeScore::of(ratio(good_ink, all_ink), ratio(reached, weight))
     }
 
     /// [`ssim`] with all five blurs of its own.
