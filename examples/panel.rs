@@ -3,13 +3,16 @@
 //! and against the default before issue 16, with the key kept apart.
 //!
 //! ```sh
-//! cargo run --release --example panel -- OUT_DIR [SEED] [CANDIDATE.toml]
+//! cargo run --release --example panel -- OUT_DIR [SEED] [CANDIDATE.toml [OPPONENT.toml]]
 //! ```
 //!
 //! With a candidate preset, the candidate is the drawing under judgement
 //! instead of the default, and the default becomes a third opponent: the
 //! way to find out whether a proposed default is better before it becomes
-//! one.
+//! one. With an opponent preset too, that preset stands in for the
+//! default (the key still calls it "default"): how two settings are
+//! judged against each other once neither is the default, as in the
+//! rounds of QUALITY.md that chose the surround inhibition.
 //!
 //! Writes `OUT_DIR/sheets/sheet-NN.png` (what the judges see, in a shuffled
 //! order), `OUT_DIR/key.json` (which drawing is which; keep it away from
@@ -32,15 +35,17 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let out = PathBuf::from(
         args.next()
-            .expect("usage: panel OUT_DIR [SEED] [CANDIDATE.toml]"),
+            .expect("usage: panel OUT_DIR [SEED] [CANDIDATE.toml [OPPONENT.toml]]"),
     );
     let seed: u64 = args.next().map_or(16, |s| s.parse().expect("a number"));
-    let candidate = args.next().map(|preset| {
-        Config::from_file(Path::new(&preset), None).expect("a readable candidate preset")
-    });
+    let mut preset = || {
+        args.next()
+            .map(|preset| Config::from_file(Path::new(&preset), None).expect("a readable preset"))
+    };
+    let (candidate, opponent) = (preset(), preset());
     let photos = bundled_photos();
     let mut styles = vec![
-        ("default", Config::default()),
+        ("default", opponent.unwrap_or_default()),
         ("paper", Config::paper()),
         (
             "before-16",

@@ -2,12 +2,13 @@
 //! default settings (the contour style) and in the paper style, with the
 //! measures of QUALITY.md ("Definitions") and the targets of issue 16 checked.
 //!
-//! The coverage targets are read on edge coverage, the measure of the
-//! subject the blind panels agree with (QUALITY.md, "Edge coverage");
-//! coverage of the top 15 % of |LoG| is reported beside it and held to
-//! the guards `tests/quality.rs` holds it to: the paper style's − 0.08
-//! on every photograph, − 0.03 and + 0.05 on average on the five the
-//! issue was measured on.
+//! The targets are those `tests/quality.rs` holds the default to: on the
+//! five photographs the issue was measured on (`*.png`), coverage and
+//! edge coverage at least the paper style's − 0.03 and coverage + 0.05 on
+//! average; on the panel's six (`*.jpg`) the coverages are guards that the
+//! subject is still drawn (edge coverage − 0.08, coverage − 0.20: the
+//! panels preferred drawings that leave texture undrawn, QUALITY.md,
+//! "Round 11"); edge coverage + 0.05 on average over all of them.
 //!
 //! ```sh
 //! cargo run --release --example quality            # tests/data/*.png
@@ -92,15 +93,14 @@ fn main() {
             issue.1 += p.coverage;
             issue.2 += 1.0;
         }
-        let guard = if path.extension().is_some_and(|x| x == "png") {
-            0.03
-        } else {
-            0.08
+        let (guard, edge_guard) = match path.extension().is_some_and(|x| x == "png") {
+            true => (0.03, 0.03),
+            false => (0.20, 0.08),
         };
         for (ok, what) in [
             (
-                d.edge_coverage >= p.edge_coverage - 0.03,
-                "edge coverage ≥ paper − 0.03".to_string(),
+                d.edge_coverage >= p.edge_coverage - edge_guard,
+                format!("edge coverage ≥ paper − {edge_guard}"),
             ),
             (d.precision >= 0.90, "precision ≥ 0.90".into()),
             (d.knots <= 0.10, "knots ≤ 0.10".into()),
@@ -108,7 +108,7 @@ fn main() {
             (ratio <= 1.3, "ink ≤ 1.3 × paper".into()),
             (
                 d.coverage >= p.coverage - guard,
-                format!("coverage ≥ paper − {guard} (the guard)"),
+                format!("coverage ≥ paper − {guard}"),
             ),
         ] {
             if !ok {
@@ -151,7 +151,7 @@ fn main() {
         );
     }
     if failures.is_empty() {
-        println!("every target of issue 16 is met (coverage read on edge coverage)");
+        println!("every target of issue 16 is met");
     } else {
         println!("targets missed: {}", failures.join("; "));
     }

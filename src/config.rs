@@ -493,7 +493,8 @@ pub fn check_target_params(t: &TargetParams) -> Result<(), Error> {
     }
     range("target.contour_sigma", t.contour_sigma, 0.1, MAX_SIGMA)?;
     range("target.structure", t.structure, 0.0, 4.0)?;
-    range("target.contour_spread", t.contour_spread, 0.0, MAX_SIGMA)
+    range("target.contour_spread", t.contour_spread, 0.0, MAX_SIGMA)?;
+    range("target.inhibition", t.inhibition, 0.0, 10.0)
 }
 
 fn range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {

@@ -171,7 +171,7 @@ pub fn metadata(
         ("frame".into(), frame),
         ("resolution".into(), config.target.resolution.to_string()),
         ("sigma".into(), config.target.sigma.to_string()),
-        ("peak".into(), format!("{:.4}", target.peak())),
+        ("peak".into(), target.peak().to_string()),
         (
             "style".into(),
             serde_json::to_string(&config.style)

@@ -6,7 +6,8 @@
 //! magnitude `M` (what the quality measures call the subject's edges) → an
 //! edge strength, [`Edges`]: `M` itself (the paper's target), or the LoG's
 //! zero crossings at `contour_sigma` (one line along each edge) weighted by
-//! a coarser gradient and blurred a little (the contour style's) → demand
+//! a coarser gradient, weakened where dense texture surrounds them, and
+//! blurred a little (the contour style's) → demand
 //! `T = peak · clamp((s − lo) / (hi − lo), 0, 1)`, where `hi` is a high
 //! percentile of the non-zero strengths (so the result does not depend on
 //! image contrast), `lo` a fraction of it (so faint texture wants no ink),
@@ -44,7 +45,18 @@ pub struct TargetParams {
     /// Blur of the zero-crossing lines themselves, working pixels: how far
     /// beside a contour a stroke still meets some demand.
     pub contour_spread: f64,
+    /// Surround inhibition (Grigorescu, Petkov and Westenberg 2003): a
+    /// contour loses this many times the contour strength around it (its
+    /// Gaussian average over 4 × `contour_sigma`), so that edges amid dense
+    /// texture (grass, foliage, fur) fade while an outline against calm
+    /// ground keeps its strength; 0: none.
+    pub inhibition: f64,
 }
+
+/// The surround of [`TargetParams::inhibition`], in units of
+/// `contour_sigma`: wide enough to hold a patch of texture, narrow enough
+/// that a subject's outline is not inhibited by its far side.
+const SURROUND_PER_CONTOUR_SIGMA: f64 = 4.0;
 
 /// What the demand is made of.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -71,7 +83,10 @@ impl TargetParams {
     /// outlines, at σ = 2 thin features go), spread by a blur of 0.65 px so
     /// that a stroke a pixel off still meets some demand (wider, and the
     /// line hatches the gap between the two edges of a thin object such as
-    /// a tripod's leg), the strongest tenth full, below 35 % of it none.
+    /// a tripod's leg), each line weakened by once the contours around it
+    /// (so grass and foliage want less ink than an outline: the blind
+    /// panels of QUALITY.md, round 11), the strongest tenth full, below 35 %
+    /// of it none.
     pub fn contours() -> Self {
         Self {
             resolution: 256,
@@ -83,6 +98,7 @@ impl TargetParams {
             contour_sigma: 1.5,
             structure: 0.5,
             contour_spread: 0.65,
+            inhibition: 1.0,
         }
     }
 
@@ -99,6 +115,7 @@ impl TargetParams {
             contour_sigma: 1.5,
             structure: 0.0,
             contour_spread: 0.65,
+            inhibition: 0.0,
         }
     }
 }
@@ -279,8 +296,9 @@ fn laplacian(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
 }
 
 /// The contour map: the LoG's zero crossings at `contour_sigma`, weighted
-/// by the gradient at twice that scale to the power `structure`, blurred by
-/// `contour_spread`. `blur(σ)` is the working image blurred by σ.
+/// by the gradient at twice that scale to the power `structure`, weakened
+/// by `inhibition` times their surround, blurred by `contour_spread`.
+/// `blur(σ)` is the working image blurred by σ.
 fn contour_strength(
     blur: &(dyn Fn(f64) -> ImageBuffer<Luma<f32>, Vec<f32>> + Sync),
     params: &TargetParams,
@@ -297,13 +315,28 @@ fn contour_strength(
             *l *= (g / top).powf(params.structure as f32);
         }
     }
+    if params.inhibition > 0.0 {
+        // The contours' average around a pixel says how much texture it
+        // sits in: high amid grass, low beside an outline on calm ground.
+        let sigma = SURROUND_PER_CONTOUR_SIGMA * params.contour_sigma;
+        let surround = blurred(lines.clone(), w, h, sigma);
+        let k = params.inhibition as f32;
+        for (l, s) in lines.iter_mut().zip(&surround) {
+            *l = (*l - k * s).max(0.0);
+        }
+    }
     if params.contour_spread > 0.0 {
-        let lines =
-            ImageBuffer::<Luma<f32>, Vec<f32>>::from_raw(w, h, lines).expect("one value per pixel");
-        imageops::blur(&lines, params.contour_spread as f32).into_raw()
+        blurred(lines, w, h, params.contour_spread)
     } else {
         lines
     }
+}
+
+/// `values` (row-major, `w` × `h`) blurred by a Gaussian of `sigma` px.
+fn blurred(values: Vec<f32>, w: u32, h: u32, sigma: f64) -> Vec<f32> {
+    let image =
+        ImageBuffer::<Luma<f32>, Vec<f32>>::from_raw(w, h, values).expect("one value per pixel");
+    imageops::blur(&image, sigma as f32).into_raw()
 }
 
 /// |∇I| by central differences, edges replicated.

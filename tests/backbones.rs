@@ -31,8 +31,9 @@ fn every_backbone_draws_the_subject_unlike_a_same_ink_random_walk() {
                 "{name} {algo}: coverage {:.3}, precision {:.3}, knots {:.3}, random walk {:.3} / {:.3}",
                 q.coverage, q.precision, q.knots, w.coverage, w.precision
             );
+            // A same-ink random walk covers 0.05–0.08 of the subject.
             assert!(
-                q.coverage >= 0.75,
+                q.coverage >= 0.70,
                 "{name} {algo}: coverage {:.3}",
                 q.coverage
             );

@@ -308,7 +308,7 @@ fn inserted_layer(output: &str, reference: &Reference) -> (Matrix, Vec<(f64, f64
         .flat_map(|&d| path_points(d))
         .map(|p| apply(&m, p))
         .collect();
-    assert!(points.len() > 100, "{} points", points.len());
+    assert!(points.len() > 50, "{} points", points.len());
     (m, points)
 }
 

@@ -1,18 +1,20 @@
 //! The drawing-quality targets of issue 16, per bundled photograph, at the
 //! default settings against the paper style, on the drawings as written
 //! (`Drawing::written_quality`: the default's smoothed curves; QUALITY.md
-//! has the table and the blind panel): edge coverage at least the paper
-//! style's − 0.03 on every photo and + 0.05 on average, precision ≥ 0.90,
-//! knots ≤ 0.10, long strokes ≤ 0.10, ink ≤ 1.3 × the paper style's.
+//! has the table and the blind panels): on the five photographs the issue
+//! was measured on (`*.png`), coverage and edge coverage at least the paper
+//! style's − 0.03 and coverage + 0.05 on average; edge coverage + 0.05 on
+//! average over all eleven; precision ≥ 0.90, knots ≤ 0.10, long strokes
+//! ≤ 0.10, ink ≤ 1.3 × the paper style's on every photograph.
 //!
-//! The coverage targets are read on edge coverage (the top 15 % of the
-//! gradient at twice the LoG's σ), the subject the blind panels agree
-//! with; coverage of the top 15 % of |LoG| counts fine texture (petal
-//! veins, lichen) that the paper style's dense mesh crosses and the
-//! panels did not want drawn (QUALITY.md, "Edge coverage"). It is held to
-//! guards: the paper style's − 0.03, + 0.05 on average, on the five
-//! photographs the issue was measured on (`*.png`), − 0.08 on the panel's
-//! six (`*.jpg`: the kingfisher is −0.073 as written).
+//! On the panel's six (`*.jpg`) the coverages are guards that a subject
+//! is still drawn, not a ranking: edge coverage at least the paper style's
+//! − 0.08, coverage of |LoG| − 0.20. There the paper style's dense mesh
+//! crosses nearly all of the flower's veins and the kingfisher's lichen
+//! (coverage 0.98 and 0.99), and the panels preferred drawings that leave
+//! such texture undrawn: in round 11, between strengths of the surround
+//! inhibition, the drawing with less coverage won 44 of 66 decided pairs,
+//! with less edge coverage 38 (QUALITY.md, "Round 11").
 
 mod common;
 
@@ -59,7 +61,10 @@ fn default_drawings_meet_the_quality_targets_against_the_paper_style() {
             d.ink,
             p.ink
         );
-        let margin = if measured_in_the_issue { 0.03 } else { 0.08 };
+        let (margin, edge_margin) = match measured_in_the_issue {
+            true => (0.03, 0.03),
+            false => (0.20, 0.08),
+        };
         assert!(
             d.coverage >= p.coverage - margin,
             "{name}: coverage {:.3} vs paper {:.3}",
@@ -67,7 +72,7 @@ fn default_drawings_meet_the_quality_targets_against_the_paper_style() {
             p.coverage
         );
         assert!(
-            d.edge_coverage >= p.edge_coverage - 0.03,
+            d.edge_coverage >= p.edge_coverage - edge_margin,
             "{name}: edge coverage {:.3} vs paper {:.3}",
             d.edge_coverage,
             p.edge_coverage
