@@ -10,9 +10,10 @@
 //! instead of the default, and the default becomes a third opponent: the
 //! way to find out whether a proposed default is better before it becomes
 //! one. With an opponent preset too, that preset stands in for the
-//! default (the key still calls it "default"): how two settings are
-//! judged against each other once neither is the default, as in the
-//! rounds of QUALITY.md that chose the surround inhibition.
+//! default (the key names it by its file name, e.g. "inhibition-0"): how
+//! two settings are judged against each other once neither is the
+//! default, as in the rounds of QUALITY.md that chose the surround
+//! inhibition.
 //!
 //! Writes `OUT_DIR/sheets/sheet-NN.png` (what the judges see, in a shuffled
 //! order), `OUT_DIR/key.json` (which drawing is which; keep it away from
@@ -39,24 +40,28 @@ fn main() {
     );
     let seed: u64 = args.next().map_or(16, |s| s.parse().expect("a number"));
     let mut preset = || {
-        args.next()
-            .map(|preset| Config::from_file(Path::new(&preset), None).expect("a readable preset"))
+        args.next().map(|file| {
+            let path = PathBuf::from(file);
+            let config = Config::from_file(&path, None).expect("a readable preset");
+            let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+            (name, config)
+        })
     };
     let (candidate, opponent) = (preset(), preset());
     let photos = bundled_photos();
     let mut styles = vec![
-        ("default", opponent.unwrap_or_default()),
-        ("paper", Config::paper()),
+        opponent.unwrap_or_else(|| ("default".into(), Config::default())),
+        ("paper".into(), Config::paper()),
         (
-            "before-16",
+            "before-16".into(),
             Config::from_file(Path::new("examples/panel/before-16.toml"), None)
                 .expect("the preset of the default before issue 16"),
         ),
     ];
-    if let Some(candidate) = candidate {
-        styles.insert(0, ("candidate", candidate));
+    if let Some((_, candidate)) = candidate {
+        styles.insert(0, ("candidate".into(), candidate));
     }
-    let judged = styles[0].0;
+    let judged = styles[0].0.as_str();
     // One sheet per photo and opponent: the judged drawing (the default, or
     // the candidate) against each of the others.
     let mut pairs = Vec::new();
@@ -73,7 +78,7 @@ fn main() {
             .collect();
         let name = photo.file_stem().unwrap().to_string_lossy().into_owned();
         if CONTACT.contains(&name.as_str()) {
-            let paper = styles.iter().position(|(s, _)| *s == "paper").unwrap();
+            let paper = styles.iter().position(|(s, _)| s == "paper").unwrap();
             contact.push([
                 image.to_rgba8(),
                 drawings[paper].clone(),
@@ -110,9 +115,9 @@ fn main() {
         let file = format!("sheet-{:02}.png", n + 1);
         sheet.save(sheets.join(&file)).expect("sheet written");
         let (a_style, b_style) = if judged_is_a {
-            (judged, styles[opponent].0)
+            (judged, styles[opponent].0.as_str())
         } else {
-            (styles[opponent].0, judged)
+            (styles[opponent].0.as_str(), judged)
         };
         key.push(serde_json::json!({ "sheet": file, "photo": name, "A": a_style, "B": b_style }));
     }

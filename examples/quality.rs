@@ -8,7 +8,8 @@
 //! average; on the panel's six (`*.jpg`) the coverages are guards that the
 //! subject is still drawn (edge coverage − 0.08, coverage − 0.20: the
 //! panels preferred drawings that leave texture undrawn, QUALITY.md,
-//! "Round 11"); edge coverage + 0.05 on average over all of them.
+//! "Round 11"); edge coverage + 0.05 on average over all of them and at
+//! least 0.75 on each.
 //!
 //! ```sh
 //! cargo run --release --example quality            # tests/data/*.png
@@ -54,8 +55,9 @@ fn main() {
     // The photographs the issue was measured on: tests/data/*.png.
     let mut issue = (0.0, 0.0, 0.0);
     let mut failures = Vec::new();
-    // Where coverage of |LoG| falls short of the paper style's − 0.03:
-    // reported, not a target (the module's doc comment).
+    // Where coverage of |LoG| falls short of the paper style's − 0.03 (a
+    // target on the issue's photographs, checked above; on the others
+    // reported beside the guard).
     let mut below_paper = Vec::new();
     for path in &photos {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
@@ -93,22 +95,23 @@ fn main() {
             issue.1 += p.coverage;
             issue.2 += 1.0;
         }
-        let (guard, edge_guard) = match path.extension().is_some_and(|x| x == "png") {
+        let (margin, edge_margin) = match path.extension().is_some_and(|x| x == "png") {
             true => (0.03, 0.03),
             false => (0.20, 0.08),
         };
         for (ok, what) in [
             (
-                d.edge_coverage >= p.edge_coverage - edge_guard,
-                format!("edge coverage ≥ paper − {edge_guard}"),
+                d.edge_coverage >= p.edge_coverage - edge_margin,
+                format!("edge coverage ≥ paper − {edge_margin}"),
             ),
+            (d.edge_coverage >= 0.75, "edge coverage ≥ 0.75".into()),
             (d.precision >= 0.90, "precision ≥ 0.90".into()),
             (d.knots <= 0.10, "knots ≤ 0.10".into()),
             (long <= 0.10, "long strokes ≤ 0.10".into()),
             (ratio <= 1.3, "ink ≤ 1.3 × paper".into()),
             (
-                d.coverage >= p.coverage - guard,
-                format!("coverage ≥ paper − {guard}"),
+                d.coverage >= p.coverage - margin,
+                format!("coverage ≥ paper − {margin}"),
             ),
         ] {
             if !ok {
@@ -146,7 +149,7 @@ fn main() {
     }
     if !below_paper.is_empty() {
         println!(
-            "coverage below the paper style's − 0.03 (reported, not a target): {}",
+            "coverage below the paper style's − 0.03 (reported; the panel's photographs are held to − 0.20): {}",
             below_paper.join(", ")
         );
     }

@@ -309,7 +309,7 @@ fn side_by_side(
 /// its pixels by whole rows of samples, and more of them pass the knots'
 /// 0.75 than in resvg's anti-aliasing (the camera on A4, a 0.4 px pen:
 /// knots 0.153 against resvg's 0.093; laid twice as fine, 0.104). The two
-/// agree on the measures to within 0.015 (tests/vector_output.rs).
+/// agree on the measures to within 0.02 (tests/vector_output.rs).
 pub(crate) fn lay_document(target: &Target, document: &Document, frame: Affine) -> Vec<f32> {
     let (w, h, k) = (target.width(), target.height(), LAY_SCALE);
     let mut canvas = InkCanvas::blank(k * w, k * h);

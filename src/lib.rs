@@ -108,7 +108,7 @@ pub struct Drawing {
     pub quality: metrics::Quality,
     /// Quality of the smoothed document, when smoothed: its curves laid by
     /// the optimiser's ink model on a raster twice as fine, averaged back
-    /// (within 0.015 of resvg's rendering of the written file).
+    /// (within 0.02 of resvg's rendering of the written file).
     pub smoothed_quality: Option<metrics::Quality>,
     /// The pen layers on the page in mm, as the writers take them (smoothed
     /// when `smooth` asks for it).
@@ -219,12 +219,25 @@ fn target_for(
         ..config.target.clone()
     };
     let target = Target::from_image(image, &params);
-    if target.is_blank() {
-        return Err(Error::nothing_to_draw(
-            "nothing to draw: the image has no edges (it is flat or fully transparent)",
-        ));
+    if !target.is_blank() {
+        return Ok(target);
     }
-    Ok(target)
+    // A strong inhibition can leave nothing of the edges a photo has: a
+    // thin contour is part of its own surround.
+    let uninhibited = TargetParams {
+        inhibition: 0.0,
+        ..params.clone()
+    };
+    if params.inhibition > 0.0 && !Target::from_image(image, &uninhibited).is_blank() {
+        return Err(Error::nothing_to_draw(format!(
+            "nothing to draw: target.inhibition = {} leaves none of the image's edges: lower it (the default is {})",
+            params.inhibition,
+            TargetParams::default().inhibition
+        )));
+    }
+    Err(Error::nothing_to_draw(
+        "nothing to draw: the image has no edges (it is flat or fully transparent)",
+    ))
 }
 
 /// Refuses a pen wider than the scorer's limit on this page.

@@ -45,11 +45,14 @@ pub struct TargetParams {
     /// Blur of the zero-crossing lines themselves, working pixels: how far
     /// beside a contour a stroke still meets some demand.
     pub contour_spread: f64,
-    /// Surround inhibition (Grigorescu, Petkov and Westenberg 2003): a
-    /// contour loses this many times the contour strength around it (its
-    /// Gaussian average over 4 × `contour_sigma`), so that edges amid dense
+    /// Surround inhibition (after Grigorescu, Petkov and Westenberg 2003):
+    /// a contour loses this many times the contour map's average around
+    /// it (a Gaussian of σ = 4 × `contour_sigma`), so that edges amid dense
     /// texture (grass, foliage, fur) fade while an outline against calm
-    /// ground keeps its strength; 0: none.
+    /// ground keeps nearly all of its strength; 0: none. The surround
+    /// includes the line itself (a straight line is about 7 % of its own
+    /// at the default σ, more at a smaller one), so a strong inhibition
+    /// erases thin lines too. Only the contour target uses it.
     pub inhibition: f64,
 }
 
@@ -83,10 +86,10 @@ impl TargetParams {
     /// outlines, at σ = 2 thin features go), spread by a blur of 0.65 px so
     /// that a stroke a pixel off still meets some demand (wider, and the
     /// line hatches the gap between the two edges of a thin object such as
-    /// a tripod's leg), each line weakened by once the contours around it
-    /// (so grass and foliage want less ink than an outline: the blind
-    /// panels of QUALITY.md, round 11), the strongest tenth full, below 35 %
-    /// of it none.
+    /// a tripod's leg), each line weakened by the average of the contours
+    /// around it (so grass and foliage want less ink than an outline: the
+    /// blind panels of QUALITY.md, round 11), the strongest tenth full,
+    /// below 35 % of it none.
     pub fn contours() -> Self {
         Self {
             resolution: 256,
@@ -318,6 +321,8 @@ fn contour_strength(
     if params.inhibition > 0.0 {
         // The contours' average around a pixel says how much texture it
         // sits in: high amid grass, low beside an outline on calm ground.
+        // (The blur repeats the edge pixels outward, so a contour along
+        // the raster's very edge counts itself as its surround's half.)
         let sigma = SURROUND_PER_CONTOUR_SIGMA * params.contour_sigma;
         let surround = blurred(lines.clone(), w, h, sigma);
         let k = params.inhibition as f32;
@@ -424,6 +429,58 @@ mod tests {
         assert!(at(16, 32) > 128 || at(15, 32) > 128, "edge wants ink");
         assert_eq!(at(32, 32), 0, "flat interior wants none");
         assert_eq!(at(2, 2), 0, "flat background wants none");
+    }
+
+    /// Dense texture (the right half: blobs of random grey) against one
+    /// outline on calm ground (the left half: a dark square on white).
+    fn outline_beside_texture() -> DynamicImage {
+        DynamicImage::ImageLuma8(GrayImage::from_fn(128, 64, |x, y| {
+            let value = if x < 64 {
+                let inside = (16..48).contains(&x) && (16..48).contains(&y);
+                if inside { 40 } else { 230 }
+            } else {
+                // A hash of the 3 px cell: texture at about the contours' scale.
+                let cell = (x / 3) * 7919 + (y / 3) * 104_729;
+                90 + (cell.wrapping_mul(2_654_435_761) >> 13) % 120
+            };
+            Luma([value as u8])
+        }))
+    }
+
+    /// The demand on the outline's half and on the texture's.
+    fn demand_by_half(params: &TargetParams) -> (f64, f64) {
+        let t = Target::from_image(&outline_beside_texture(), params);
+        let (mut outline, mut texture) = (0.0, 0.0);
+        for (i, &d) in t.demand().iter().enumerate() {
+            // Columns 56..72 are the seam between the halves: neither.
+            match i % t.width() {
+                0..56 => outline += d as f64,
+                72.. => texture += d as f64,
+                _ => {}
+            }
+        }
+        (outline, texture)
+    }
+
+    #[test]
+    fn surround_inhibition_takes_demand_from_texture_not_from_an_outline() {
+        let with = |inhibition| TargetParams {
+            resolution: 128,
+            inhibition,
+            ..TargetParams::default()
+        };
+        let (outline_0, texture_0) = demand_by_half(&with(0.0));
+        let (outline, texture) = demand_by_half(&with(TargetParams::default().inhibition));
+        // Without inhibition the texture wants more ink than the outline
+        // (1.28 times); with the default's, 0.48 times, the outline's
+        // demand the same to within a percent.
+        assert!(texture_0 > outline_0, "{texture_0} vs {outline_0}");
+        assert!(
+            texture / outline < 0.5 * texture_0 / outline_0,
+            "texture {texture} against outline {outline}; without: {texture_0} against {outline_0}"
+        );
+        assert!((outline - outline_0).abs() < 0.05 * outline_0);
+        assert!(texture > 0.0, "the texture is weakened, not erased");
     }
 
     #[test]

@@ -33,9 +33,10 @@ fn every_backbone_draws_the_subject_unlike_a_same_ink_random_walk() {
             );
             // A same-ink random walk covers 0.05–0.08 of the subject.
             assert!(
-                q.coverage >= 0.70,
-                "{name} {algo}: coverage {:.3}",
-                q.coverage
+                q.coverage >= 0.70 && q.coverage >= w.coverage + 0.5,
+                "{name} {algo}: coverage {:.3} vs walk {:.3}",
+                q.coverage,
+                w.coverage
             );
             assert!(
                 q.precision >= 0.85,

@@ -441,6 +441,33 @@ fn one_pixel_and_fully_transparent_images_have_nothing_to_draw() {
 }
 
 #[test]
+fn an_inhibition_that_leaves_no_edge_says_so_and_one_out_of_range_is_refused() {
+    // Contours blurred by 0.1 px are a pixel wide, most of their own
+    // surround: at the largest inhibition none is left.
+    let preset = |inhibition: &'static str| {
+        move |d: &Path| {
+            let text = format!("[target]\ncontour_sigma = 0.1\ninhibition = {inhibition}\n");
+            std::fs::write(d.join("strong.toml"), text).unwrap();
+            vec![
+                "draw".into(),
+                camera(),
+                "-o".into(),
+                s(&d.join("out.svg")),
+                "--config".into(),
+                s(&d.join("strong.toml")),
+            ]
+        }
+    };
+    refuses(
+        "inhibition-blank",
+        preset("10.0"),
+        1,
+        "target.inhibition = 10 leaves none",
+    );
+    refuses("inhibition-range", preset("11.0"), 2, "target.inhibition");
+}
+
+#[test]
 fn a_very_thin_image_draws_or_says_why() {
     let dir = scratch_dir("thin");
     let img = image::GrayImage::from_fn(2000, 3, |x, _| {

@@ -11,12 +11,18 @@
 //! is still drawn, not a ranking: edge coverage at least the paper style's
 //! − 0.08, coverage of |LoG| − 0.20. There the paper style's dense mesh
 //! crosses nearly all of the flower's veins and the kingfisher's lichen
-//! (coverage 0.98 and 0.99), and the panels preferred drawings that leave
-//! such texture undrawn: in round 11, between strengths of the surround
-//! inhibition, the drawing with less coverage won 44 of 66 decided pairs,
-//! with less edge coverage 38 (QUALITY.md, "Round 11").
+//! (coverage 0.98 and 0.99), and round 11's default, which leaves more of
+//! that texture undrawn (edge coverage 0.060 and 0.052 below the paper
+//! style's), beat the default before it (0.023 and 0.025 below) 3 of 3 on
+//! both photographs (QUALITY.md, "Round 11"). Every photograph keeps three
+//! quarters of its edges drawn.
 
 mod common;
+
+/// Three quarters of the subject's edges drawn, on every photograph: the
+/// guard where the paper style's own coverage is low (the dog's edge
+/// coverage is 0.55 in the paper style, 0.80 at the default).
+const EDGE_COVERAGE_FLOOR: f64 = 0.75;
 
 use scribgen::Config;
 use scribgen::evaluate::metrics::Quality;
@@ -70,6 +76,11 @@ fn default_drawings_meet_the_quality_targets_against_the_paper_style() {
             "{name}: coverage {:.3} vs paper {:.3}",
             d.coverage,
             p.coverage
+        );
+        assert!(
+            d.edge_coverage >= EDGE_COVERAGE_FLOOR,
+            "{name}: edge coverage {:.3}",
+            d.edge_coverage
         );
         assert!(
             d.edge_coverage >= p.edge_coverage - edge_margin,

@@ -144,11 +144,12 @@ fn layout_keeps_the_drawing_inside_the_margins_with_its_aspect() {
             touches,
             "{page} {orientation}: as large as the margins allow"
         );
-        // Every drawn point lies inside the margins and within half a
-        // working pixel of the frame: a fitted curve may bulge a little
-        // past the raster's edge, and the drawing is made smaller only
-        // where that would leave the margins.
-        let slack = r.width() / w / 2.0;
+        // Every drawn point lies inside the margins and within the fit's
+        // tolerance (one working pixel) of the frame: a fitted curve may
+        // bulge that far past the raster's edge, and the drawing is made
+        // smaller only where it would leave the margins (none of these
+        // layouts: the frame touches them, above).
+        let slack = r.width() / w;
         let room = kurbo::Rect::new(15.0, 15.0, size.0 - 15.0, size.1 - 15.0);
         let allowed = r.inflate(slack, slack).intersect(room);
         for layer in &doc.layers {
@@ -312,9 +313,10 @@ fn draws_smoothed_measures_agree_with_resvgs_rendering_of_the_file() {
             // Laid on the optimiser's 16 sub-samples a pixel, a thin line's
             // pixels come out darker or lighter by whole rows of samples,
             // and more of them pass the knots' 0.75 than in resvg's
-            // anti-aliasing (the camera on A4, before round 11's target:
-            // 0.153 against 0.093); laid on 64 they agree to within 0.02
-            // (0.104; the astronaut on A4 now 0.063 against 0.048).
+            // anti-aliasing (the camera on A4 before round 11: 0.153
+            // against 0.093, 0.104 when laid on 64). Laid on 64 they agree
+            // to within 0.02: the widest gap now is the astronaut on A4,
+            // 0.0632 against 0.0478.
             ("knots", laid.knots, rendered.knots, 0.02),
             ("ink", laid.ink, rendered.ink, 0.1 * rendered.ink),
         ] {
