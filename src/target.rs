@@ -322,7 +322,8 @@ fn contour_strength(
         // The contours' average around a pixel says how much texture it
         // sits in: high amid grass, low beside an outline on calm ground.
         // (The blur repeats the edge pixels outward, so a contour along
-        // the raster's very edge counts itself as its surround's half.)
+        // the raster's very edge fills half of its own surround and fades
+        // more than one inside.)
         let sigma = SURROUND_PER_CONTOUR_SIGMA * params.contour_sigma;
         let surround = blurred(lines.clone(), w, h, sigma);
         let k = params.inhibition as f32;
@@ -473,7 +474,7 @@ mod tests {
         let (outline, texture) = demand_by_half(&with(TargetParams::default().inhibition));
         // Without inhibition the texture wants more ink than the outline
         // (1.28 times); with the default's, 0.48 times, the outline's
-        // demand the same to within a percent.
+        // demand the same (0.2 % apart; held to 5 %).
         assert!(texture_0 > outline_0, "{texture_0} vs {outline_0}");
         assert!(
             texture / outline < 0.5 * texture_0 / outline_0,
