@@ -496,7 +496,8 @@ pub fn check_target_params(t: &TargetParams) -> Result<(), Error> {
     range("target.contour_spread", t.contour_spread, 0.0, MAX_SIGMA)?;
     // At 10 a contour loses ten times its surround: all but the most
     // isolated lines are gone, and draw says so if none is left.
-    range("target.inhibition", t.inhibition, 0.0, 10.0)
+    range("target.inhibition", t.inhibition, 0.0, 10.0)?;
+    range("target.colour", t.colour, 0.0, 4.0)
 }
 
 fn range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {

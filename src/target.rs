@@ -5,8 +5,9 @@
 //! is `resolution` px → Gaussian blur (σ = `sigma` px) → 5-point Laplacian →
 //! magnitude `M` (what the quality measures call the subject's edges) → an
 //! edge strength, [`Edges`]: `M` itself (the paper's target), or the LoG's
-//! zero crossings at `contour_sigma` (one line along each edge) weighted by
-//! a coarser gradient, weakened where dense texture surrounds them, and
+//! zero crossings at `contour_sigma` (one line along each edge; with
+//! `colour`, also those of two colour-opponent channels) weighted by a
+//! coarser gradient, weakened where dense texture surrounds them, and
 //! blurred a little (the contour style's) → demand
 //! `T = peak · clamp((s − lo) / (hi − lo), 0, 1)`, where `hi` is a high
 //! percentile of the non-zero strengths (so the result does not depend on
@@ -54,6 +55,11 @@ pub struct TargetParams {
     /// at the default σ, more at a smaller one), so a strong inhibition
     /// erases thin lines too. Only the contour target uses it.
     pub inhibition: f64,
+    /// Weight of the colour contours: the zero crossings of two opponent
+    /// channels (red − green, yellow − blue), each weighted by its own
+    /// coarser gradient, join the luminance's where they are stronger, so
+    /// that an outline between colours of one brightness is drawn; 0: none.
+    pub colour: f64,
 }
 
 /// The surround of [`TargetParams::inhibition`], in units of
@@ -102,6 +108,7 @@ impl TargetParams {
             structure: 0.5,
             contour_spread: 0.65,
             inhibition: 1.0,
+            colour: 0.0,
         }
     }
 
@@ -119,6 +126,7 @@ impl TargetParams {
             structure: 0.0,
             contour_spread: 0.65,
             inhibition: 0.0,
+            colour: 0.0,
         }
     }
 }
@@ -175,7 +183,7 @@ impl Target {
             },
             || match params.edges {
                 Edges::Log => None,
-                Edges::Contours => Some(contour_strength(&blur, params, w, h)),
+                Edges::Contours => Some(contour_strength(&blur, image, params, w, h)),
             },
         );
         let strength = contours.unwrap_or_else(|| magnitude.clone());
@@ -299,11 +307,13 @@ fn laplacian(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
 }
 
 /// The contour map: the LoG's zero crossings at `contour_sigma`, weighted
-/// by the gradient at twice that scale to the power `structure`, weakened
-/// by `inhibition` times their surround, blurred by `contour_spread`.
-/// `blur(σ)` is the working image blurred by σ.
+/// by the gradient at twice that scale to the power `structure` (with the
+/// colour contours of `image` where `colour` asks for them and they are
+/// stronger), weakened by `inhibition` times their surround, blurred by
+/// `contour_spread`. `blur(σ)` is the working image blurred by σ.
 fn contour_strength(
     blur: &(dyn Fn(f64) -> ImageBuffer<Luma<f32>, Vec<f32>> + Sync),
+    image: &DynamicImage,
     params: &TargetParams,
     w: u32,
     h: u32,
@@ -313,9 +323,12 @@ fn contour_strength(
         || (params.structure > 0.0).then(|| gradient_magnitude(&blur(params.contour_sigma * 2.0))),
     );
     if let Some(coarse) = coarse {
-        let top = coarse.iter().copied().fold(1e-6f32, f32::max);
-        for (l, g) in lines.iter_mut().zip(&coarse) {
-            *l *= (g / top).powf(params.structure as f32);
+        weight_by_structure(&mut lines, &coarse, params.structure);
+    }
+    if params.colour > 0.0 {
+        let k = params.colour as f32;
+        for (l, c) in lines.iter_mut().zip(colour_contours(image, params, w, h)) {
+            *l = l.max(k * c);
         }
     }
     if params.inhibition > 0.0 {
@@ -336,6 +349,47 @@ fn contour_strength(
     } else {
         lines
     }
+}
+
+/// `lines` times `(coarse / max coarse)^structure`: edges that hold at a
+/// coarser scale rank above fine texture.
+fn weight_by_structure(lines: &mut [f32], coarse: &[f32], structure: f64) {
+    let top = coarse.iter().copied().fold(1e-6f32, f32::max);
+    for (l, g) in lines.iter_mut().zip(coarse) {
+        *l *= (g / top).powf(structure as f32);
+    }
+}
+
+/// The zero crossings of two opponent channels of `image`, red − green and
+/// yellow − blue (0 on grey, and so on the white paper under transparency),
+/// at `contour_sigma` on the working raster, each weighted by its own
+/// coarser gradient as the luminance's are, the stronger of the two: the
+/// outlines between colours of one brightness, which luminance misses.
+fn colour_contours(image: &DynamicImage, params: &TargetParams, w: u32, h: u32) -> Vec<f32> {
+    let rgba = image.to_rgba32f();
+    let channel = |opponent: fn([f32; 4]) -> f32| {
+        let plane =
+            ImageBuffer::<Luma<f32>, Vec<f32>>::from_fn(rgba.width(), rgba.height(), |x, y| {
+                Luma([opponent(rgba.get_pixel(x, y).0)])
+            });
+        let plane = imageops::resize(&plane, w, h, imageops::FilterType::Triangle);
+        let blur = |sigma: f64| imageops::blur(&plane, sigma as f32);
+        let mut lines = zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize);
+        if params.structure > 0.0 {
+            let coarse = gradient_magnitude(&blur(params.contour_sigma * 2.0));
+            weight_by_structure(&mut lines, &coarse, params.structure);
+        }
+        lines
+    };
+    let (red_green, yellow_blue) = rayon::join(
+        || channel(|[r, g, _, a]| a * (r - g)),
+        || channel(|[r, g, b, a]| a * ((r + g) / 2.0 - b)),
+    );
+    red_green
+        .iter()
+        .zip(&yellow_blue)
+        .map(|(a, b)| a.max(*b))
+        .collect()
 }
 
 /// `values` (row-major, `w` × `h`) blurred by a Gaussian of `sigma` px.
@@ -482,6 +536,41 @@ mod tests {
         );
         assert!((outline - outline_0).abs() < 0.05 * outline_0);
         assert!(texture > 0.0, "the texture is weakened, not erased");
+    }
+
+    #[test]
+    fn colour_contours_draw_an_outline_between_colours_of_one_brightness() {
+        // Red and green of (nearly) one luminance meet at x = 48; a black
+        // square in the red gives the luminance a strong edge beside it.
+        let image = DynamicImage::ImageRgb8(image::RgbImage::from_fn(96, 64, |x, y| {
+            let square = (8..24).contains(&x) && (20..44).contains(&y);
+            image::Rgb(match (square, x < 48) {
+                (true, _) => [0, 0, 0],
+                (false, true) => [255, 77, 77],
+                (false, false) => [51, 140, 51],
+            })
+        }));
+        let seam = |colour| {
+            let params = TargetParams {
+                resolution: 96,
+                colour,
+                ..TargetParams::default()
+            };
+            let t = Target::from_image(&image, &params);
+            (0..t.height())
+                .map(|y| {
+                    (46..50)
+                        .map(|x| t.demand()[y * t.width() + x] as u32)
+                        .sum::<u32>()
+                })
+                .sum::<u32>()
+        };
+        assert_eq!(seam(0.0), 0, "luminance alone does not see the seam");
+        assert!(
+            seam(1.0) > 64 * 128,
+            "colour contours draw it: {}",
+            seam(1.0)
+        );
     }
 
     #[test]

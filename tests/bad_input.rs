@@ -441,7 +441,7 @@ fn one_pixel_and_fully_transparent_images_have_nothing_to_draw() {
 }
 
 #[test]
-fn an_inhibition_that_leaves_no_edge_says_so_and_one_out_of_range_is_refused() {
+fn an_inhibition_that_leaves_no_edge_says_so_and_target_settings_out_of_range_are_refused() {
     // Contours blurred by 0.1 px are a pixel wide, most of their own
     // surround: at the largest inhibition none is left.
     let preset = |inhibition: &'static str| {
@@ -465,6 +465,22 @@ fn an_inhibition_that_leaves_no_edge_says_so_and_one_out_of_range_is_refused() {
         "target.inhibition = 10 leaves none",
     );
     refuses("inhibition-range", preset("11.0"), 2, "target.inhibition");
+    refuses(
+        "colour-range",
+        |d| {
+            std::fs::write(d.join("loud.toml"), "[target]\ncolour = 5.0\n").unwrap();
+            vec![
+                "draw".into(),
+                camera(),
+                "-o".into(),
+                s(&d.join("out.svg")),
+                "--config".into(),
+                s(&d.join("loud.toml")),
+            ]
+        },
+        2,
+        "target.colour",
+    );
 }
 
 #[test]
