@@ -440,44 +440,41 @@ fn one_pixel_and_fully_transparent_images_have_nothing_to_draw() {
     );
 }
 
+/// `draw` of the camera with a preset of `toml`, written in the test's
+/// folder.
+fn with_preset(toml: &'static str) -> impl FnOnce(&Path) -> Vec<String> {
+    move |d: &Path| {
+        std::fs::write(d.join("preset.toml"), toml).unwrap();
+        vec![
+            "draw".into(),
+            camera(),
+            "-o".into(),
+            s(&d.join("out.svg")),
+            "--config".into(),
+            s(&d.join("preset.toml")),
+        ]
+    }
+}
+
 #[test]
 fn an_inhibition_that_leaves_no_edge_says_so_and_target_settings_out_of_range_are_refused() {
     // Contours blurred by 0.1 px are a pixel wide, most of their own
     // surround: at the largest inhibition none is left.
-    let preset = |inhibition: &'static str| {
-        move |d: &Path| {
-            let text = format!("[target]\ncontour_sigma = 0.1\ninhibition = {inhibition}\n");
-            std::fs::write(d.join("strong.toml"), text).unwrap();
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("out.svg")),
-                "--config".into(),
-                s(&d.join("strong.toml")),
-            ]
-        }
-    };
     refuses(
         "inhibition-blank",
-        preset("10.0"),
+        with_preset("[target]\ncontour_sigma = 0.1\ninhibition = 10.0\n"),
         1,
         "target.inhibition = 10 leaves none",
     );
-    refuses("inhibition-range", preset("11.0"), 2, "target.inhibition");
+    refuses(
+        "inhibition-range",
+        with_preset("[target]\ninhibition = 11.0\n"),
+        2,
+        "target.inhibition",
+    );
     refuses(
         "colour-range",
-        |d| {
-            std::fs::write(d.join("loud.toml"), "[target]\ncolour = 5.0\n").unwrap();
-            vec![
-                "draw".into(),
-                camera(),
-                "-o".into(),
-                s(&d.join("out.svg")),
-                "--config".into(),
-                s(&d.join("loud.toml")),
-            ]
-        },
+        with_preset("[target]\ncolour = 5.0\n"),
         2,
         "target.colour",
     );
