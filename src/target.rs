@@ -318,13 +318,7 @@ fn contour_strength(
     w: u32,
     h: u32,
 ) -> Vec<f32> {
-    let (mut lines, coarse) = rayon::join(
-        || zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize),
-        || (params.structure > 0.0).then(|| gradient_magnitude(&blur(params.contour_sigma * 2.0))),
-    );
-    if let Some(coarse) = coarse {
-        weight_by_structure(&mut lines, &coarse, params.structure);
-    }
+    let mut lines = structured_lines(blur, params, w);
     if params.colour > 0.0 {
         let k = params.colour as f32;
         for (l, c) in lines.iter_mut().zip(colour_contours(image, params, w, h)) {
@@ -351,19 +345,33 @@ fn contour_strength(
     }
 }
 
-/// `lines` times `(coarse / max coarse)^structure`: edges that hold at a
-/// coarser scale rank above fine texture.
-fn weight_by_structure(lines: &mut [f32], coarse: &[f32], structure: f64) {
-    let top = coarse.iter().copied().fold(1e-6f32, f32::max);
-    for (l, g) in lines.iter_mut().zip(coarse) {
-        *l *= (g / top).powf(structure as f32);
+/// The zero crossings of the LoG of the image `blur(σ)` blurs, at
+/// `contour_sigma`, times `(g / max g)^structure` for its gradient `g` at
+/// twice that scale: edges that hold at a coarser scale rank above fine
+/// texture.
+fn structured_lines(
+    blur: &(dyn Fn(f64) -> ImageBuffer<Luma<f32>, Vec<f32>> + Sync),
+    params: &TargetParams,
+    w: u32,
+) -> Vec<f32> {
+    let (mut lines, coarse) = rayon::join(
+        || zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize),
+        || (params.structure > 0.0).then(|| gradient_magnitude(&blur(params.contour_sigma * 2.0))),
+    );
+    if let Some(coarse) = coarse {
+        let top = coarse.iter().copied().fold(1e-6f32, f32::max);
+        for (l, g) in lines.iter_mut().zip(&coarse) {
+            *l *= (g / top).powf(params.structure as f32);
+        }
     }
+    lines
 }
 
 /// The zero crossings of two opponent channels of `image`, red − green and
 /// yellow − blue (0 on grey, and so on the white paper under transparency),
 /// at `contour_sigma` on the working raster, each weighted by its own
-/// coarser gradient as the luminance's are, the stronger of the two: the
+/// coarser gradient as the luminance's are ([`structured_lines`]), the
+/// stronger of the two: the
 /// outlines between colours of one brightness, which luminance misses.
 fn colour_contours(image: &DynamicImage, params: &TargetParams, w: u32, h: u32) -> Vec<f32> {
     let rgba = image.to_rgba32f();
@@ -373,13 +381,7 @@ fn colour_contours(image: &DynamicImage, params: &TargetParams, w: u32, h: u32) 
                 Luma([opponent(rgba.get_pixel(x, y).0)])
             });
         let plane = imageops::resize(&plane, w, h, imageops::FilterType::Triangle);
-        let blur = |sigma: f64| imageops::blur(&plane, sigma as f32);
-        let mut lines = zero_crossings(&laplacian(&blur(params.contour_sigma)), w as usize);
-        if params.structure > 0.0 {
-            let coarse = gradient_magnitude(&blur(params.contour_sigma * 2.0));
-            weight_by_structure(&mut lines, &coarse, params.structure);
-        }
-        lines
+        structured_lines(&|sigma| imageops::blur(&plane, sigma as f32), params, w)
     };
     let (red_green, yellow_blue) = rayon::join(
         || channel(|[r, g, _, a]| a * (r - g)),
