@@ -3,13 +3,13 @@
 //! measures of QUALITY.md ("Definitions") and the targets of issue 16 checked.
 //!
 //! The targets are those `tests/quality.rs` holds the default to: on the
-//! five photographs the issue was measured on (`*.png`), coverage and
-//! edge coverage at least the paper style's − 0.03 and coverage + 0.05 on
-//! average; on the panel's six (`*.jpg`) the coverages are guards that the
-//! subject is still drawn (edge coverage − 0.08, coverage − 0.20: the
-//! panels preferred drawings that leave texture undrawn, QUALITY.md,
-//! "Round 11"); edge coverage + 0.05 on average over all of them and at
-//! least 0.75 on each.
+//! five photographs the issue was measured on (`*.png`), edge coverage at
+//! least the paper style's − 0.03 and coverage + 0.05 on average; on the
+//! panel's six (`*.jpg`) edge coverage − 0.08; edge coverage + 0.05 on
+//! average over all of them and at least 0.75 on each. Coverage of |LoG|
+//! on a photograph is a guard that the subject is still drawn (− 0.20):
+//! it counts texture the panels preferred undrawn (QUALITY.md, rounds 11
+//! and 13).
 //!
 //! ```sh
 //! cargo run --release --example quality            # tests/data/*.png
@@ -55,9 +55,8 @@ fn main() {
     // The photographs the issue was measured on: tests/data/*.png.
     let mut issue = (0.0, 0.0, 0.0);
     let mut failures = Vec::new();
-    // Where coverage of |LoG| falls short of the paper style's − 0.03 (a
-    // target on the issue's photographs, checked above; on the others
-    // reported beside the guard).
+    // Where coverage of |LoG| falls short of the paper style's − 0.03,
+    // reported beside the guard.
     let mut below_paper = Vec::new();
     for path in &photos {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
@@ -95,9 +94,9 @@ fn main() {
             issue.1 += p.coverage;
             issue.2 += 1.0;
         }
-        let (margin, edge_margin) = match path.extension().is_some_and(|x| x == "png") {
-            true => (0.03, 0.03),
-            false => (0.20, 0.08),
+        let edge_margin = match path.extension().is_some_and(|x| x == "png") {
+            true => 0.03,
+            false => 0.08,
         };
         for (ok, what) in [
             (
@@ -110,8 +109,8 @@ fn main() {
             (long <= 0.10, "long strokes ≤ 0.10".into()),
             (ratio <= 1.3, "ink ≤ 1.3 × paper".into()),
             (
-                d.coverage >= p.coverage - margin,
-                format!("coverage ≥ paper − {margin}"),
+                d.coverage >= p.coverage - 0.20,
+                "coverage ≥ paper − 0.20".into(),
             ),
         ] {
             if !ok {
@@ -149,7 +148,7 @@ fn main() {
     }
     if !below_paper.is_empty() {
         println!(
-            "coverage below the paper style's − 0.03 (reported; the panel's photographs are held to − 0.20): {}",
+            "coverage below the paper style's − 0.03 (reported; held to − 0.20): {}",
             below_paper.join(", ")
         );
     }

@@ -59,6 +59,8 @@ pub struct TargetParams {
     /// channels (red − green, yellow − blue), each weighted by its own
     /// coarser gradient, join the luminance's where they are stronger, so
     /// that an outline between colours of one brightness is drawn; 0: none.
+    /// Only the contour target uses it; a grey photo draws the same at any
+    /// weight.
     pub colour: f64,
 }
 
@@ -94,8 +96,9 @@ impl TargetParams {
     /// line hatches the gap between the two edges of a thin object such as
     /// a tripod's leg), each line weakened by the average of the contours
     /// around it (so grass and foliage want less ink than an outline: the
-    /// blind panels of QUALITY.md, round 11), the strongest tenth full,
-    /// below 35 % of it none.
+    /// blind panels of QUALITY.md, round 11), with the outlines between
+    /// colours of one brightness too (a tan dog on green grass: rounds 12
+    /// and 13), the strongest tenth full, below 35 % of it none.
     pub fn contours() -> Self {
         Self {
             resolution: 256,
@@ -108,7 +111,7 @@ impl TargetParams {
             structure: 0.5,
             contour_spread: 0.65,
             inhibition: 1.0,
-            colour: 0.0,
+            colour: 1.0,
         }
     }
 
@@ -319,9 +322,11 @@ fn contour_strength(
     h: u32,
 ) -> Vec<f32> {
     let mut lines = structured_lines(blur, params, w);
-    if params.colour > 0.0 {
+    if params.colour > 0.0
+        && let Some(colour) = colour_contours(image, params, w, h)
+    {
         let k = params.colour as f32;
-        for (l, c) in lines.iter_mut().zip(colour_contours(image, params, w, h)) {
+        for (l, c) in lines.iter_mut().zip(colour) {
             *l = l.max(k * c);
         }
     }
@@ -373,25 +378,42 @@ fn structured_lines(
 /// coarser gradient as the luminance's are ([`structured_lines`]), the
 /// stronger of the two: the
 /// outlines between colours of one brightness, which luminance misses.
-fn colour_contours(image: &DynamicImage, params: &TargetParams, w: u32, h: u32) -> Vec<f32> {
+/// `None` for a grey image: it has none, and skipping the work (up to half
+/// of the target's time) changes nothing.
+fn colour_contours(
+    image: &DynamicImage,
+    params: &TargetParams,
+    w: u32,
+    h: u32,
+) -> Option<Vec<f32>> {
+    if !image.color().has_color() {
+        return None;
+    }
     let rgba = image.to_rgba32f();
     let channel = |opponent: fn([f32; 4]) -> f32| {
         let plane =
             ImageBuffer::<Luma<f32>, Vec<f32>>::from_fn(rgba.width(), rgba.height(), |x, y| {
                 Luma([opponent(rgba.get_pixel(x, y).0)])
             });
+        // An RGB file of a grey photo: a flat plane has no zero crossings.
+        if plane.iter().all(|&v| v == 0.0) {
+            return None;
+        }
         let plane = imageops::resize(&plane, w, h, imageops::FilterType::Triangle);
-        structured_lines(&|sigma| imageops::blur(&plane, sigma as f32), params, w)
+        Some(structured_lines(
+            &|sigma| imageops::blur(&plane, sigma as f32),
+            params,
+            w,
+        ))
     };
     let (red_green, yellow_blue) = rayon::join(
         || channel(|[r, g, _, a]| a * (r - g)),
         || channel(|[r, g, b, a]| a * ((r + g) / 2.0 - b)),
     );
-    red_green
-        .iter()
-        .zip(&yellow_blue)
-        .map(|(a, b)| a.max(*b))
-        .collect()
+    match (red_green, yellow_blue) {
+        (Some(a), Some(b)) => Some(a.iter().zip(&b).map(|(a, b)| a.max(*b)).collect()),
+        (one, other) => one.or(other),
+    }
 }
 
 /// `values` (row-major, `w` × `h`) blurred by a Gaussian of `sigma` px.
