@@ -15,7 +15,7 @@
 //! and `peak` the darkness one pass of the pen lays (so demand met is used
 //! up as it is drawn, instead of keeping the line on one spot).
 
-use image::{DynamicImage, GrayImage, ImageBuffer, Luma, imageops};
+use image::{DynamicImage, GrayImage, ImageBuffer, Luma, Rgba32FImage, imageops};
 
 /// How the target is computed. In a preset every field may be left out
 /// (it keeps its default); the ranges are checked by
@@ -164,7 +164,10 @@ impl Target {
         } else {
             image
         };
-        let gray = grayscale_over_white(image);
+        // One float copy of the pixels for the luminance and the colour
+        // contours both (a fresh buffer costs its page faults too).
+        let rgba = image.to_rgba32f();
+        let gray = grayscale_over_white(&rgba);
         let (w, h) = working_size(gray.width(), gray.height(), params.resolution);
         let resized = imageops::resize(&gray, w, h, imageops::FilterType::Triangle);
         let blur = |sigma: f64| {
@@ -186,7 +189,10 @@ impl Target {
             },
             || match params.edges {
                 Edges::Log => None,
-                Edges::Contours => Some(contour_strength(&blur, image, params, w, h)),
+                Edges::Contours => {
+                    let colour = image.color().has_color().then_some(&rgba);
+                    Some(contour_strength(&blur, colour, params, w, h))
+                }
             },
         );
         let strength = contours.unwrap_or_else(|| magnitude.clone());
@@ -277,8 +283,7 @@ pub fn working_size(width: u32, height: u32, resolution: u32) -> (u32, u32) {
 }
 
 /// Luminance in \[0, 1\] with transparency composited over white paper.
-fn grayscale_over_white(image: &DynamicImage) -> ImageBuffer<Luma<f32>, Vec<f32>> {
-    let rgba = image.to_rgba32f();
+fn grayscale_over_white(rgba: &Rgba32FImage) -> ImageBuffer<Luma<f32>, Vec<f32>> {
     ImageBuffer::from_fn(rgba.width(), rgba.height(), |x, y| {
         let [r, g, b, a] = rgba.get_pixel(x, y).0;
         let luma = 0.2126 * r + 0.7152 * g + 0.0722 * b;
@@ -311,20 +316,26 @@ fn laplacian(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
 
 /// The contour map: the LoG's zero crossings at `contour_sigma`, weighted
 /// by the gradient at twice that scale to the power `structure` (with the
-/// colour contours of `image` where `colour` asks for them and they are
-/// stronger), weakened by `inhibition` times their surround, blurred by
-/// `contour_spread`. `blur(σ)` is the working image blurred by σ.
+/// colour contours of the pixels `colour` where `params.colour` asks for
+/// them and they are stronger; `None`: a grey image), weakened by
+/// `inhibition` times their surround, blurred by `contour_spread`.
+/// `blur(σ)` is the working image blurred by σ.
 fn contour_strength(
     blur: &(dyn Fn(f64) -> ImageBuffer<Luma<f32>, Vec<f32>> + Sync),
-    image: &DynamicImage,
+    colour: Option<&Rgba32FImage>,
     params: &TargetParams,
     w: u32,
     h: u32,
 ) -> Vec<f32> {
-    let mut lines = structured_lines(blur, params, w);
-    if params.colour > 0.0
-        && let Some(colour) = colour_contours(image, params, w, h)
-    {
+    let (mut lines, colour) = rayon::join(
+        || structured_lines(blur, params, w),
+        || {
+            colour
+                .filter(|_| params.colour > 0.0)
+                .and_then(|rgba| colour_contours(rgba, params, w, h))
+        },
+    );
+    if let Some(colour) = colour {
         let k = params.colour as f32;
         for (l, c) in lines.iter_mut().zip(colour) {
             *l = l.max(k * c);
@@ -372,24 +383,15 @@ fn structured_lines(
     lines
 }
 
-/// The zero crossings of two opponent channels of `image`, red − green and
+/// The zero crossings of two opponent channels of `rgba`, red − green and
 /// yellow − blue (0 on grey, and so on the white paper under transparency),
 /// at `contour_sigma` on the working raster, each weighted by its own
 /// coarser gradient as the luminance's are ([`structured_lines`]), the
-/// stronger of the two: the
-/// outlines between colours of one brightness, which luminance misses.
-/// `None` for a grey image: it has none, and skipping the work (up to half
-/// of the target's time) changes nothing.
-fn colour_contours(
-    image: &DynamicImage,
-    params: &TargetParams,
-    w: u32,
-    h: u32,
-) -> Option<Vec<f32>> {
-    if !image.color().has_color() {
-        return None;
-    }
-    let rgba = image.to_rgba32f();
+/// stronger of the two: the outlines between colours of one brightness,
+/// which luminance misses. `None` when both channels are flat (an RGB file
+/// of a grey photo): skipping the work (up to half of the target's time)
+/// changes nothing.
+fn colour_contours(rgba: &Rgba32FImage, params: &TargetParams, w: u32, h: u32) -> Option<Vec<f32>> {
     let channel = |opponent: fn([f32; 4]) -> f32| {
         let plane =
             ImageBuffer::<Luma<f32>, Vec<f32>>::from_fn(rgba.width(), rgba.height(), |x, y| {
