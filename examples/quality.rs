@@ -7,9 +7,9 @@
 //! least the paper style's − 0.03 and coverage + 0.05 on average; on the
 //! panel's six (`*.jpg`) edge coverage − 0.08; edge coverage + 0.05 on
 //! average over all of them and at least 0.75 on each. Coverage of |LoG|
-//! on a photograph is a guard that the subject is still drawn (− 0.20):
-//! it counts texture the panels preferred undrawn (QUALITY.md, rounds 11
-//! and 13).
+//! is a guard that the subject is still drawn (− 0.05 on the five, − 0.20
+//! on the six): it counts texture the panels preferred undrawn (QUALITY.md,
+//! rounds 11 and 13).
 //!
 //! ```sh
 //! cargo run --release --example quality            # tests/data/*.png
@@ -89,14 +89,15 @@ fn main() {
             );
         }
         let long = d.long_strokes.unwrap_or(0.0);
-        if path.extension().is_some_and(|x| x == "png") {
+        let measured_in_the_issue = path.extension().is_some_and(|x| x == "png");
+        if measured_in_the_issue {
             issue.0 += d.coverage;
             issue.1 += p.coverage;
             issue.2 += 1.0;
         }
-        let edge_margin = match path.extension().is_some_and(|x| x == "png") {
-            true => 0.03,
-            false => 0.08,
+        let (margin, edge_margin) = match measured_in_the_issue {
+            true => (0.05, 0.03),
+            false => (0.20, 0.08),
         };
         for (ok, what) in [
             (
@@ -109,8 +110,8 @@ fn main() {
             (long <= 0.10, "long strokes ≤ 0.10".into()),
             (ratio <= 1.3, "ink ≤ 1.3 × paper".into()),
             (
-                d.coverage >= p.coverage - 0.20,
-                "coverage ≥ paper − 0.20".into(),
+                d.coverage >= p.coverage - margin,
+                format!("coverage ≥ paper − {margin}"),
             ),
         ] {
             if !ok {
@@ -148,7 +149,7 @@ fn main() {
     }
     if !below_paper.is_empty() {
         println!(
-            "coverage below the paper style's − 0.03 (reported; held to − 0.20): {}",
+            "coverage below the paper style's − 0.03 (reported; held to − 0.05 on the five, − 0.20 on the six): {}",
             below_paper.join(", ")
         );
     }

@@ -94,11 +94,12 @@ impl TargetParams {
     /// outlines, at σ = 2 thin features go), spread by a blur of 0.65 px so
     /// that a stroke a pixel off still meets some demand (wider, and the
     /// line hatches the gap between the two edges of a thin object such as
-    /// a tripod's leg), each line weakened by the average of the contours
-    /// around it (so grass and foliage want less ink than an outline: the
-    /// blind panels of QUALITY.md, round 11), with the outlines between
-    /// colours of one brightness too (a tan dog on green grass: rounds 12
-    /// and 13), the strongest tenth full, below 35 % of it none.
+    /// a tripod's leg), with the outlines between colours of one
+    /// brightness too (a tan dog on green grass: the blind panels of
+    /// QUALITY.md, rounds 12 and 13), each line weakened by the average of
+    /// the contours around it (so grass and foliage want less ink than an
+    /// outline: round 11), the strongest tenth full, below 35 % of it
+    /// none.
     pub fn contours() -> Self {
         Self {
             resolution: 256,
@@ -315,29 +316,29 @@ fn laplacian(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
 }
 
 /// The contour map: the LoG's zero crossings at `contour_sigma`, weighted
-/// by the gradient at twice that scale to the power `structure` (with the
-/// colour contours of the pixels `colour` where `params.colour` asks for
-/// them and they are stronger; `None`: a grey image), weakened by
-/// `inhibition` times their surround, blurred by `contour_spread`.
-/// `blur(σ)` is the working image blurred by σ.
+/// by the gradient at twice that scale to the power `structure`, and where
+/// stronger `params.colour` times those of the colour-opponent channels of
+/// `rgba` (the photo's pixels; `None` for an image without colour
+/// channels), then weakened by `inhibition` times their surround, blurred
+/// by `contour_spread`. `blur(σ)` is the working image blurred by σ.
 fn contour_strength(
     blur: &(dyn Fn(f64) -> ImageBuffer<Luma<f32>, Vec<f32>> + Sync),
-    colour: Option<&Rgba32FImage>,
+    rgba: Option<&Rgba32FImage>,
     params: &TargetParams,
     w: u32,
     h: u32,
 ) -> Vec<f32> {
-    let (mut lines, colour) = rayon::join(
+    let wants_colour = params.colour > 0.0;
+    let (mut lines, colour_lines) = rayon::join(
         || structured_lines(blur, params, w),
         || {
-            colour
-                .filter(|_| params.colour > 0.0)
+            rgba.filter(|_| wants_colour)
                 .and_then(|rgba| colour_contours(rgba, params, w, h))
         },
     );
-    if let Some(colour) = colour {
+    if let Some(colour_lines) = colour_lines {
         let k = params.colour as f32;
-        for (l, c) in lines.iter_mut().zip(colour) {
+        for (l, c) in lines.iter_mut().zip(colour_lines) {
             *l = l.max(k * c);
         }
     }
@@ -388,16 +389,15 @@ fn structured_lines(
 /// at `contour_sigma` on the working raster, each weighted by its own
 /// coarser gradient as the luminance's are ([`structured_lines`]), the
 /// stronger of the two: the outlines between colours of one brightness,
-/// which luminance misses. `None` when both channels are flat (an RGB file
-/// of a grey photo): skipping the work (up to half of the target's time)
-/// changes nothing.
+/// which luminance misses. A channel that is zero everywhere (both are in
+/// an RGB file of a grey photo) has no zero crossings and is skipped (up
+/// to half of the target's time); `None` when both are.
 fn colour_contours(rgba: &Rgba32FImage, params: &TargetParams, w: u32, h: u32) -> Option<Vec<f32>> {
     let channel = |opponent: fn([f32; 4]) -> f32| {
         let plane =
             ImageBuffer::<Luma<f32>, Vec<f32>>::from_fn(rgba.width(), rgba.height(), |x, y| {
                 Luma([opponent(rgba.get_pixel(x, y).0)])
             });
-        // An RGB file of a grey photo: a flat plane has no zero crossings.
         if plane.iter().all(|&v| v == 0.0) {
             return None;
         }
@@ -595,6 +595,68 @@ mod tests {
         assert!(
             seam(1.0) > 64 * 128,
             "colour contours draw it: {}",
+            seam(1.0)
+        );
+    }
+
+    #[test]
+    fn a_grey_photo_wants_the_same_ink_at_any_colour_weight() {
+        // Grey in three pixel types (one with transparency, which the
+        // colour channels weigh by as the luminance is composited), and a
+        // seam between yellow and blue of one luminance that only the
+        // yellow-blue channel sees.
+        let grey = |x: u32, y: u32| {
+            let disc = (x as i32 - 40).pow(2) + (y as i32 - 30).pow(2) < 300;
+            if disc { 40 } else { (x * 2 + y) as u8 }
+        };
+        let images = [
+            DynamicImage::ImageLuma8(GrayImage::from_fn(80, 60, |x, y| Luma([grey(x, y)]))),
+            DynamicImage::ImageRgb8(image::RgbImage::from_fn(80, 60, |x, y| {
+                image::Rgb([grey(x, y); 3])
+            })),
+            DynamicImage::ImageRgba8(image::RgbaImage::from_fn(80, 60, |x, y| {
+                let g = grey(x, y);
+                image::Rgba([g, g, g, (255 - x * 3) as u8])
+            })),
+        ];
+        let demand = |image: &DynamicImage, colour| {
+            let params = TargetParams {
+                resolution: 80,
+                colour,
+                ..TargetParams::default()
+            };
+            Target::from_image(image, &params).demand().to_vec()
+        };
+        for image in &images {
+            assert_eq!(
+                demand(image, 0.0),
+                demand(image, 1.0),
+                "{:?}",
+                image.color()
+            );
+        }
+        // Yellow and blue of (nearly) one luminance and of one red − green
+        // meet at x = 40; a black square in the yellow gives the luminance
+        // a strong edge beside it.
+        let yellow_blue = DynamicImage::ImageRgb8(image::RgbImage::from_fn(80, 60, |x, y| {
+            let square = (8..20).contains(&x) && (20..40).contains(&y);
+            image::Rgb(match (square, x < 40) {
+                (true, _) => [0, 0, 0],
+                (false, true) => [150, 150, 40],
+                (false, false) => [133, 133, 255],
+            })
+        }));
+        let seam = |colour| -> u32 {
+            let d = demand(&yellow_blue, colour);
+            (0..60)
+                .flat_map(|y| (38..42).map(move |x| y * 80 + x))
+                .map(|i| d[i] as u32)
+                .sum()
+        };
+        assert_eq!(seam(0.0), 0, "luminance alone does not see the seam");
+        assert!(
+            seam(1.0) > 60 * 128,
+            "the yellow-blue channel does: {}",
             seam(1.0)
         );
     }

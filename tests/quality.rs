@@ -15,10 +15,11 @@
 //! undrawn (edge coverage 0.060 and 0.052 below the paper style's), beat
 //! the default before it (0.023 and 0.025 below) 3 of 3 on both
 //! photographs (QUALITY.md, "Round 11"). Coverage of |LoG| is at least the
-//! paper style's − 0.20 on every photograph: on the coffee the colour
-//! contours leave the table's wood grain undrawn (0.040 below the paper
-//! style), and the judges chose that drawing 6 of 6 (QUALITY.md, rounds 12
-//! and 13). Every photograph keeps three quarters of its edges drawn.
+//! paper style's − 0.05 on the five (on the coffee the colour contours
+//! leave the table's wood grain undrawn, 0.040 below the paper style, and
+//! the judges chose that drawing 6 of 6: QUALITY.md, rounds 12 and 13) and
+//! − 0.20 on the six. Every photograph keeps three quarters of its edges
+//! drawn.
 
 mod common;
 
@@ -70,12 +71,12 @@ fn default_drawings_meet_the_quality_targets_against_the_paper_style() {
             d.ink,
             p.ink
         );
-        let edge_margin = match measured_in_the_issue {
-            true => 0.03,
-            false => 0.08,
+        let (margin, edge_margin) = match measured_in_the_issue {
+            true => (0.05, 0.03),
+            false => (0.20, 0.08),
         };
         assert!(
-            d.coverage >= p.coverage - 0.20,
+            d.coverage >= p.coverage - margin,
             "{name}: coverage {:.3} vs paper {:.3}",
             d.coverage,
             p.coverage
