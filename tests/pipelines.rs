@@ -66,6 +66,28 @@ fn stdin_to_stdout_gives_the_bytes_of_the_file_run() {
 }
 
 #[test]
+fn every_bundled_preset_is_a_valid_config() {
+    // The presets a user copies and the ones the panel's rounds redraw
+    // from: a renamed or retired key must not leave one behind.
+    let mut checked = 0;
+    for dir in ["examples/presets", "examples/panel"] {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|x| x == "toml") {
+                let config = scribgen::Config::from_file(&path, None)
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                config
+                    .validate()
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 18, "{checked} presets found");
+}
+
+#[test]
 fn a_preset_applies_and_flags_win() {
     let dir = scratch_dir("preset");
     let preset = concat!(
