@@ -166,9 +166,12 @@ impl Target {
             image
         };
         // One float copy of the pixels for the luminance and the colour
-        // contours both (a fresh buffer costs its page faults too).
+        // contours both (a second cost its page faults), kept only when
+        // the colour contours will read it.
         let rgba = image.to_rgba32f();
         let gray = grayscale_over_white(&rgba);
+        let wants_colour = params.edges == Edges::Contours && params.colour > 0.0;
+        let rgba = (wants_colour && image.color().has_color()).then_some(rgba);
         let (w, h) = working_size(gray.width(), gray.height(), params.resolution);
         let resized = imageops::resize(&gray, w, h, imageops::FilterType::Triangle);
         let blur = |sigma: f64| {
@@ -190,10 +193,7 @@ impl Target {
             },
             || match params.edges {
                 Edges::Log => None,
-                Edges::Contours => {
-                    let colour = image.color().has_color().then_some(&rgba);
-                    Some(contour_strength(&blur, colour, params, w, h))
-                }
+                Edges::Contours => Some(contour_strength(&blur, rgba.as_ref(), params, w, h)),
             },
         );
         let strength = contours.unwrap_or_else(|| magnitude.clone());
@@ -318,9 +318,9 @@ fn laplacian(img: &ImageBuffer<Luma<f32>, Vec<f32>>) -> Vec<f32> {
 /// The contour map: the LoG's zero crossings at `contour_sigma`, weighted
 /// by the gradient at twice that scale to the power `structure`, and where
 /// stronger `params.colour` times those of the colour-opponent channels of
-/// `rgba` (the photo's pixels; `None` for an image without colour
-/// channels), then weakened by `inhibition` times their surround, blurred
-/// by `contour_spread`. `blur(σ)` is the working image blurred by σ.
+/// `rgba` (the photo's pixels; `None`: no colour contours), then weakened
+/// by `inhibition` times their surround, blurred by `contour_spread`.
+/// `blur(σ)` is the working image blurred by σ.
 fn contour_strength(
     blur: &(dyn Fn(f64) -> ImageBuffer<Luma<f32>, Vec<f32>> + Sync),
     rgba: Option<&Rgba32FImage>,
@@ -328,13 +328,9 @@ fn contour_strength(
     w: u32,
     h: u32,
 ) -> Vec<f32> {
-    let wants_colour = params.colour > 0.0;
     let (mut lines, colour_lines) = rayon::join(
         || structured_lines(blur, params, w),
-        || {
-            rgba.filter(|_| wants_colour)
-                .and_then(|rgba| colour_contours(rgba, params, w, h))
-        },
+        || rgba.and_then(|rgba| colour_contours(rgba, params, w, h)),
     );
     if let Some(colour_lines) = colour_lines {
         let k = params.colour as f32;
