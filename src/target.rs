@@ -560,6 +560,23 @@ mod tests {
         assert!(texture > 0.0, "the texture is weakened, not erased");
     }
 
+    /// The demand in `columns` of `image`'s target at its own width and
+    /// colour weight `colour`, summed over every row: the ink a vertical
+    /// seam there asks for.
+    fn seam_demand(image: &DynamicImage, colour: f64, columns: std::ops::Range<usize>) -> u32 {
+        let params = TargetParams {
+            resolution: image.width(),
+            colour,
+            ..TargetParams::default()
+        };
+        let t = Target::from_image(image, &params);
+        let w = t.width();
+        (0..t.height())
+            .flat_map(|y| columns.clone().map(move |x| y * w + x))
+            .map(|i| t.demand()[i] as u32)
+            .sum()
+    }
+
     #[test]
     fn colour_contours_draw_an_outline_between_colours_of_one_brightness() {
         // Red and green of (nearly) one luminance meet at x = 48; a black
@@ -572,21 +589,7 @@ mod tests {
                 (false, false) => [51, 140, 51],
             })
         }));
-        let seam = |colour| {
-            let params = TargetParams {
-                resolution: 96,
-                colour,
-                ..TargetParams::default()
-            };
-            let t = Target::from_image(&image, &params);
-            (0..t.height())
-                .map(|y| {
-                    (46..50)
-                        .map(|x| t.demand()[y * t.width() + x] as u32)
-                        .sum::<u32>()
-                })
-                .sum::<u32>()
-        };
+        let seam = |colour| seam_demand(&image, colour, 46..50);
         assert_eq!(seam(0.0), 0, "luminance alone does not see the seam");
         assert!(
             seam(1.0) > 64 * 128,
@@ -642,13 +645,7 @@ mod tests {
                 (false, false) => [133, 133, 255],
             })
         }));
-        let seam = |colour| -> u32 {
-            let d = demand(&yellow_blue, colour);
-            (0..60)
-                .flat_map(|y| (38..42).map(move |x| y * 80 + x))
-                .map(|i| d[i] as u32)
-                .sum()
-        };
+        let seam = |colour| seam_demand(&yellow_blue, colour, 38..42);
         assert_eq!(seam(0.0), 0, "luminance alone does not see the seam");
         assert!(
             seam(1.0) > 60 * 128,
