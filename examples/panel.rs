@@ -16,8 +16,11 @@
 //! inhibition.
 //!
 //! Writes `OUT_DIR/sheets/sheet-NN.png` (what the judges see, in a shuffled
-//! order), `OUT_DIR/key.json` (which drawing is which; keep it away from
-//! the judges) and `OUT_DIR/contact-sheet.jpg` (photo | paper style |
+//! order), `OUT_DIR/mirrored/sheet-NN.png` (the same sheets with A and B
+//! swapped, for a second group of judges: judges lean towards one side,
+//! one group chose B on 30 of 33 sheets in round 18 of QUALITY.md, so a
+//! round shows each pair both ways), `OUT_DIR/key.json` (which drawing is
+//! which on `sheets/`; keep it away from the judges) and `OUT_DIR/contact-sheet.jpg` (photo | paper style |
 //! default of four subjects, the README's picture). Same seed, same
 //! sheets.
 
@@ -102,7 +105,10 @@ fn main() {
         pairs.swap(i, j);
     }
     let sheets = out.join("sheets");
-    std::fs::create_dir_all(&sheets).expect("writable OUT_DIR");
+    let mirrored = out.join("mirrored");
+    for dir in [&sheets, &mirrored] {
+        std::fs::create_dir_all(dir).expect("writable OUT_DIR");
+    }
     let mut key = Vec::new();
     for (n, (name, photo, judged_drawing, opponent, other)) in pairs.into_iter().enumerate() {
         let judged_is_a = rng.random_bool(0.5);
@@ -111,9 +117,13 @@ fn main() {
         } else {
             (&other, &judged_drawing)
         };
-        let sheet = compose(&photo, a, b);
         let file = format!("sheet-{:02}.png", n + 1);
-        sheet.save(sheets.join(&file)).expect("sheet written");
+        compose(&photo, a, b)
+            .save(sheets.join(&file))
+            .expect("sheet written");
+        compose(&photo, b, a)
+            .save(mirrored.join(&file))
+            .expect("sheet written");
         let (a_style, b_style) = if judged_is_a {
             (judged, styles[opponent].0.as_str())
         } else {
@@ -130,9 +140,10 @@ fn main() {
     let key = serde_json::to_string_pretty(&key).expect("key serialises");
     std::fs::write(out.join("key.json"), key + "\n").expect("key written");
     println!(
-        "{} sheets in {}; key in {}",
+        "{} sheets in {} (A and B swapped in {}); key in {}",
         photos.len() * (styles.len() - 1),
         sheets.display(),
+        mirrored.display(),
         out.join("key.json").display()
     );
 }
