@@ -497,7 +497,8 @@ pub fn check_target_params(t: &TargetParams) -> Result<(), Error> {
     // At 10 a contour loses ten times its surround: all but the most
     // isolated lines are gone, and draw says so if none is left.
     range("target.inhibition", t.inhibition, 0.0, 10.0)?;
-    range("target.colour", t.colour, 0.0, 4.0)
+    range("target.colour", t.colour, 0.0, 4.0)?;
+    range("target.ground", t.ground, 0.0, 10.0)
 }
 
 fn range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {

@@ -62,7 +62,33 @@ pub struct TargetParams {
     /// Only the contour target uses it; a grey photo draws the same at any
     /// weight.
     pub colour: f64,
+    /// How much faster the surround inhibition fades the contours where
+    /// the photo looks like its own border (the ground, for most photos
+    /// frame a subject: a dog on grass, a man before the sky; after the
+    /// boundary prior of Wei, Wen, Zhu and Sun 2012): a contour loses
+    /// `inhibition` × (1 + `ground` × G) times its surround, G the
+    /// likelihood that its colour is the border's; 0: none. Only with
+    /// the inhibition; left out of presets and metadata while 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub ground: f64,
 }
+
+fn is_zero(value: &f64) -> bool {
+    *value == 0.0
+}
+
+/// The border whose colours are the ground ([`TargetParams::ground`]),
+/// as a fraction of the raster's short side.
+const BORDER_FRACTION: f32 = 0.05;
+
+/// Bins per channel of the colour histograms that compare the border
+/// with the whole photo: coarse enough that grass is one colour.
+const GROUND_BINS: usize = 8;
+
+/// Blur of the colours before they are binned, and of the likelihood
+/// after, working pixels: a blade of grass is the ground's colour, not
+/// its own.
+const GROUND_BLUR: f64 = 2.0;
 
 /// The surround of [`TargetParams::inhibition`], in units of
 /// `contour_sigma`: wide enough to hold a patch of texture, narrow enough
@@ -113,6 +139,7 @@ impl TargetParams {
             contour_spread: 0.65,
             inhibition: 1.0,
             colour: 1.0,
+            ground: 0.0,
         }
     }
 
@@ -131,6 +158,7 @@ impl TargetParams {
             contour_spread: 0.65,
             inhibition: 0.0,
             colour: 0.0,
+            ground: 0.0,
         }
     }
 }
@@ -347,8 +375,17 @@ fn contour_strength(
         let sigma = SURROUND_PER_CONTOUR_SIGMA * params.contour_sigma;
         let surround = blurred(lines.clone(), w, h, sigma);
         let k = params.inhibition as f32;
-        for (l, s) in lines.iter_mut().zip(&surround) {
-            *l = (*l - k * s).max(0.0);
+        if params.ground > 0.0 {
+            // Texture on ground like the border's fades faster.
+            let ground = ground_likelihood(blur, rgba, w, h);
+            let boost = params.ground as f32;
+            for ((l, s), g) in lines.iter_mut().zip(&surround).zip(&ground) {
+                *l = (*l - k * (1.0 + boost * g) * s).max(0.0);
+            }
+        } else {
+            for (l, s) in lines.iter_mut().zip(&surround) {
+                *l = (*l - k * s).max(0.0);
+            }
         }
     }
     if params.contour_spread > 0.0 {
@@ -356,6 +393,63 @@ fn contour_strength(
     } else {
         lines
     }
+}
+
+/// Per working pixel, how likely its colour (luminance and the two
+/// opponent channels of `rgba`, luminance alone on a grey photo, blurred by
+/// [`GROUND_BLUR`]) is the ground's: how much more often that colour occurs
+/// in the raster's border than in the whole photo, at most 1, blurred by
+/// [`GROUND_BLUR`]. A subject's colours seldom reach the border; grass
+/// and sky do.
+fn ground_likelihood(
+    blur: &(dyn Fn(f64) -> ImageBuffer<Luma<f32>, Vec<f32>> + Sync),
+    rgba: Option<&Rgba32FImage>,
+    w: u32,
+    h: u32,
+) -> Vec<f32> {
+    let luminance = blur(GROUND_BLUR).into_raw();
+    let opponents = rgba.map(|rgba| {
+        let small = imageops::resize(rgba, w, h, imageops::FilterType::Triangle);
+        let plane = |opponent: fn([f32; 4]) -> f32| {
+            let values = small.pixels().map(|p| opponent(p.0)).collect();
+            blurred(values, w, h, GROUND_BLUR)
+        };
+        (
+            plane(|[r, g, _, a]| a * (r - g)),
+            plane(|[r, g, b, a]| a * ((r + g) / 2.0 - b)),
+        )
+    });
+    // Luminance spans [0, 1], the opponent channels [-1, 1] but seldom
+    // leave [-0.5, 0.5].
+    let bin = |v: f32, lo: f32, hi: f32| {
+        (((v - lo) / (hi - lo) * GROUND_BINS as f32).max(0.0) as usize).min(GROUND_BINS - 1)
+    };
+    let colours: Vec<usize> = (0..luminance.len())
+        .map(|i| {
+            let (rg, yb) = opponents.as_ref().map_or((0.0, 0.0), |(a, b)| (a[i], b[i]));
+            (bin(luminance[i], 0.0, 1.0) * GROUND_BINS + bin(rg, -0.5, 0.5)) * GROUND_BINS
+                + bin(yb, -0.5, 0.5)
+        })
+        .collect();
+    let strip = ((w.min(h) as f32 * BORDER_FRACTION).ceil() as u32).max(1);
+    let in_border = |i: usize| {
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        x < strip || y < strip || x + strip >= w || y + strip >= h
+    };
+    let mut everywhere = vec![0u32; GROUND_BINS.pow(3)];
+    let mut border = vec![0u32; GROUND_BINS.pow(3)];
+    for (i, &c) in colours.iter().enumerate() {
+        everywhere[c] += 1;
+        if in_border(i) {
+            border[c] += 1;
+        }
+    }
+    let border_share = colours.len() as f32 / border.iter().sum::<u32>().max(1) as f32;
+    let likelihood = colours
+        .iter()
+        .map(|&c| (border[c] as f32 * border_share / everywhere[c] as f32).min(1.0))
+        .collect();
+    blurred(likelihood, w, h, GROUND_BLUR)
 }
 
 /// The zero crossings of the LoG of the image `blur(σ)` blurs, at
@@ -558,6 +652,48 @@ mod tests {
         );
         assert!((outline - outline_0).abs() < 0.05 * outline_0);
         assert!(texture > 0.0, "the texture is weakened, not erased");
+    }
+
+    #[test]
+    fn the_ground_prior_fades_texture_like_the_border_not_a_subject_unlike_it() {
+        // A dark square on texture that fills the border, as a dog stands
+        // on grass.
+        let image = DynamicImage::ImageLuma8(GrayImage::from_fn(128, 128, |x, y| {
+            let inside = (40..88).contains(&x) && (40..88).contains(&y);
+            let cell = (x / 3) * 7919 + (y / 3) * 104_729;
+            let texture = 90 + (cell.wrapping_mul(2_654_435_761) >> 13) % 120;
+            Luma([if inside { 40 } else { texture as u8 }])
+        }));
+        let demand = |ground| {
+            let params = TargetParams {
+                resolution: 128,
+                ground,
+                ..TargetParams::default()
+            };
+            let t = Target::from_image(&image, &params);
+            let (mut outline, mut texture) = (0.0, 0.0);
+            for (i, &d) in t.demand().iter().enumerate() {
+                let (x, y) = ((i % 128) as i64, (i / 128) as i64);
+                // Distance outside the square (negative inside).
+                let out = (40 - x).max(x - 87).max(40 - y).max(y - 87);
+                match out {
+                    -3..=2 => outline += d as f64,
+                    12.. => texture += d as f64,
+                    _ => {}
+                }
+            }
+            (outline, texture)
+        };
+        let (outline_0, texture_0) = demand(0.0);
+        let (outline, texture) = demand(1.0);
+        assert!(
+            texture < 0.7 * texture_0,
+            "the ground's texture: {texture} with the prior, {texture_0} without"
+        );
+        assert!(
+            outline > 0.9 * outline_0,
+            "the outline: {outline} with the prior, {outline_0} without"
+        );
     }
 
     /// The demand in `columns` of `image`'s target at its own width and
