@@ -14,7 +14,12 @@
 //! ```sh
 //! cargo run --release --example quality            # tests/data/*.png
 //! cargo run --release --example quality -- a.png b.png
+//! cargo run --release --example quality -- --config CANDIDATE.toml tests/data/*.png
 //! ```
+//!
+//! With `--config`, the preset's drawing takes the default's row (named
+//! by the preset's file name) and is held to the same targets: how a
+//! proposed default is measured before a panel sees it.
 
 use scribgen::Config;
 use scribgen::evaluate::metrics::Quality;
@@ -37,7 +42,20 @@ fn draw(path: &PathBuf, config: &Config) -> Row {
 }
 
 fn main() {
-    let mut photos: Vec<PathBuf> = std::env::args().skip(1).map(PathBuf::from).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let (label, candidate) = match args.iter().position(|a| a == "--config") {
+        Some(at) => {
+            let file = PathBuf::from(args.get(at + 1).expect("--config PRESET.toml"));
+            let config = Config::from_file(&file, None).expect("a readable preset");
+            args.drain(at..at + 2);
+            (
+                file.file_stem().unwrap().to_string_lossy().into_owned(),
+                config,
+            )
+        }
+        None => ("default".to_owned(), Config::default()),
+    };
+    let mut photos: Vec<PathBuf> = args.into_iter().map(PathBuf::from).collect();
     if photos.is_empty() {
         photos = std::fs::read_dir("tests/data")
             .expect("run from the repository root")
@@ -61,16 +79,16 @@ fn main() {
     for path in &photos {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let paper = draw(path, &Config::paper());
-        let default = draw(path, &Config::default());
+        let default = draw(path, &candidate);
         let (d, p) = (&default.quality, &paper.quality);
         sum_default += d.coverage;
         sum_paper += p.coverage;
         edge_sums.0 += d.edge_coverage;
         edge_sums.1 += p.edge_coverage;
         let ratio = d.ink / p.ink.max(1e-9);
-        for (label, row) in [("default", &default), ("paper", &paper)] {
+        for (label, row) in [(label.as_str(), &default), ("paper", &paper)] {
             let q = &row.quality;
-            let relative = if label == "default" {
+            let relative = if label != "paper" {
                 format!("{ratio:.2}")
             } else {
                 "1".into()
@@ -125,12 +143,12 @@ fn main() {
     let n = photos.len().max(1) as f64;
     let (mean_default, mean_paper) = (sum_default / n, sum_paper / n);
     println!(
-        "\nmean coverage: default {mean_default:.3}, paper {mean_paper:.3} ({:+.3})",
+        "\nmean coverage: {label} {mean_default:.3}, paper {mean_paper:.3} ({:+.3})",
         mean_default - mean_paper
     );
     let (edge_default, edge_paper) = (edge_sums.0 / n, edge_sums.1 / n);
     println!(
-        "mean edge coverage: default {edge_default:.3}, paper {edge_paper:.3} ({:+.3})",
+        "mean edge coverage: {label} {edge_default:.3}, paper {edge_paper:.3} ({:+.3})",
         edge_default - edge_paper
     );
     if edge_default < edge_paper + 0.05 {
@@ -139,7 +157,7 @@ fn main() {
     if issue.2 > 0.0 {
         let (d, p) = (issue.0 / issue.2, issue.1 / issue.2);
         println!(
-            "mean coverage on the issue's {} photographs (*.png): default {d:.3}, paper {p:.3} ({:+.3})",
+            "mean coverage on the issue's {} photographs (*.png): {label} {d:.3}, paper {p:.3} ({:+.3})",
             issue.2,
             d - p
         );
