@@ -67,8 +67,10 @@ pub struct TargetParams {
     /// frame a subject: a dog on grass, a man before the sky; after the
     /// boundary prior of Wei, Wen, Zhu and Sun 2012): a contour loses
     /// `inhibition` × (1 + `ground` × G) times its surround, G the
-    /// likelihood that its colour is the border's; 0: none. Only with
-    /// the inhibition; left out of presets and metadata while 0.
+    /// likelihood that its colour is the border's; 0: none. The demand is
+    /// normalised afterwards, so the subject keeps more of it than the
+    /// ground but loses some too, and the drawing has less ink (QUALITY.md,
+    /// round 21). Only with the inhibition; left out of metadata while 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub ground: f64,
 }
@@ -656,13 +658,14 @@ mod tests {
 
     #[test]
     fn the_ground_prior_fades_texture_like_the_border_not_a_subject_unlike_it() {
-        // A dark square on texture that fills the border, as a dog stands
-        // on grass.
+        // A dark textured square on light texture that fills the border,
+        // as a dog stands on grass: the same texture, in colours the
+        // border has and in colours it has not.
         let image = DynamicImage::ImageLuma8(GrayImage::from_fn(128, 128, |x, y| {
-            let inside = (40..88).contains(&x) && (40..88).contains(&y);
             let cell = (x / 3) * 7919 + (y / 3) * 104_729;
-            let texture = 90 + (cell.wrapping_mul(2_654_435_761) >> 13) % 120;
-            Luma([if inside { 40 } else { texture as u8 }])
+            let grain = (cell.wrapping_mul(2_654_435_761) >> 13) % 60;
+            let inside = (32..96).contains(&x) && (32..96).contains(&y);
+            Luma([if inside { 10 + grain } else { 170 + grain } as u8])
         }));
         let demand = |ground| {
             let params = TargetParams {
@@ -671,28 +674,33 @@ mod tests {
                 ..TargetParams::default()
             };
             let t = Target::from_image(&image, &params);
-            let (mut outline, mut texture) = (0.0, 0.0);
+            let (mut subject, mut ground) = (0.0, 0.0);
             for (i, &d) in t.demand().iter().enumerate() {
                 let (x, y) = ((i % 128) as i64, (i / 128) as i64);
                 // Distance outside the square (negative inside).
-                let out = (40 - x).max(x - 87).max(40 - y).max(y - 87);
+                let out = (32 - x).max(x - 95).max(32 - y).max(y - 95);
                 match out {
-                    -3..=2 => outline += d as f64,
-                    12.. => texture += d as f64,
+                    ..=-6 => subject += d as f64,
+                    10.. => ground += d as f64,
                     _ => {}
                 }
             }
-            (outline, texture)
+            (subject, ground)
         };
-        let (outline_0, texture_0) = demand(0.0);
-        let (outline, texture) = demand(1.0);
+        let (subject_0, ground_0) = demand(0.0);
+        let (subject, ground) = demand(1.0);
+        // The ground's texture keeps 0.35 of its demand; the subject's
+        // 0.62, for the strongest tenth it is normalised to is now more
+        // of the subject's own (its share of the two: 0.17 → 0.26). A
+        // prior of 1 everywhere fades the subject's faster than the
+        // ground's (0.34 and 0.52); none changes neither.
         assert!(
-            texture < 0.7 * texture_0,
-            "the ground's texture: {texture} with the prior, {texture_0} without"
+            ground < 0.5 * ground_0,
+            "the ground's texture: {ground} with the prior, {ground_0} without"
         );
         assert!(
-            outline > 0.9 * outline_0,
-            "the outline: {outline} with the prior, {outline_0} without"
+            ground / subject < 0.7 * ground_0 / subject_0,
+            "ground against subject: {ground} / {subject} with the prior, {ground_0} / {subject_0} without"
         );
     }
 
