@@ -75,6 +75,8 @@ pub struct TargetParams {
     pub ground: f64,
 }
 
+/// Whether a setting is off, so that it is left out of the metadata and
+/// drawings made without it keep their bytes.
 fn is_zero(value: &f64) -> bool {
     *value == 0.0
 }
@@ -398,7 +400,8 @@ fn contour_strength(
 }
 
 /// Per working pixel, how likely its colour (luminance and the two
-/// opponent channels of `rgba`, luminance alone on a grey photo, blurred by
+/// opponent channels of `rgba`; luminance alone on a grey photo or with
+/// the colour contours off, when there is no `rgba`; blurred by
 /// [`GROUND_BLUR`]) is the ground's: how much more often that colour occurs
 /// in the raster's border than in the whole photo, at most 1, blurred by
 /// [`GROUND_BLUR`]. A subject's colours seldom reach the border; grass
