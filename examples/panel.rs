@@ -61,8 +61,11 @@ fn main() {
                 .expect("the preset of the default before issue 16"),
         ),
     ];
-    if let Some((_, candidate)) = candidate {
+    // The contact sheet's last column: the judged drawing, by name.
+    let mut judged_title = styles[0].0.clone();
+    if let Some((name, candidate)) = candidate {
         styles.insert(0, ("candidate".into(), candidate));
+        judged_title = name;
     }
     let judged = styles[0].0.as_str();
     // One sheet per photo and opponent: the judged drawing (the default, or
@@ -132,7 +135,7 @@ fn main() {
         key.push(serde_json::json!({ "sheet": file, "photo": name, "A": a_style, "B": b_style }));
     }
     // JPEG: a fifth of the PNG's size, for the README.
-    let contact = image::DynamicImage::ImageRgba8(contact_sheet(&contact)).to_rgb8();
+    let contact = image::DynamicImage::ImageRgba8(contact_sheet(&contact, &judged_title)).to_rgb8();
     let file = std::fs::File::create(out.join("contact-sheet.jpg")).expect("writable OUT_DIR");
     image::codecs::jpeg::JpegEncoder::new_with_quality(std::io::BufWriter::new(file), 92)
         .encode_image(&contact)
@@ -201,8 +204,9 @@ fn compose(photo: &image::DynamicImage, a: &RgbaImage, b: &RgbaImage) -> RgbaIma
 const CONTACT: [&str; 4] = ["astronaut", "camera", "chelsea", "panda"];
 const CONTACT_HEIGHT: u32 = 340;
 
-/// One row per subject: photo | paper style | default, titled on top.
-fn contact_sheet(rows: &[[RgbaImage; 3]]) -> RgbaImage {
+/// One row per subject: photo | paper style | the judged drawing (the
+/// default, or a candidate by its file name), titled on top.
+fn contact_sheet(rows: &[[RgbaImage; 3]], judged: &str) -> RgbaImage {
     let fit = |img: &RgbaImage| {
         let w = (img.width() as f64 * CONTACT_HEIGHT as f64 / img.height() as f64).round() as u32;
         imageops::resize(
@@ -219,7 +223,7 @@ fn contact_sheet(rows: &[[RgbaImage; 3]]) -> RgbaImage {
     let height = LABEL + GAP + rows.len() as u32 * (CONTACT_HEIGHT + GAP);
     let mut sheet = RgbaImage::from_pixel(width, height, Rgba([255; 4]));
     let mut x = GAP;
-    for (k, title) in ["photo", "paper style", "default"].iter().enumerate() {
+    for (k, title) in ["photo", "paper style", judged].iter().enumerate() {
         text(
             &mut sheet,
             title,
