@@ -20,9 +20,11 @@
 //! swapped, for a second group of judges: judges lean towards one side,
 //! one group chose B on 30 of 33 sheets in round 18 of QUALITY.md, so a
 //! round shows each pair both ways), `OUT_DIR/key.json` (which drawing is
-//! which on `sheets/`; keep it away from the judges) and `OUT_DIR/contact-sheet.jpg` (photo | paper style |
-//! default of four subjects, the README's picture). Same seed, same
-//! sheets.
+//! which on `sheets/`; keep it away from the judges) and
+//! `OUT_DIR/contact-sheet.jpg` (photo | paper style | default of four
+//! subjects, the README's picture; with a candidate, the candidate in the
+//! last column: `examples/contact-sheet-detailed.jpg` is that of
+//! `examples/presets/detailed.toml`). Same seed, same sheets.
 
 use image::{Rgba, RgbaImage, imageops};
 use rand::{RngExt, SeedableRng};
