@@ -19,7 +19,7 @@
 //! leave the table's wood grain undrawn, 0.040 below the paper style, and
 //! the judges chose that drawing 6 of 6: QUALITY.md, rounds 12 and 13) and
 //! − 0.20 on the six. Every photograph keeps three quarters of its edges
-//! drawn.
+//! drawn. The detailed preset draws the astronaut's eyes and mouth.
 
 mod common;
 
@@ -142,4 +142,41 @@ fn the_paper_style_draws_one_unbroken_line_and_the_default_lifts_the_pen() {
     let default = scribgen::draw(&image, &Config::default(), &mut |_| {}).unwrap();
     assert!(default.document.path_count() > 10);
     assert_eq!(default.point_count(), 2000);
+}
+
+/// The ink `drawing` laid in the box `(x0, y0)–(x1, y1)` of its 512 × 512
+/// photo's pixels, in working pixels' darkness.
+fn ink_in(drawing: &scribgen::Drawing, (x0, y0, x1, y1): (u32, u32, u32, u32)) -> f32 {
+    let (w, h) = (drawing.target.width(), drawing.target.height());
+    let to = |v: u32, n: usize| v as usize * n / 512;
+    let mut ink = 0.0;
+    for y in to(y0, h)..to(y1, h) {
+        for x in to(x0, w)..to(x1, w) {
+            ink += drawing.darkness[y * w + x];
+        }
+    }
+    ink
+}
+
+#[test]
+fn the_detailed_preset_draws_the_astronauts_eyes_and_mouth() {
+    // What the panels chose it for (QUALITY.md, rounds 18 to 23): "the
+    // face has eyes and a smile". The boxes are the eyes and the mouth of
+    // tests/data/astronaut.png; the preset lays 30, 15 and 13 px of ink
+    // there, the default 0, 6 and 0, 384 px with 2000 points 25, 11 and 0.
+    let image = image::open(common::data("astronaut.png")).unwrap();
+    let preset = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/presets/detailed.toml"
+    );
+    let config = Config::from_file(std::path::Path::new(preset), None).unwrap();
+    let detailed = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+    for (feature, area) in [
+        ("left eye", (193, 94, 213, 108)),
+        ("right eye", (237, 96, 257, 110)),
+        ("mouth", (203, 140, 245, 154)),
+    ] {
+        let ink = ink_in(&detailed, area);
+        assert!(ink > 8.0, "{feature}: {ink:.1} px of ink");
+    }
 }
