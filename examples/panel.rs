@@ -195,7 +195,7 @@ fn compose(photo: &image::DynamicImage, a: &RgbaImage, b: &RgbaImage) -> RgbaIma
         text(
             &mut sheet,
             label,
-            centre - 8 * label.len() as u32,
+            centre.saturating_sub(8 * label.chars().count() as u32),
             y + panel.height() + 6,
         );
     }
@@ -229,7 +229,7 @@ fn contact_sheet(rows: &[[RgbaImage; 3]], judged: &str) -> RgbaImage {
         text(
             &mut sheet,
             title,
-            x + widths[k] / 2 - 8 * title.len() as u32,
+            (x + widths[k] / 2).saturating_sub(8 * title.chars().count() as u32),
             GAP / 2,
         );
         for (r, row) in rows.iter().enumerate() {
@@ -256,6 +256,8 @@ fn frame(w: u32, h: u32) -> impl Iterator<Item = (u32, u32)> {
 /// `label` in the 8 × 8 bitmap font at twice its size.
 fn text(img: &mut RgbaImage, label: &str, x: u32, y: u32) {
     for (i, c) in label.chars().enumerate() {
+        // The font has ASCII only; a preset's file name may not.
+        let c = if c.is_ascii() { c } else { '?' };
         let glyph = font8x8::legacy::BASIC_LEGACY[c as usize];
         for (row, bits) in glyph.iter().enumerate() {
             for col in 0..8u32 {

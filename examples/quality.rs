@@ -86,9 +86,9 @@ fn main() {
         edge_sums.0 += d.edge_coverage;
         edge_sums.1 += p.edge_coverage;
         let ratio = d.ink / p.ink.max(1e-9);
-        for (label, row) in [(label.as_str(), &default), ("paper", &paper)] {
+        for (label, row, is_paper) in [(label.as_str(), &default, false), ("paper", &paper, true)] {
             let q = &row.quality;
-            let relative = if label != "paper" {
+            let relative = if !is_paper {
                 format!("{ratio:.2}")
             } else {
                 "1".into()

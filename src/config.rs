@@ -498,7 +498,16 @@ pub fn check_target_params(t: &TargetParams) -> Result<(), Error> {
     // isolated lines are gone, and draw says so if none is left.
     range("target.inhibition", t.inhibition, 0.0, 10.0)?;
     range("target.colour", t.colour, 0.0, 4.0)?;
-    range("target.ground", t.ground, 0.0, 10.0)
+    range("target.ground", t.ground, 0.0, 10.0)?;
+    // The ground prior works through the surround inhibition of the
+    // contour target; without it the setting would do nothing.
+    if t.ground > 0.0 && (t.inhibition == 0.0 || t.edges != crate::target::Edges::Contours) {
+        return Err(Error::usage(format!(
+            "target.ground {} needs the contour target's surround inhibition: set target.inhibition above 0 (and edges = \"contours\"), or leave ground at 0",
+            t.ground
+        )));
+    }
+    Ok(())
 }
 
 fn range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {

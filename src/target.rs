@@ -66,8 +66,9 @@ pub struct TargetParams {
     /// the photo looks like its own border (the ground, for most photos
     /// frame a subject: a dog on grass, a man before the sky; after the
     /// boundary prior of Wei, Wen, Zhu and Sun 2012): a contour loses
-    /// `inhibition` × (1 + `ground` × G) times its surround, G the
-    /// likelihood that its colour is the border's; 0: none. The demand is
+    /// `inhibition` × (1 + `ground` × G) times its surround, G its
+    /// colour's share of the border over its share of the photo, at most
+    /// 1; 0: none. The demand is
     /// normalised afterwards, so the subject keeps more of it than the
     /// ground but loses some too, and the drawing has less ink (QUALITY.md,
     /// round 21). Only with the inhibition; left out of metadata while 0.
@@ -399,13 +400,13 @@ fn contour_strength(
     }
 }
 
-/// Per working pixel, how likely its colour (luminance and the two
-/// opponent channels of `rgba`; luminance alone on a grey photo or with
-/// the colour contours off, when there is no `rgba`; blurred by
-/// [`GROUND_BLUR`]) is the ground's: how much more often that colour occurs
-/// in the raster's border than in the whole photo, at most 1, blurred by
-/// [`GROUND_BLUR`]. A subject's colours seldom reach the border; grass
-/// and sky do.
+/// Per working pixel, how likely its colour is the ground's: that
+/// colour's share of the raster's border over its share of the whole
+/// photo, at most 1, then blurred by [`GROUND_BLUR`]. A colour is the
+/// luminance and the two opponent channels of `rgba` (luminance alone on
+/// a grey photo or with the colour contours off, when there is no
+/// `rgba`), blurred by [`GROUND_BLUR`] and binned. A subject's colours
+/// seldom reach the border; grass and sky do.
 fn ground_likelihood(
     blur: &(dyn Fn(f64) -> ImageBuffer<Luma<f32>, Vec<f32>> + Sync),
     rgba: Option<&Rgba32FImage>,
@@ -704,6 +705,49 @@ mod tests {
         assert!(
             ground / subject < 0.7 * ground_0 / subject_0,
             "ground against subject: {ground} / {subject} with the prior, {ground_0} / {subject_0} without"
+        );
+    }
+
+    #[test]
+    fn the_ground_prior_tells_a_subject_from_its_ground_by_colour_alone() {
+        // A tan square on green texture of the same brightness: only the
+        // opponent channels tell them apart.
+        let image = DynamicImage::ImageRgb8(image::RgbImage::from_fn(128, 128, |x, y| {
+            let cell = (x / 3) * 7919 + (y / 3) * 104_729;
+            let grain = ((cell.wrapping_mul(2_654_435_761) >> 13) % 60) as u8;
+            let inside = (32..96).contains(&x) && (32..96).contains(&y);
+            if inside {
+                image::Rgb([150 + grain, 110 + grain, 60 + grain])
+            } else {
+                image::Rgb([60 + grain, 140 + grain, 60 + grain])
+            }
+        }));
+        let shares = |ground| {
+            let params = TargetParams {
+                resolution: 128,
+                ground,
+                ..TargetParams::default()
+            };
+            let t = Target::from_image(&image, &params);
+            let (mut subject, mut ground) = (0.0, 0.0);
+            for (i, &d) in t.demand().iter().enumerate() {
+                let (x, y) = ((i % 128) as i64, (i / 128) as i64);
+                let out = (32 - x).max(x - 95).max(32 - y).max(y - 95);
+                match out {
+                    ..=-6 => subject += d as f64,
+                    10.. => ground += d as f64,
+                    _ => {}
+                }
+            }
+            ground / subject
+        };
+        // The ground's share against the subject's falls from 3.7 to 2.6;
+        // with the luminance alone (no opponent channels) it rises to 4.4,
+        // as both look like the border.
+        let (without, with) = (shares(0.0), shares(1.0));
+        assert!(
+            with < 0.85 * without,
+            "ground against subject: {with:.2} with the prior, {without:.2} without"
         );
     }
 

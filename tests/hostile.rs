@@ -33,6 +33,15 @@ fn preset_values_are_checked_like_their_flags() {
         ("[target]\nsigma = -1.0\n", "--sigma"),
         ("[target]\nresolution = 100000\n", "--resolution"),
         ("[target]\nhigh_percentil = 0.5\n", "unknown field"),
+        ("[target]\nground = -1.0\n", "target.ground"),
+        (
+            "[target]\nground = 1.0\ninhibition = 0.0\n",
+            "target.inhibition above 0",
+        ),
+        (
+            "style = \"paper\"\n[target]\nground = 1.0\n",
+            "target.ground",
+        ),
         ("[[pens]]\ncolor = \"black\"\nwidth_mm = nan\n", "width"),
         ("[[pens]]\ncolor = \"black\"\nwidth_mm = -1.0\n", "width"),
         ("[[pens]]\ncolor = \"black\"\nwidth_mm = 0.0\n", "width"),
