@@ -660,39 +660,51 @@ mod tests {
         assert!(texture > 0.0, "the texture is weakened, not erased");
     }
 
+    /// Texture at about the contours' scale: a hash of the 3 px cell, 0..60.
+    fn grain(x: u32, y: u32) -> u8 {
+        let cell = (x / 3) * 7919 + (y / 3) * 104_729;
+        ((cell.wrapping_mul(2_654_435_761) >> 13) % 60) as u8
+    }
+
+    /// Whether `(x, y)` of a 128 × 128 photo is in its central square.
+    fn in_square(x: u32, y: u32) -> bool {
+        (32..96).contains(&x) && (32..96).contains(&y)
+    }
+
+    /// The demand of `image` (128 × 128) at ground prior `ground` inside its
+    /// central square (6 px in from its edge) and on the ground around it
+    /// (10 px out and beyond).
+    fn subject_and_ground(image: &DynamicImage, ground: f64) -> (f64, f64) {
+        let params = TargetParams {
+            resolution: 128,
+            ground,
+            ..TargetParams::default()
+        };
+        let t = Target::from_image(image, &params);
+        let (mut subject, mut ground) = (0.0, 0.0);
+        for (i, &d) in t.demand().iter().enumerate() {
+            let (x, y) = ((i % 128) as i64, (i / 128) as i64);
+            // Distance outside the square (negative inside).
+            match (32 - x).max(x - 95).max(32 - y).max(y - 95) {
+                ..=-6 => subject += d as f64,
+                10.. => ground += d as f64,
+                _ => {}
+            }
+        }
+        (subject, ground)
+    }
+
     #[test]
     fn the_ground_prior_fades_texture_like_the_border_not_a_subject_unlike_it() {
         // A dark textured square on light texture that fills the border,
         // as a dog stands on grass: the same texture, in colours the
         // border has and in colours it has not.
         let image = DynamicImage::ImageLuma8(GrayImage::from_fn(128, 128, |x, y| {
-            let cell = (x / 3) * 7919 + (y / 3) * 104_729;
-            let grain = (cell.wrapping_mul(2_654_435_761) >> 13) % 60;
-            let inside = (32..96).contains(&x) && (32..96).contains(&y);
-            Luma([if inside { 10 + grain } else { 170 + grain } as u8])
+            let base = if in_square(x, y) { 10 } else { 170 };
+            Luma([base + grain(x, y)])
         }));
-        let demand = |ground| {
-            let params = TargetParams {
-                resolution: 128,
-                ground,
-                ..TargetParams::default()
-            };
-            let t = Target::from_image(&image, &params);
-            let (mut subject, mut ground) = (0.0, 0.0);
-            for (i, &d) in t.demand().iter().enumerate() {
-                let (x, y) = ((i % 128) as i64, (i / 128) as i64);
-                // Distance outside the square (negative inside).
-                let out = (32 - x).max(x - 95).max(32 - y).max(y - 95);
-                match out {
-                    ..=-6 => subject += d as f64,
-                    10.. => ground += d as f64,
-                    _ => {}
-                }
-            }
-            (subject, ground)
-        };
-        let (subject_0, ground_0) = demand(0.0);
-        let (subject, ground) = demand(1.0);
+        let (subject_0, ground_0) = subject_and_ground(&image, 0.0);
+        let (subject, ground) = subject_and_ground(&image, 1.0);
         // The ground's texture keeps 0.35 of its demand; the subject's
         // 0.62, for the strongest tenth it is normalised to is now more
         // of the subject's own (its share of the two: 0.17 → 0.26). A
@@ -713,38 +725,21 @@ mod tests {
         // A tan square on green texture of the same brightness: only the
         // opponent channels tell them apart.
         let image = DynamicImage::ImageRgb8(image::RgbImage::from_fn(128, 128, |x, y| {
-            let cell = (x / 3) * 7919 + (y / 3) * 104_729;
-            let grain = ((cell.wrapping_mul(2_654_435_761) >> 13) % 60) as u8;
-            let inside = (32..96).contains(&x) && (32..96).contains(&y);
-            if inside {
-                image::Rgb([150 + grain, 110 + grain, 60 + grain])
+            let g = grain(x, y);
+            if in_square(x, y) {
+                image::Rgb([150 + g, 110 + g, 60 + g])
             } else {
-                image::Rgb([60 + grain, 140 + grain, 60 + grain])
+                image::Rgb([60 + g, 140 + g, 60 + g])
             }
         }));
-        let shares = |ground| {
-            let params = TargetParams {
-                resolution: 128,
-                ground,
-                ..TargetParams::default()
-            };
-            let t = Target::from_image(&image, &params);
-            let (mut subject, mut ground) = (0.0, 0.0);
-            for (i, &d) in t.demand().iter().enumerate() {
-                let (x, y) = ((i % 128) as i64, (i / 128) as i64);
-                let out = (32 - x).max(x - 95).max(32 - y).max(y - 95);
-                match out {
-                    ..=-6 => subject += d as f64,
-                    10.. => ground += d as f64,
-                    _ => {}
-                }
-            }
+        let share = |ground| {
+            let (subject, ground) = subject_and_ground(&image, ground);
             ground / subject
         };
         // The ground's share against the subject's falls from 3.7 to 2.6;
         // with the luminance alone (no opponent channels) it rises to 4.4,
         // as both look like the border.
-        let (without, with) = (shares(0.0), shares(1.0));
+        let (without, with) = (share(0.0), share(1.0));
         assert!(
             with < 0.85 * without,
             "ground against subject: {with:.2} with the prior, {without:.2} without"
