@@ -348,6 +348,13 @@ pub struct Metrics {
     /// The fraction of the ink mass in knots (cells darker than 0.75).
     #[serde(default)]
     pub knots: f64,
+    /// The correlation of the drawing's light and dark with the photo's;
+    /// absent (0) in the manifests of scribgen before it.
+    #[serde(default)]
+    pub tone: f64,
+    /// The fraction of the ink mass in knots where the photo is light.
+    #[serde(default)]
+    pub blots: f64,
     /// The fraction of the pen-down length in long strokes; 0 when not
     /// measured (no paths, as in a PNG).
     #[serde(default)]
@@ -372,6 +379,8 @@ impl From<&Quality> for Metrics {
             coverage: q.coverage,
             precision: q.precision,
             knots: q.knots,
+            tone: q.tone,
+            blots: q.blots,
             long_strokes: q.long_strokes.unwrap_or(0.0),
             psnr: q.psnr,
             ssim: q.ssim,

@@ -211,7 +211,11 @@ pub fn image_estimate(
     let (w, h) = probe.dimensions();
     let mut estimate = Estimate::new();
     estimate.add("the decoded image", probe.decoded_bytes());
-    let r = u64::from(config.target.resolution);
+    // A layout that cannot be made is refused later, by the drawing.
+    let resolution = config
+        .working_resolution((w, h))
+        .unwrap_or(config.target.resolution);
+    let r = u64::from(resolution);
     let pixels = u64::from(w) * u64::from(h);
     let per_pixel = probe.decoded_bytes() / pixels.max(1);
     if u64::from(w.max(h)) > 2 * r {
@@ -223,7 +227,7 @@ pub fn image_estimate(
             u64::from(w.max(h)) * 2 * r * 16 + 4 * r * r * (per_pixel + 4),
         );
     }
-    let working = working_px(w, h, config.target.resolution);
+    let working = working_px(w, h, resolution);
     estimate.add(
         "the working raster (--resolution)",
         drawing_bytes(working, crate::optimize::scoring_threads()),

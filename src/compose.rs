@@ -55,6 +55,10 @@ pub struct Common {
     pub immigrants: usize,
     /// Pen-up jumps longer than this, working pixels.
     pub max_jump: Option<f64>,
+    /// [`ProgressiveParams::max_step`], working pixels.
+    pub max_step: Option<f64>,
+    /// [`ProgressiveParams::until_met`].
+    pub until_met: Option<f64>,
     /// The fresh-ink rule ([`ProgressiveParams::fresh_ink`]).
     pub fresh_ink: bool,
     /// [`ProgressiveParams::seek_unmet`].
@@ -206,6 +210,8 @@ fn run(
         pen_radius: spec.pen_radius,
         grow: common.grow,
         max_jump: common.max_jump,
+        max_step: common.max_step,
+        until_met: common.until_met,
         lookahead: common.lookahead,
         immigrants: common.immigrants,
         fresh_ink: common.fresh_ink,

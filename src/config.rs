@@ -26,6 +26,10 @@ pub enum Style {
     /// The paper's rule, as faithfully as its text allows (see
     /// [`Config::paper`]).
     Paper,
+    /// Light and dark by the density of the line: the contours drawn over
+    /// the photo's tone, which the scribble shades in small meandering
+    /// loops (see [`Config::tone`]).
+    Tone,
 }
 
 /// Everything that decides a drawing. Same config and image → same drawing,
@@ -48,8 +52,16 @@ pub struct Config {
     pub algos: Vec<optimize::Algo>,
     /// Settings every backbone understands: population size and ScribGA's own.
     pub backbone: BackboneParams,
-    /// Generations, and so points of the scribble (shared by composite runs).
+    /// Generations, and so points of the scribble (shared by composite
+    /// runs); with `until_met`, the most.
     pub points: usize,
+    /// Stop a run before `points` once the error still to be won by more
+    /// ink is at most this fraction of what it was at the start: the
+    /// drawing is as long as its demand needs (a dark photo takes more
+    /// line than a light one); `None`: always `points`. Left out of
+    /// metadata while `None`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub until_met: Option<f64>,
     /// Pen width in mm when no `pens` are given.
     pub pen_width_mm: f64,
     /// Pen width in working pixels, when given: wins over `pen_width_mm`.
@@ -106,6 +118,11 @@ pub struct Config {
     /// Strokes longer than this become pen-up moves (the optimiser knows
     /// they lay no ink), mm.
     pub max_jump_mm: Option<f64>,
+    /// The longest stroke the pen draws before it turns, mm: short strokes
+    /// meander in small loops; `None`: any length up to `max_jump_mm`.
+    /// Left out of metadata while `None`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_step_mm: Option<f64>,
     /// Break strokes after this much drawn length (ink refills), mm.
     pub split_dist_mm: Option<f64>,
 }
@@ -120,6 +137,7 @@ impl Default for Config {
             algos: Vec::new(),
             backbone: BackboneParams::default(),
             points: 2000,
+            until_met: None,
             pen_width_mm: 0.3,
             pen_width_px: None,
             grow: Grow::Append,
@@ -142,6 +160,7 @@ impl Default for Config {
             smooth: Smooth::Fit,
             tolerance_mm: None,
             max_jump_mm: Some(12.0),
+            max_step_mm: None,
             split_dist_mm: None,
         }
     }
@@ -153,6 +172,44 @@ impl Config {
         match style {
             Style::Contour => Self::default(),
             Style::Paper => Self::paper(),
+            Style::Tone => Self::tone(),
+        }
+    }
+
+    /// The tone style: the contour style's features over the photo's light
+    /// and dark ([`crate::target::Tone`]), the line as long as the demand
+    /// needs. Three choices make the density of the line read as grey:
+    /// - a working pixel three pen widths across
+    ///   ([`TargetParams::pixel_pens`]), so that the pixel-by-pixel error
+    ///   compares the ink and the demand over the patch the eye reads as
+    ///   one grey (three passes make it black), whatever the page and pen;
+    /// - strokes of at most 2.5 mm (`max_step_mm`), so that the line
+    ///   shades a dark region in small meandering loops, the scribble's own
+    ///   texture, instead of ruling long straight hatches across it;
+    /// - no lookahead: its value is summed over blocks of eight pixels,
+    ///   which outweighs a short stroke's gain and pulls the loops onto the
+    ///   blocks' grid.
+    ///
+    /// The run stops when 98 % of the error that more ink can win is won
+    /// (`until_met`), at most [`MAX_POINTS`] points.
+    pub fn tone() -> Self {
+        Self {
+            style: Style::Tone,
+            target: TargetParams {
+                tone: Some(crate::target::Tone::default()),
+                pixel_pens: Some(TONE_PIXEL_PENS),
+                // Half the contour style's: small features amid the
+                // shading (eyes, a mouth) keep their lines.
+                inhibition: 0.5,
+                ..TargetParams::contours()
+            },
+            points: MAX_POINTS,
+            // The last few per cent are small features (an eye): at 5 %
+            // the line stopped before it reached them.
+            until_met: Some(0.02),
+            lookahead: 0.0,
+            max_step_mm: Some(2.5),
+            ..Self::default()
         }
     }
 
@@ -202,7 +259,10 @@ impl Config {
 }
 
 /// Largest accepted values, so that memory and time stay bounded.
-pub const MAX_POINTS: usize = 50_000;
+pub const MAX_POINTS: usize = 200_000;
+/// The tone style's working pixel, in pen widths: a pass of the pen darkens
+/// it by 0.3, three make it black.
+const TONE_PIXEL_PENS: f64 = 10.0 / 3.0;
 /// Largest `--population`: candidates scored per generation.
 pub const MAX_POPULATION: usize = 10_000;
 /// Largest `--resolution`: the working raster's long side, pixels.
@@ -226,6 +286,9 @@ impl Config {
     /// Checks every value, with a message naming the flag and the valid range.
     pub fn validate(&self) -> Result<(), Error> {
         range("--points", self.points as f64, 1.0, MAX_POINTS as f64)?;
+        if let Some(fraction) = self.until_met {
+            range("until_met", fraction, 0.0, 1.0)?;
+        }
         range(
             "--population",
             self.backbone.population as f64,
@@ -265,6 +328,9 @@ impl Config {
         }
         if let Some(j) = self.max_jump_mm {
             range("--max-jump", j, 0.01, 10_000.0)?;
+        }
+        if let Some(step) = self.max_step_mm {
+            range("max_step_mm", step, 0.01, 10_000.0)?;
         }
         if let Some(d) = self.split_dist_mm {
             range("--split-dist", d, 1.0, 1_000_000.0)?;
@@ -396,6 +462,37 @@ impl Config {
         )
     }
 
+    /// The working raster's long side for a photo of `photo` pixels: the
+    /// target's `resolution`, or, with [`TargetParams::pixel_pens`], the
+    /// drawing's long side on the page over that many widths of the first
+    /// pen (8 to [`MAX_RESOLUTION`] px). A pen given in working pixels
+    /// (`pen_width_px`) scales with the raster, so it keeps `resolution`.
+    pub fn working_resolution(&self, photo: (u32, u32)) -> Result<u32, Error> {
+        let resolution = self.target.resolution;
+        let Some(pens) = self
+            .target
+            .pixel_pens
+            .filter(|_| self.pen_width_px.is_none())
+        else {
+            return Ok(resolution);
+        };
+        let raster = crate::target::working_size(photo.0, photo.1, resolution);
+        let layout = self.layout(raster, photo)?;
+        let long_mm = raster.0.max(raster.1) as f64 * layout.mm_per_px();
+        let pen_mm = self.pen_of_layer(0, &layout).width_mm;
+        Ok((long_mm / (pens * pen_mm))
+            .round()
+            .clamp(8.0, MAX_RESOLUTION as f64) as u32)
+    }
+
+    /// These settings with the working raster's long side resolved for a
+    /// photo of `photo` pixels ([`Self::working_resolution`]).
+    pub(crate) fn at_working_resolution(&self, photo: (u32, u32)) -> Result<Self, Error> {
+        let mut resolved = self.clone();
+        resolved.target.resolution = self.working_resolution(photo)?;
+        Ok(resolved)
+    }
+
     /// The smoothing, for a layout of `mm_per_px` millimetres per working
     /// pixel (the default tolerance of `fit` is one working pixel).
     pub(crate) fn smoothing(&self, mm_per_px: f64) -> Smoothing {
@@ -486,6 +583,9 @@ pub fn check_target_params(t: &TargetParams) -> Result<(), Error> {
         MAX_RESOLUTION as f64,
     )?;
     range("--sigma", t.sigma, 0.0, MAX_SIGMA)?;
+    if let Some(pens) = t.pixel_pens {
+        range("target.pixel_pens", pens, 0.5, 100.0)?;
+    }
     range("target.high_percentile", t.high_percentile, 0.01, 1.0)?;
     range("target.low_fraction", t.low_fraction, 0.0, 0.99)?;
     if let Some(peak) = t.peak {
@@ -506,6 +606,14 @@ pub fn check_target_params(t: &TargetParams) -> Result<(), Error> {
             "target.ground {} needs the contour target's surround inhibition: set target.inhibition above 0 (and edges = \"contours\"), or leave ground at 0",
             t.ground
         )));
+    }
+    if let Some(tone) = &t.tone {
+        range("target.tone.darkness", tone.darkness, 0.01, 1.0)?;
+        range("target.tone.white", tone.white, 0.01, 1.0)?;
+        range("target.tone.black", tone.black, 0.0, tone.white - 0.01)?;
+        range("target.tone.gamma", tone.gamma, 0.1, 10.0)?;
+        range("target.tone.halo", tone.halo, 0.0, 1.0)?;
+        range("--density", tone.density, 0.05, 4.0)?;
     }
     Ok(())
 }

@@ -159,6 +159,7 @@ pub fn draw(
     progress: &mut dyn FnMut(&GenerationStats),
 ) -> Result<Drawing, Error> {
     config.validate()?;
+    let config = &config.at_working_resolution((image.width(), image.height()))?;
     let (w, h) = target::working_size(image.width(), image.height(), config.target.resolution);
     let layout = config.layout((w, h), (image.width(), image.height()))?;
     let target = target_for(image, config, &layout)?;
@@ -170,6 +171,8 @@ pub fn draw(
         lookahead: config.lookahead,
         immigrants: (config.immigrants * config.backbone.population as f64).round() as usize,
         max_jump: config.max_jump_mm.map(|mm| mm / layout.mm_per_px()),
+        max_step: config.max_step_mm.map(|mm| mm / layout.mm_per_px()),
+        until_met: config.until_met,
         fresh_ink: config.fresh_ink,
         seek_unmet: config.seek_unmet,
         turn_penalty: config.turn_penalty,

@@ -25,6 +25,12 @@ use image::{DynamicImage, GrayImage, ImageBuffer, Luma, Rgba32FImage, imageops};
 pub struct TargetParams {
     /// Long side of the working raster in pixels.
     pub resolution: u32,
+    /// When set, the working raster follows the page and the pen instead
+    /// of `resolution`: a pixel is this many pen widths across (see
+    /// [`crate::Config::tone`]), at most [`crate::MAX_RESOLUTION`] px.
+    /// Left out of metadata while `None`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pixel_pens: Option<f64>,
     /// Standard deviation of the Gaussian blur, in working pixels.
     pub sigma: f64,
     /// Percentile of the non-zero LoG magnitudes that maps to full ink.
@@ -74,6 +80,57 @@ pub struct TargetParams {
     /// round 21). Only with the inhibition; left out of metadata while 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub ground: f64,
+    /// The photo's light and dark as ink demand ([`Tone`]): where the
+    /// photo is dark the line's density follows it, the contours drawn
+    /// over it; `None`: contours alone (the contour style). Left out of
+    /// metadata while `None`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tone: Option<Tone>,
+}
+
+/// How the photo's darkness becomes ink demand: the tone curve. A pixel
+/// of luminance `L` asks for darkness
+/// `darkness · clamp((white − L) / (white − black), 0, 1)^gamma`, less
+/// beside the contours ([`Tone::halo`]). The demand is compared with the
+/// ink pixel by pixel, and a working pixel is a few pen widths wide
+/// ([`crate::Config::tone`]), so a pixel is the patch of paper the eye
+/// reads as one grey: three passes of a pen a third of it wide make it
+/// black.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Tone {
+    /// The darkness the photo's black asks for, in (0, 1]: the density
+    /// of the line in the darkest parts (1: solid).
+    pub darkness: f64,
+    /// Luminance at or above which the paper stays white, in (0, 1].
+    pub white: f64,
+    /// Luminance at or below which the photo is black, below `white`.
+    pub black: f64,
+    /// Exponent of the curve between them: above 1 keeps the mid-tones
+    /// lighter, below 1 darker.
+    pub gamma: f64,
+    /// How much of the tone gives way right beside a strong contour, in
+    /// \[0, 1\] (artists leave a light halo so that the line reads): 0 none,
+    /// 1 all of it.
+    pub halo: f64,
+    /// The user's setting for a lighter or denser drawing (`--density`):
+    /// the tone's demand is `density` times the curve's, at most solid.
+    /// The line's length follows (about in proportion where the photo is
+    /// dark), since the drawing is as long as its demand needs.
+    pub density: f64,
+}
+
+impl Default for Tone {
+    fn default() -> Self {
+        Self {
+            darkness: 0.85,
+            white: 0.78,
+            black: 0.12,
+            gamma: 1.4,
+            halo: 0.6,
+            density: 1.0,
+        }
+    }
 }
 
 /// Whether a setting is off, so that it is left out of the metadata and
@@ -134,6 +191,7 @@ impl TargetParams {
     pub fn contours() -> Self {
         Self {
             resolution: 256,
+            pixel_pens: None,
             sigma: 1.0,
             high_percentile: 0.9,
             low_fraction: 0.35,
@@ -145,6 +203,7 @@ impl TargetParams {
             inhibition: 1.0,
             colour: 1.0,
             ground: 0.0,
+            tone: None,
         }
     }
 
@@ -153,6 +212,7 @@ impl TargetParams {
     pub fn log() -> Self {
         Self {
             resolution: 256,
+            pixel_pens: None,
             sigma: 1.0,
             high_percentile: 0.9,
             low_fraction: 0.2,
@@ -164,6 +224,7 @@ impl TargetParams {
             inhibition: 0.0,
             colour: 0.0,
             ground: 0.0,
+            tone: None,
         }
     }
 }
@@ -181,6 +242,10 @@ pub struct Target {
     /// subject's edges as the eye sees them (see
     /// [`crate::evaluate::metrics::edge_coverage`]).
     gradient: Vec<f32>,
+    /// The photo's darkness (1 − luminance, over white) per pixel: what
+    /// the tone measure compares the drawing's darkness with
+    /// ([`crate::evaluate::metrics::tone`]).
+    photo_darkness: Vec<f32>,
     /// The darkness full demand asks for.
     peak: f64,
 }
@@ -231,19 +296,23 @@ impl Target {
         );
         let strength = contours.unwrap_or_else(|| magnitude.clone());
         let peak = params.peak.unwrap_or(1.0);
-        let demand = normalise(&strength, params, peak);
+        let mut demand = normalise(&strength, params, peak);
+        if let Some(tone) = &params.tone {
+            add_tone(&mut demand, &resized, tone, peak);
+        }
         Self {
             width: w as usize,
             height: h as usize,
             demand,
             magnitude,
             gradient,
+            photo_darkness: resized.iter().map(|l| 1.0 - l).collect(),
             peak,
         }
     }
 
-    /// A target with the given demand; its magnitude and gradient are the
-    /// demand itself. For tests and synthetic targets.
+    /// A target with the given demand; its magnitude, gradient and photo
+    /// darkness are the demand itself. For tests and synthetic targets.
     pub fn from_demand(width: usize, height: usize, demand: Vec<u8>) -> Self {
         assert_eq!(demand.len(), width * height, "demand must cover the raster");
         let magnitude: Vec<f32> = demand.iter().map(|&d| d as f32 / 255.0).collect();
@@ -252,6 +321,7 @@ impl Target {
             height,
             demand,
             gradient: magnitude.clone(),
+            photo_darkness: magnitude.clone(),
             magnitude,
             peak: 1.0,
         }
@@ -291,6 +361,12 @@ impl Target {
     /// row-major.
     pub fn gradient(&self) -> &[f32] {
         &self.gradient
+    }
+
+    /// The photo's darkness, 1 − luminance (transparency over white), per
+    /// pixel, row-major.
+    pub fn photo_darkness(&self) -> &[f32] {
+        &self.photo_darkness
     }
 
     /// True when no pixel wants ink (a flat image): there is nothing to draw.
@@ -562,6 +638,53 @@ fn zero_crossings(lap: &[f32], w: usize) -> Vec<f32> {
     }
     out
 }
+
+/// Raises `demand` (the contours', 0..=255 for darkness 0..=1, `peak` at
+/// full strength) to the tone curve's darkness of the working luminance
+/// `luminance` where that asks for more, the tone first lightened by
+/// [`Tone::halo`] where a contour is near: the contour demand blurred by
+/// [`HALO_SIGMA`], relative to `peak`.
+fn add_tone(
+    demand: &mut [u8],
+    luminance: &ImageBuffer<Luma<f32>, Vec<f32>>,
+    tone: &Tone,
+    peak: f64,
+) {
+    let (w, h) = luminance.dimensions();
+    let near_contour = blurred(
+        demand.iter().map(|&d| d as f32 / 255.0).collect(),
+        w,
+        h,
+        HALO_SIGMA,
+    );
+    let span = (tone.white - tone.black).max(1e-6) as f32;
+    let halo_gain = (1.0 / peak.max(1e-6)) as f32 * HALO_GAIN;
+    for ((d, l), near) in demand.iter_mut().zip(luminance.iter()).zip(&near_contour) {
+        let dark = ((tone.white as f32 - l) / span).clamp(0.0, 1.0);
+        let halo = 1.0 - tone.halo as f32 * (near * halo_gain).min(1.0);
+        let top = (tone.darkness * tone.density).min(1.0) as f32;
+        let wanted = dark.powf(tone.gamma as f32) * top * halo;
+        // Less than a third of a pass is not drawn as tone: met by a
+        // stroke now and then, it would speckle light ground with short
+        // strokes between pen lifts.
+        let wanted = if wanted < TONE_FLOOR { 0.0 } else { wanted };
+        *d = (*d as f32 + wanted * 255.0).round().min(255.0) as u8;
+    }
+}
+
+/// The least tone demand drawn, as darkness: a third of what one pass of
+/// the default pen lays on the tone style's pixel.
+const TONE_FLOOR: f32 = 0.1;
+
+/// How far beside a contour its halo reaches ([`Tone::halo`]), working
+/// pixels.
+const HALO_SIGMA: f64 = 1.5;
+
+/// How near a contour must be for the full halo: the contour demand's
+/// blur, relative to its peak, at which the halo is whole (a lone line of
+/// full strength blurred by [`HALO_SIGMA`] is about a quarter of its peak
+/// on itself).
+const HALO_GAIN: f32 = 4.0;
 
 /// Maps edge strengths to demand 0..=255: strengths at or above the `high`
 /// percentile of the non-zero ones ask for `peak`, those at or below

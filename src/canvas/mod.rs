@@ -147,6 +147,8 @@ pub struct InkCanvas {
     reachable: Box<[[i32; 17]; 256]>,
     /// Σ `reachable` per `UNMET_BLOCK`² block: where ink is still wanted.
     unmet: Vec<i64>,
+    /// Σ `unmet`: all the error more ink can still win.
+    unmet_total: i64,
     unmet_cols: usize,
     unmet_rows: usize,
 }
@@ -219,6 +221,7 @@ impl InkCanvas {
             pixel_error,
             reachable,
             unmet_rows: unmet.len() / unmet_cols,
+            unmet_total: unmet.iter().sum(),
             unmet,
             unmet_cols,
         }
@@ -238,6 +241,11 @@ impl InkCanvas {
             }
         }
         sum
+    }
+
+    /// All the error more ink can still win, over the whole raster. O(1).
+    pub fn unmet_total(&self) -> i64 {
+        self.unmet_total
     }
 
     /// The demand still unmet at `p` (0..=255, the demand's scale): how
@@ -556,7 +564,9 @@ impl InkCanvas {
             self.error += (self.pixel_error[t][c1] - self.pixel_error[t][c0]) as i64;
             let block =
                 (p / self.width / UNMET_BLOCK) * self.unmet_cols + (p % self.width) / UNMET_BLOCK;
-            self.unmet[block] += (self.reachable[t][c1] - self.reachable[t][c0]) as i64;
+            let won = (self.reachable[t][c1] - self.reachable[t][c0]) as i64;
+            self.unmet[block] += won;
+            self.unmet_total += won;
             self.coverage[p] = new;
             let q = (p % self.width) * self.height + p / self.width;
             self.coverage_t[q] = transpose(new);

@@ -202,12 +202,14 @@ fn describe(o: &Outcome) -> String {
         Status::Drawn => {
             let m = r.metrics.expect("a drawn image has metrics");
             format!(
-                "{}: {} points · coverage {:.2} · precision {:.2} · knots {:.2} · long strokes {:.2} · ink {:.3} · PSNR {:.2} dB · {:.2} s → {}",
+                "{}: {} points · tone {:.2} · coverage {:.2} · precision {:.2} · knots {:.2} · blots {:.2} · long strokes {:.2} · ink {:.3} · PSNR {:.2} dB · {:.2} s → {}",
                 r.input,
                 r.points.expect("a drawn image has points"),
+                m.tone,
                 m.coverage,
                 m.precision,
                 m.knots,
+                m.blots,
                 m.long_strokes,
                 m.ink,
                 m.psnr,

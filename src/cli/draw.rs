@@ -363,6 +363,7 @@ fn report(
             "pen_down_mm": drawing.document.pen_down_mm(),
             "pen_up_mm": drawing.document.pen_up_mm(),
             "paths": drawing.document.path_count(),
+            "pen_lifts": drawing.document.path_count().saturating_sub(1),
             "plot_time_s": plot_times.first().map(|t| t.1),
             "curves": curves.map(|c| c.0),
             "catmull_rom_curves": curves.map(|c| c.1),
@@ -396,17 +397,20 @@ fn report(
         })
         .unwrap_or_default();
     log_line!(
-        "{} points · coverage {:.2} · edge coverage {:.2} · precision {:.2} · knots {:.2} · long strokes {:.2} · ink {:.3} · PSNR {:.2} dB · pen down {:.0} mm, up {:.0} mm{fitted}{plot} · {:.2} s → {}",
+        "{} points · tone {:.2} · coverage {:.2} · edge coverage {:.2} · precision {:.2} · knots {:.2} · blots {:.2} · long strokes {:.2} · ink {:.3} · PSNR {:.2} dB · {:.1} m of ink, {} pen lifts, {:.1} m pen up{fitted}{plot} · {:.2} s → {}",
         drawing.point_count(),
+        q.tone,
         q.coverage,
         q.edge_coverage,
         q.precision,
         q.knots,
+        q.blots,
         q.long_strokes.unwrap_or(0.0),
         q.ink,
         q.psnr,
-        drawing.document.pen_down_mm(),
-        drawing.document.pen_up_mm(),
+        drawing.document.pen_down_mm() / 1000.0,
+        drawing.document.path_count().saturating_sub(1),
+        drawing.document.pen_up_mm() / 1000.0,
         seconds,
         files
             .iter()

@@ -503,10 +503,12 @@ fn table(e: &Evaluation, plot_time: Option<f64>) -> String {
     let q = &e.quality;
     let mut out = String::new();
     let mut row = |k: &str, v: String| out.push_str(&format!("{k:<24} {v}\n"));
+    row("tone", format!("{:.3}", q.tone));
     row("coverage", format!("{:.3}", q.coverage));
     row("edge coverage", format!("{:.3}", q.edge_coverage));
     row("precision", format!("{:.3}", q.precision));
     row("knots", format!("{:.3}", q.knots));
+    row("blots", format!("{:.3}", q.blots));
     if let Some(long) = q.long_strokes {
         row("long strokes", format!("{long:.3}"));
     }

@@ -26,11 +26,19 @@ use std::path::PathBuf;
 #[derive(Args, Debug, Clone, Default, Serialize)]
 pub struct ScribbleArgs {
     /// Drawing style: contour (scribgen's: a thin pen tracing the subject's
-    /// contours) or paper (the paper's rule: a mesh of short strokes)
-    /// [default: contour]. Every other setting defaults to the style's.
+    /// contours), paper (the paper's rule: a mesh of short strokes) or
+    /// tone (light and dark by the density of a meandering line, the
+    /// contours over it; as many points as the photo needs) [default:
+    /// contour]. Every other setting defaults to the style's.
     #[arg(long, value_enum)]
     #[serde(skip)]
     pub style: Option<Style>,
+    /// Tone style: lighter or denser shading, 0.05 to 4 (2 = twice the
+    /// ink in the dark parts); the line grows or shrinks to match
+    /// [default: 1].
+    #[arg(long, value_parser = finite)]
+    #[serde(skip)]
+    pub density: Option<f64>,
     /// A preset: a TOML file with any draw settings (see examples/presets);
     /// flags given on the command line win.
     #[arg(long)]
@@ -199,6 +207,14 @@ impl ScribbleArgs {
             .map_err(|e| Error::usage(format!("the flags do not make settings: {e}")))?;
         self.raster.apply(&mut config.target);
         self.page.apply(&mut config, paper_page);
+        if let Some(density) = self.density {
+            let Some(tone) = config.target.tone.as_mut() else {
+                return Err(Error::usage(
+                    "--density sets the tone style's shading: add --style tone",
+                ));
+            };
+            tone.density = density;
+        }
         config.validate()?;
         Ok(config)
     }
@@ -225,7 +241,9 @@ impl RasterArgs {
     /// Sets the flags given on `target`.
     pub fn apply(&self, target: &mut TargetParams) {
         if let Some(resolution) = self.resolution {
+            // Given, it wins over a raster that follows the page and pen.
             target.resolution = resolution;
+            target.pixel_pens = None;
         }
         if let Some(sigma) = self.sigma {
             target.sigma = sigma;

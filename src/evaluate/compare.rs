@@ -49,6 +49,8 @@ pub fn compare(
 pub struct SummaryRow {
     /// The backbone's name.
     pub algo: String,
+    /// The correlation of the drawing's light and dark with the photo's.
+    pub tone: f64,
     /// The fraction of the subject's pixels within 2 px of ink.
     pub coverage: f64,
     /// The fraction of the subject's edges (the top 15 % of the gradient)
@@ -58,6 +60,8 @@ pub struct SummaryRow {
     pub precision: f64,
     /// The fraction of the ink mass in knots (cells darker than 0.75).
     pub knots: f64,
+    /// The fraction of the ink mass in knots where the photo is light.
+    pub blots: f64,
     /// The fraction of the pen-down length in long strokes; `None` without
     /// paths.
     pub long_strokes: Option<f64>,
@@ -80,10 +84,12 @@ impl From<&Entry> for SummaryRow {
         let q = e.drawing.written_quality();
         Self {
             algo: e.algo.to_string(),
+            tone: q.tone,
             coverage: q.coverage,
             edge_coverage: q.edge_coverage,
             precision: q.precision,
             knots: q.knots,
+            blots: q.blots,
             long_strokes: q.long_strokes,
             ink: q.ink,
             psnr: q.psnr,
@@ -111,16 +117,18 @@ pub fn summary_markdown(input: &str, config: &Config, entries: &[Entry]) -> Stri
         "# Backbone comparison: {input}\n\n{} points, population {}, seed {}, {} px working raster.\n\n",
         config.points, config.backbone.population, config.seed, config.target.resolution
     );
-    out.push_str("| backbone | coverage | edge coverage | precision | knots | long strokes | ink | PSNR (dB) | SSIM | edge F1 (r=1) | evaluations | seconds |\n");
-    out.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    out.push_str("| backbone | tone | coverage | edge coverage | precision | knots | blots | long strokes | ink | PSNR (dB) | SSIM | edge F1 (r=1) | evaluations | seconds |\n");
+    out.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &rows {
         out.push_str(&format!(
-            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {:.2} | {:.3} | {:.3} | {} | {:.2} |\n",
+            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {:.2} | {:.3} | {:.3} | {} | {:.2} |\n",
             r.algo,
+            r.tone,
             r.coverage,
             r.edge_coverage,
             r.precision,
             r.knots,
+            r.blots,
             r.long_strokes.unwrap_or(0.0),
             r.ink,
             r.psnr,

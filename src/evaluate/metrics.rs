@@ -43,6 +43,14 @@ pub const LONG_STROKE: f64 = 0.10;
 /// half a working pixel).
 pub const STRAIGHT_WITHIN: f64 = 0.002;
 
+/// How far apart the eye reads tone, as a fraction of the drawing's long
+/// side: the Gaussian both darknesses are blurred by before [`tone`]
+/// compares them (about 5 mm on a 256-mm page).
+pub const TONE_BLUR: f64 = 0.02;
+/// The photo's darkness, blurred as for [`tone`], below which a dark cell
+/// is a blot ([`blots`]): a light part of the photo.
+pub const BLOT_LIGHT: f32 = 0.5;
+
 /// Everything `eval` and the summaries report about one drawing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Quality {
@@ -62,6 +70,15 @@ pub struct Quality {
     /// The fraction of the pen-down length in strokes longer than 10 % of
     /// the drawing's long side; `None` without paths (a PNG).
     pub long_strokes: Option<f64>,
+    /// How well the drawing's light and dark follow the photo's: the
+    /// correlation of the drawing's darkness with the photo's, both
+    /// blurred as the eye reads tone ([`tone`]); 0 for an outline drawing
+    /// that ignores the photo's dark masses, near 1 for shading that
+    /// follows them.
+    pub tone: f64,
+    /// The fraction of the ink piled into knots where the photo is light
+    /// ([`blots`]): a soaked blot on a small bright spot.
+    pub blots: f64,
     /// Ink mass: the mean darkness.
     pub ink: f64,
     /// Mean squared difference of the darkness against the demand.
@@ -110,6 +127,8 @@ pub struct Judge<'a> {
     edges: Vec<bool>,
     strong: [StrongEdges; 2],
     ssim: SsimReference,
+    /// The photo's darkness blurred as [`tone`] reads it.
+    photo_tone: Vec<f32>,
 }
 
 impl<'a> Judge<'a> {
@@ -118,8 +137,13 @@ impl<'a> Judge<'a> {
         let (w, h) = (target.width(), target.height());
         let demand = target.demand_unit();
         // SSIM's blurs of the target are about half of it: beside the rest.
-        let (ssim, (subject, near_subject, edges, strong)) = rayon::join(
-            || SsimReference::new(w, h, &demand),
+        let ((ssim, photo_tone), (subject, near_subject, edges, strong)) = rayon::join(
+            || {
+                (
+                    SsimReference::new(w, h, &demand),
+                    tone_blurred(target.photo_darkness(), w, h),
+                )
+            },
             || {
                 let subject = subject_pixels(target);
                 let near_subject = dilate(&subject, w, h, NEAR_PX);
@@ -135,6 +159,7 @@ impl<'a> Judge<'a> {
             edges,
             strong,
             ssim,
+            photo_tone,
         }
     }
 
@@ -151,36 +176,42 @@ impl<'a> Judge<'a> {
         let mse = mse(&self.demand, darkness);
         // SSIM is half the work: beside the rest, on two threads when there
         // are two.
-        let (ssim, ((coverage, edge_coverage), precision, [edge_r1, edge_r2])) = rayon::join(
-            || self.ssim.score(darkness),
-            || {
-                // One dilation of the ink for both coverages.
-                let near = near_ink(darkness, w, h);
-                (
-                    (reached(&self.subject, &near), reached(&self.edges, &near)),
-                    ink_within(&self.near_subject, darkness),
-                    self.strong
-                        .each_ref()
-                        .map(|edges| edges.score(darkness, w, h)),
-                )
-            },
+        let knot_cell = knot_cell(
+            paths.and_then(|(doc, frame)| widest_pen_px(doc, frame)),
+            w,
+            h,
         );
+        let ((ssim, tone, blots), ((coverage, edge_coverage), precision, [edge_r1, edge_r2])) =
+            rayon::join(
+                || {
+                    let drawn_tone = tone_blurred(darkness, w, h);
+                    (
+                        self.ssim.score(darkness),
+                        correlation(&drawn_tone, &self.photo_tone),
+                        blots(darkness, &self.photo_tone, w, h, knot_cell),
+                    )
+                },
+                || {
+                    // One dilation of the ink for both coverages.
+                    let near = near_ink(darkness, w, h);
+                    (
+                        (reached(&self.subject, &near), reached(&self.edges, &near)),
+                        ink_within(&self.near_subject, darkness),
+                        self.strong
+                            .each_ref()
+                            .map(|edges| edges.score(darkness, w, h)),
+                    )
+                },
+            );
         Quality {
             coverage,
             edge_coverage,
             precision,
-            knots: knots(
-                darkness,
-                w,
-                h,
-                knot_cell(
-                    paths.and_then(|(doc, frame)| widest_pen_px(doc, frame)),
-                    w,
-                    h,
-                ),
-            ),
+            knots: knots(darkness, w, h, knot_cell),
             long_strokes: paths
                 .map(|(doc, frame)| long_strokes(doc, w.max(h) as f64 * frame_scale(frame))),
+            tone,
+            blots,
             ink: mean(darkness),
             mse,
             psnr: psnr_from_mse(mse),
@@ -348,6 +379,72 @@ pub fn widest_pen_px(doc: &Document, frame: Affine) -> Option<f64> {
         .iter()
         .map(|l| l.pen.width_mm / frame_scale(frame))
         .reduce(f64::max)
+}
+
+/// `values` (row-major, `w` × `h`) blurred by [`TONE_BLUR`] of the long
+/// side: darkness as the eye reads tone from a step back.
+pub fn tone_blurred(values: &[f32], w: usize, h: usize) -> Vec<f32> {
+    let sigma = (TONE_BLUR * w.max(h) as f64) as f32;
+    let image = image::ImageBuffer::<image::Luma<f32>, Vec<f32>>::from_raw(
+        w as u32,
+        h as u32,
+        values.to_vec(),
+    )
+    .expect("one value per pixel");
+    image::imageops::blur(&image, sigma).into_raw()
+}
+
+/// The tone measure: Pearson's correlation of the drawing's darkness
+/// with the photo's, each blurred by [`tone_blurred`]. An outline drawing
+/// scores about 0 on a photo with dark masses, shading that follows the
+/// photo's light and dark near 1. 0 when either is flat (no tone to
+/// follow, or none drawn).
+pub fn tone(darkness: &[f32], photo_darkness: &[f32], w: usize, h: usize) -> f64 {
+    correlation(
+        &tone_blurred(darkness, w, h),
+        &tone_blurred(photo_darkness, w, h),
+    )
+}
+
+/// Pearson's correlation of `a` and `b`; 0 when either is constant.
+fn correlation(a: &[f32], b: &[f32]) -> f64 {
+    let n = a.len().max(1) as f64;
+    let (mean_a, mean_b) = (mean(a), mean(b));
+    let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+    for (&x, &y) in a.iter().zip(b) {
+        let (dx, dy) = (x as f64 - mean_a, y as f64 - mean_b);
+        ab += dx * dy;
+        aa += dx * dx;
+        bb += dy * dy;
+    }
+    let spread = (aa / n).sqrt() * (bb / n).sqrt();
+    if spread < 1e-9 { 0.0 } else { ab / n / spread }
+}
+
+/// The fraction of the ink in cells of `cell` pixels at least [`KNOT`]
+/// dark where the photo's darkness, blurred ([`tone_blurred`], given as
+/// `photo_tone`), is below [`BLOT_LIGHT`] at the cell's centre: ink piled
+/// on a light part of the photo, such as a star or a lamp, which a fibre
+/// pen soaks into a blot. A dark drawing of a dark photo has none.
+pub fn blots(darkness: &[f32], photo_tone: &[f32], w: usize, h: usize, cell: usize) -> f64 {
+    let k = cell.max(1);
+    let (mut blotted, mut all) = (0.0, 0.0);
+    for cell_y in (0..h).step_by(k) {
+        for cell_x in (0..w).step_by(k) {
+            let (rows, cols) = (cell_y..(cell_y + k).min(h), cell_x..(cell_x + k).min(w));
+            let area = rows.len() * cols.len();
+            let centre = (rows.start + rows.len() / 2) * w + cols.start + cols.len() / 2;
+            let ink: f64 = rows
+                .flat_map(|y| darkness[y * w + cols.start..y * w + cols.end].iter())
+                .map(|&d| d as f64)
+                .sum();
+            all += ink;
+            if ink >= KNOT as f64 * area as f64 && photo_tone[centre] < BLOT_LIGHT {
+                blotted += ink;
+            }
+        }
+    }
+    ratio(blotted, all)
 }
 
 /// The ink in cells at least [`KNOT`] dark, and all the ink.

@@ -30,14 +30,24 @@ pub enum Grow {
 /// Settings of one progressive run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ProgressiveParams {
-    /// Generations G, and so the number of points.
+    /// Generations G, and so the number of points; with `until_met`, the
+    /// most.
     pub points: usize,
+    /// Stop once the error more ink can win ([`InkCanvas::unmet_total`])
+    /// is at most this fraction of what it was at the start.
+    pub until_met: Option<f64>,
     /// Pen radius in working pixels.
     pub pen_radius: f64,
     /// Where each new point may join the path.
     pub grow: Grow,
     /// Segments longer than this (working pixels) are pen-up moves: no ink.
     pub max_jump: Option<f64>,
+    /// The longest stroke the pen draws, working pixels: a candidate
+    /// farther from the end (but not a pen-up jump) is drawn towards it
+    /// this far. Short strokes make the line meander in small loops, the
+    /// scribble's own shading, instead of ruling long straight hatches
+    /// across a dark region; `None`: no limit.
+    pub max_step: Option<f64>,
     /// Weight of the lookahead term: a candidate's score is its stroke's
     /// error change minus `lookahead` × the error still to be won around it
     /// ([`InkCanvas::unmet_near`]). 0 is the pure greedy rule.
@@ -146,8 +156,15 @@ pub fn progressive(
     // One replica of the drawing per helper thread; none on one thread.
     let replicas = (1..params.threads).map(|_| state.clone()).collect();
     let stats = scoring::with_pool(replicas, |pool| {
-        let mut stats = Vec::with_capacity(params.points);
+        let mut stats = Vec::new();
+        // The error more ink can win at which the drawing is done.
+        let met = params
+            .until_met
+            .map(|fraction| (state.canvas.unmet_total() as f64 * fraction) as i64);
         for index in 0..params.points {
+            if met.is_some_and(|met| state.canvas.unmet_total() <= met) {
+                break;
+            }
             let step = generation(&mut state, pool, backbone, index, rng);
             evaluations += step.evaluations;
             if let Some(mut record) = step.record {
@@ -193,7 +210,12 @@ fn generation<'a>(
         space: state.space,
         immigrants: params.immigrants,
     };
-    let candidates = backbone.ask(&generation, rng);
+    let mut candidates = backbone.ask(&generation, rng);
+    if params.max_step.is_some() {
+        for p in &mut candidates {
+            *p = state.within_step(*p);
+        }
+    }
     let scores = pool.score(state, &candidates);
     // The pen lifts only when the line cannot improve where it is, and
     // then it does: a stroke that only makes the drawing worse is taken
@@ -409,6 +431,21 @@ impl LineState<'_> {
     /// Where the path ends.
     fn end(&self) -> Option<Point> {
         self.path.tail().map(|t| self.path.point(t))
+    }
+
+    /// `p`, or the point `max_step` from the end towards it when it is
+    /// farther and not a pen-up jump ([`ProgressiveParams::max_step`]).
+    fn within_step(&self, p: Point) -> Point {
+        let (Some(step), Some(end)) = (self.params.max_step, self.end()) else {
+            return p;
+        };
+        let reach = p - end;
+        let length = reach.hypot();
+        if length <= step || self.params.is_jump(end, p) {
+            p
+        } else {
+            end + reach * (step / length)
+        }
     }
 
     /// Random immigrants ([`Backbone::immigrate`]): half near the end of
@@ -700,6 +737,8 @@ mod tests {
             pen_radius: 0.6,
             grow,
             max_jump: Some(12.0),
+            max_step: None,
+            until_met: None,
             lookahead: 0.1,
             immigrants: 6,
             fresh_ink: true,
