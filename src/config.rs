@@ -196,7 +196,12 @@ impl Config {
         Self {
             style: Style::Tone,
             target: TargetParams {
-                tone: Some(crate::target::Tone::default()),
+                // The ground (grass, a wall) half as dark as its photo, so
+                // that the subject stands out of it (QUALITY.md, round 25).
+                tone: Some(crate::target::Tone {
+                    ground: 0.5,
+                    ..Default::default()
+                }),
                 pixel_pens: Some(TONE_PIXEL_PENS),
                 // Half the contour style's: small features amid the
                 // shading (eyes, a mouth) keep their lines.
@@ -614,6 +619,8 @@ pub fn check_target_params(t: &TargetParams) -> Result<(), Error> {
         range("target.tone.gamma", tone.gamma, 0.1, 10.0)?;
         range("target.tone.halo", tone.halo, 0.0, 1.0)?;
         range("--density", tone.density, 0.05, 4.0)?;
+        range("target.tone.levels", tone.levels as f64, 0.0, 64.0)?;
+        range("target.tone.ground", tone.ground, 0.0, 1.0)?;
     }
     Ok(())
 }

@@ -114,10 +114,20 @@ pub struct Tone {
     /// 1 all of it.
     pub halo: f64,
     /// The user's setting for a lighter or denser drawing (`--density`):
-    /// the tone's demand is `density` times the curve's, at most solid.
+    /// the tone's demand is `density` times the curve's, each pixel at
+    /// most solid (so above 1 the mid-tones darken most).
     /// The line's length follows (about in proportion where the photo is
     /// dark), since the drawing is as long as its demand needs.
     pub density: f64,
+    /// Grey levels the tone is drawn in besides white (as a hatching
+    /// tool's): each region of the photo is shaded evenly, its edge
+    /// crisp; 0: as many as the photo has.
+    pub levels: u32,
+    /// How much lighter the tone is where the photo looks like its own
+    /// border ([`TargetParams::ground`]'s likelihood G): the tone is
+    /// `1 − ground × G` of the curve's, so that a subject stands out from
+    /// grass or a wall; 0: none.
+    pub ground: f64,
 }
 
 impl Default for Tone {
@@ -129,6 +139,8 @@ impl Default for Tone {
             gamma: 1.4,
             halo: 0.6,
             density: 1.0,
+            levels: 0,
+            ground: 0.0,
         }
     }
 }
@@ -298,7 +310,8 @@ impl Target {
         let peak = params.peak.unwrap_or(1.0);
         let mut demand = normalise(&strength, params, peak);
         if let Some(tone) = &params.tone {
-            add_tone(&mut demand, &resized, tone, peak);
+            let ground = (tone.ground > 0.0).then(|| ground_likelihood(&blur, rgba.as_ref(), w, h));
+            add_tone(&mut demand, &resized, ground.as_deref(), tone, peak);
         }
         Self {
             width: w as usize,
@@ -647,6 +660,7 @@ fn zero_crossings(lap: &[f32], w: usize) -> Vec<f32> {
 fn add_tone(
     demand: &mut [u8],
     luminance: &ImageBuffer<Luma<f32>, Vec<f32>>,
+    ground: Option<&[f32]>,
     tone: &Tone,
     peak: f64,
 ) {
@@ -659,11 +673,21 @@ fn add_tone(
     );
     let span = (tone.white - tone.black).max(1e-6) as f32;
     let halo_gain = (1.0 / peak.max(1e-6)) as f32 * HALO_GAIN;
-    for ((d, l), near) in demand.iter_mut().zip(luminance.iter()).zip(&near_contour) {
+    for (i, ((d, l), near)) in demand
+        .iter_mut()
+        .zip(luminance.iter())
+        .zip(&near_contour)
+        .enumerate()
+    {
+        let ground = ground.map_or(0.0, |g| g[i]) * tone.ground as f32;
         let dark = ((tone.white as f32 - l) / span).clamp(0.0, 1.0);
+        let dark = match tone.levels {
+            0 => dark,
+            n => (dark * n as f32).ceil() / n as f32,
+        };
         let halo = 1.0 - tone.halo as f32 * (near * halo_gain).min(1.0);
-        let top = (tone.darkness * tone.density).min(1.0) as f32;
-        let wanted = dark.powf(tone.gamma as f32) * top * halo;
+        let curve = dark.powf(tone.gamma as f32) * (tone.darkness * tone.density) as f32;
+        let wanted = curve.min(1.0) * halo * (1.0 - ground);
         // Less than a third of a pass is not drawn as tone: met by a
         // stroke now and then, it would speckle light ground with short
         // strokes between pen lifts.

@@ -385,13 +385,30 @@ mod tests {
             assert_eq!(alone, expected, "{flag} {value} sets only {key}");
         }
         // Every flag of the struct is in the table (--style and --config
-        // choose the base, they set no one key).
+        // choose the base, they set no one key; --density is the tone
+        // style's, below).
         let named = Flags::command()
             .get_arguments()
             .filter_map(|a| a.get_long())
-            .filter(|&long| !matches!(long, "style" | "config" | "help"))
+            .filter(|&long| !matches!(long, "style" | "config" | "help" | "density"))
             .count();
         assert_eq!(named, EVERY_FLAG.len(), "a flag missing from EVERY_FLAG");
+    }
+
+    #[test]
+    fn density_sets_the_tone_and_needs_the_tone_style() {
+        let tone = config_of(&["--style", "tone", "--density", "2"]);
+        assert_eq!(tone["target"]["tone"]["density"], 2.0);
+        let flags = Flags::try_parse_from(["scribgen", "--density", "2"]).unwrap();
+        let refused = flags.scribble.config(None, &[]).unwrap_err();
+        assert!(refused.message.contains("--style tone"), "{refused}");
+    }
+
+    #[test]
+    fn an_explicit_resolution_wins_over_the_raster_that_follows_the_pen() {
+        let tone = config_of(&["--style", "tone", "--resolution", "300"]);
+        assert_eq!(tone["target"]["resolution"], 300);
+        assert!(tone["target"].get("pixel_pens").is_none());
     }
 
     #[test]

@@ -1,0 +1,161 @@
+//! The tone style (issue 28): light and dark by the density of the line,
+//! and the measures that say so (tone, blots).
+
+mod common;
+
+use common::load;
+use scribgen::Config;
+use scribgen::evaluate::metrics;
+
+/// A `w` × `h` raster from `f(x, y)`.
+fn raster(w: usize, h: usize, f: impl Fn(usize, usize) -> f32) -> Vec<f32> {
+    (0..w * h).map(|i| f(i % w, i / w)).collect()
+}
+
+#[test]
+fn the_tone_measure_is_high_for_shading_that_follows_the_photo_and_low_for_outlines() {
+    let (w, h) = (128, 96);
+    // A grey ramp, drawn as a ramp of ink (half as dark): it follows.
+    let ramp = raster(w, h, |x, _| x as f32 / w as f32);
+    let half = raster(w, h, |x, _| 0.5 * x as f32 / w as f32);
+    assert!(metrics::tone(&half, &ramp, w, h) > 0.95);
+    // Drawn backwards, it is the opposite of the photo.
+    let backwards = raster(w, h, |x, _| 1.0 - x as f32 / w as f32);
+    assert!(metrics::tone(&backwards, &ramp, w, h) < -0.95);
+    // A black disc on white: a filled disc follows it, its outline alone
+    // does not (the ink sits on the edge, half outside the dark).
+    let r = |x: usize, y: usize| ((x as f32 - 64.0).hypot(y as f32 - 48.0));
+    let disc = raster(w, h, |x, y| if r(x, y) < 30.0 { 1.0 } else { 0.0 });
+    let filled = raster(w, h, |x, y| if r(x, y) < 30.0 { 0.4 } else { 0.0 });
+    let outline = raster(w, h, |x, y| {
+        if (r(x, y) - 30.0).abs() < 1.0 {
+            0.4
+        } else {
+            0.0
+        }
+    });
+    let (filled, outline) = (
+        metrics::tone(&filled, &disc, w, h),
+        metrics::tone(&outline, &disc, w, h),
+    );
+    assert!(filled > 0.95, "filled disc: {filled:.3}");
+    assert!(outline < 0.5, "outline: {outline:.3}");
+    // Nothing drawn follows nothing.
+    assert_eq!(metrics::tone(&vec![0.0; w * h], &disc, w, h), 0.0);
+}
+
+#[test]
+fn blots_count_dark_cells_only_where_the_photo_is_light() {
+    let (w, h) = (64, 64);
+    let spot = |x: usize, y: usize| (28..36).contains(&x) && (28..36).contains(&y);
+    let ink = raster(w, h, |x, y| if spot(x, y) { 1.0 } else { 0.1 });
+    // On a light photo the solid spot is a blot; on a dark one it is tone.
+    let light = metrics::tone_blurred(&vec![0.1; w * h], w, h);
+    let dark = metrics::tone_blurred(&vec![0.9; w * h], w, h);
+    let on_light = metrics::blots(&ink, &light, w, h, 1);
+    // The spot holds 64 of the 467 units of ink.
+    assert!((on_light - 64.0 / 467.2).abs() < 0.01, "{on_light:.3}");
+    assert_eq!(metrics::blots(&ink, &dark, w, h, 1), 0.0);
+}
+
+fn tone_drawing(image: &image::DynamicImage, density: f64) -> scribgen::Drawing {
+    let mut config = Config::tone();
+    config.target.tone.as_mut().unwrap().density = density;
+    scribgen::draw(image, &config, &mut |_| {}).unwrap()
+}
+
+#[test]
+fn the_tone_style_draws_the_dark_masses_that_the_contour_style_leaves_blank() {
+    let panda = load("panda.jpg");
+    let tone = tone_drawing(&panda, 1.0);
+    let contour = scribgen::draw(&panda, &Config::default(), &mut |_| {}).unwrap();
+    let (t, c) = (tone.written_quality(), contour.written_quality());
+    assert!(t.tone >= 0.85, "tone style: tone {:.3}", t.tone);
+    assert!(c.tone < 0.3, "contour style: tone {:.3}", c.tone);
+    // The features stay drawn, and no ink piles on the light fur.
+    assert!(t.edge_coverage >= c.edge_coverage - 0.03);
+    assert!(t.blots <= 0.05, "blots {:.3}", t.blots);
+    // The line is as long as the demand needs, far short of the cap.
+    assert!(tone.point_count() < Config::tone().points / 2);
+}
+
+#[test]
+fn ink_grows_with_the_density_setting() {
+    let camera = load("camera.png");
+    let ink: Vec<f64> = [0.5, 1.0, 2.0]
+        .iter()
+        .map(|&d| tone_drawing(&camera, d).document.pen_down_mm())
+        .collect();
+    assert!(
+        ink[0] * 1.2 < ink[1] && ink[1] * 1.2 < ink[2],
+        "pen-down mm at density 0.5, 1, 2: {ink:?}"
+    );
+}
+
+#[test]
+fn small_bright_spots_on_a_dark_ground_get_no_blot() {
+    // A night sky: dark, with a few small bright stars, each ringed by a
+    // contour the line must draw without piling ink on the star.
+    let stars = [(20, 30), (70, 20), (110, 60), (40, 90), (90, 100)];
+    let sky = image::GrayImage::from_fn(128, 128, |x, y| {
+        let star = stars
+            .iter()
+            .any(|&(sx, sy)| (x as i32 - sx).pow(2) + (y as i32 - sy).pow(2) <= 4);
+        image::Luma([if star { 255 } else { 40 }])
+    });
+    let d = tone_drawing(&image::DynamicImage::ImageLuma8(sky), 1.0);
+    let q = d.written_quality();
+    assert!(q.blots <= 0.05, "blots {:.3}", q.blots);
+    assert!(q.tone > 0.5, "tone {:.3}", q.tone);
+}
+
+#[test]
+fn the_tone_style_draws_short_strokes_and_follows_the_page_and_pen() {
+    let image = load("chelsea.png");
+    let config = Config {
+        points: 3000,
+        ..Config::tone()
+    };
+    let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+    let mm_per_px = d.layout.mm_per_px();
+    let (step, jump) = (
+        config.max_step_mm.unwrap() / mm_per_px,
+        config.max_jump_mm.unwrap() / mm_per_px,
+    );
+    let points = &d.runs[0].points;
+    assert!(
+        points
+            .windows(2)
+            .map(|w| w[0].distance(w[1]))
+            .all(|l| l <= step + 1e-9 || l > jump),
+        "every stroke at most {step:.2} px, or a pen-up jump"
+    );
+    // A pixel is about three and a third pen widths on this page ...
+    let pen_px = d.layout.pen_width_px(0.3);
+    assert!((pen_px - 0.3).abs() < 0.02, "pen {pen_px:.3} px");
+    // ... and on an A3 page, with more pixels for the larger drawing.
+    let a3 = Config {
+        page: scribgen::PageSize::A3,
+        ..config.clone()
+    };
+    let on_a3 = a3.working_resolution((451, 300)).unwrap();
+    let on_image = config.working_resolution((451, 300)).unwrap();
+    assert!(
+        on_a3 > on_image + 100,
+        "A3 {on_a3} px, image page {on_image} px"
+    );
+}
+
+#[test]
+fn a_tone_drawing_is_the_same_bytes_on_every_run() {
+    let image = load("horse.png");
+    let config = Config {
+        points: 2000,
+        ..Config::tone()
+    };
+    let svg = || {
+        let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+        scribgen::output::svg::to_svg(&d.document)
+    };
+    assert_eq!(svg(), svg());
+}
