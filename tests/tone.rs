@@ -24,7 +24,7 @@ fn the_tone_measure_is_high_for_shading_that_follows_the_photo_and_low_for_outli
     assert!(metrics::tone(&backwards, &ramp, w, h) < -0.95);
     // A black disc on white: a filled disc follows it, its outline alone
     // does not (the ink sits on the edge, half outside the dark).
-    let r = |x: usize, y: usize| ((x as f32 - 64.0).hypot(y as f32 - 48.0));
+    let r = |x: usize, y: usize| (x as f32 - 64.0).hypot(y as f32 - 48.0);
     let disc = raster(w, h, |x, y| if r(x, y) < 30.0 { 1.0 } else { 0.0 });
     let filled = raster(w, h, |x, y| if r(x, y) < 30.0 { 0.4 } else { 0.0 });
     let outline = raster(w, h, |x, y| {
