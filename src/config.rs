@@ -62,6 +62,7 @@ pub struct Config {
     /// metadata while `None`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub until_met: Option<f64>,
+
     /// Pen width in mm when no `pens` are given.
     pub pen_width_mm: f64,
     /// Pen width in working pixels, when given: wins over `pen_width_mm`.

@@ -34,7 +34,9 @@ pub struct ProgressiveParams {
     /// most.
     pub points: usize,
     /// Stop once the error more ink can win ([`InkCanvas::unmet_total`])
-    /// is at most this fraction of what it was at the start.
+    /// is at most this fraction of what it was at the start, or once
+    /// [`STALL`] generations in a row have not improved the drawing (what
+    /// is left is out of the line's reach).
     pub until_met: Option<f64>,
     /// Pen radius in working pixels.
     pub pen_radius: f64,
@@ -77,6 +79,10 @@ impl ProgressiveParams {
         self.max_jump.is_some_and(|jump| a.distance(b) > jump)
     }
 }
+
+/// Generations in a row without a gain after which a run with
+/// [`ProgressiveParams::until_met`] stops: the line only hops about.
+pub const STALL: usize = 200;
 
 /// Window of the local immigrants, as a fraction of the long side.
 const LOCAL_REACH: f64 = 0.05;
@@ -161,11 +167,18 @@ pub fn progressive(
         let met = params
             .until_met
             .map(|fraction| (state.canvas.unmet_total() as f64 * fraction) as i64);
+        let mut stalled = 0;
         for index in 0..params.points {
-            if met.is_some_and(|met| state.canvas.unmet_total() <= met) {
+            if met.is_some_and(|met| state.canvas.unmet_total() <= met || stalled >= STALL) {
                 break;
             }
+            let before = state.canvas.error();
             let step = generation(&mut state, pool, backbone, index, rng);
+            stalled = if state.canvas.error() < before {
+                0
+            } else {
+                stalled + 1
+            };
             evaluations += step.evaluations;
             if let Some(mut record) = step.record {
                 record.evaluations = evaluations;
