@@ -20,6 +20,13 @@
 //!    strokes against the full-frame reference evaluator (the tests'
 //!    oracle) on a canvas holding the first 1000 strokes of a default
 //!    drawing.
+//!
+//! `cargo run --release --features internals --example bench -- --tone`
+//! measures the tone style's jobs instead (issue 28), whole process as in
+//! 2., from a 15-megapixel JPEG (`tests/data/panda.jpg` enlarged to
+//! 4500 × 3000, as a phone photo is): an A4 drawing, a dense A3 poster
+//! (`--density 2`, about 140 m of line) and, beside them, the contour
+//! style's dense drawing (`--points 50000 --resolution 1024`).
 
 use clap::Parser;
 use kurbo::Point;
@@ -58,6 +65,7 @@ fn main() {
             }
             return;
         }
+        Some("--tone") => return tone_jobs(),
         _ => {}
     }
     let path = args
@@ -82,6 +90,28 @@ fn main() {
         cores,
     );
     scorer(&image);
+}
+
+/// The tone style's jobs from a 15-megapixel JPEG, whole process.
+fn tone_jobs() {
+    let photo = std::env::temp_dir().join(format!("scribgen-bench-{}.jpg", std::process::id()));
+    image::open("tests/data/panda.jpg")
+        .expect("the bundled panda")
+        .resize_exact(4500, 3000, image::imageops::FilterType::Triangle)
+        .to_rgb8()
+        .save(&photo)
+        .expect("a writable temporary folder");
+    let photo_name = photo.to_string_lossy().into_owned();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!("image: tests/data/panda.jpg at 4500 × 3000 px (JPEG), {cores} cores");
+    for flags in [
+        &["--style", "tone", "--page", "a4"][..],
+        &["--style", "tone", "--page", "a3", "--density", "2"],
+        &["--points", "50000", "--resolution", "1024", "--page", "a4"],
+    ] {
+        whole_process(&photo_name, flags, LARGE_RUNS, cores);
+    }
+    let _ = std::fs::remove_file(&photo);
 }
 
 /// `scribgen::draw` on one scoring thread or on all cores: seconds.

@@ -65,6 +65,8 @@ pub struct Common {
     pub seek_unmet: bool,
     /// [`ProgressiveParams::turn_penalty`].
     pub turn_penalty: f64,
+    /// [`ProgressiveParams::curl`].
+    pub curl: f64,
 }
 
 /// The runs' results and the ink of all of them together.
@@ -217,6 +219,7 @@ fn run(
         fresh_ink: common.fresh_ink,
         seek_unmet: common.seek_unmet,
         turn_penalty: common.turn_penalty,
+        curl: common.curl,
         threads,
     };
     let mut rng = Rng::seed_from_u64(spec.seed);

@@ -87,6 +87,11 @@ pub struct Config {
     /// one loses (in proportion to how far it turns back beyond a right
     /// angle): 0 scores by the error alone.
     pub turn_penalty: f64,
+    /// How much of its gain a stroke loses for not coiling on as the line
+    /// turns: small drifting loops, the circular scribble's texture; 0:
+    /// none. Left out of metadata while 0.
+    #[serde(skip_serializing_if = "is_off")]
+    pub curl: f64,
     /// Seed of the run's random generator.
     pub seed: u64,
     /// Runs of a composite (1 = continuous generation); each is a pen layer.
@@ -147,6 +152,7 @@ impl Default for Config {
             fresh_ink: true,
             seek_unmet: true,
             turn_penalty: 1.0,
+            curl: 0.0,
             seed: 1,
             composite: 1,
             composite_mode: CompositeMode::Independent,
@@ -189,7 +195,11 @@ impl Config {
     ///   texture, instead of ruling long straight hatches across it;
     /// - no lookahead: its value is summed over blocks of eight pixels,
     ///   which outweighs a short stroke's gain and pulls the loops onto the
-    ///   blocks' grid.
+    ///   blocks' grid;
+    /// - the curl (`curl` 1): each stroke keeps less of its gain the
+    ///   further it turns from 50° on in the sense of the last turn, so
+    ///   that the line coils in small loops, as circular scribbles do,
+    ///   instead of wandering in worms (QUALITY.md, round 26).
     ///
     /// The run stops when 98 % of the error that more ink can win is won
     /// (`until_met`), at most [`MAX_POINTS`] points.
@@ -215,6 +225,7 @@ impl Config {
             until_met: Some(0.02),
             lookahead: 0.0,
             max_step_mm: Some(2.5),
+            curl: 1.0,
             ..Self::default()
         }
     }
@@ -262,6 +273,12 @@ impl Config {
             ..Self::default()
         }
     }
+}
+
+/// Whether a setting is off (0), so that it is left out of the metadata
+/// and drawings made without it keep their bytes.
+fn is_off(value: &f64) -> bool {
+    *value == 0.0
 }
 
 /// Largest accepted values, so that memory and time stay bounded.
@@ -316,6 +333,7 @@ impl Config {
         range("pen_width_mm", self.pen_width_mm, 0.01, 50.0)?;
         range("--lookahead", self.lookahead, 0.0, 100.0)?;
         range("--immigrants", self.immigrants, 0.0, 1.0)?;
+        range("curl", self.curl, 0.0, 1.0)?;
         range(
             "--composite",
             self.composite as f64,

@@ -4,7 +4,8 @@
 //!
 //! The pipeline reads top to bottom (the modules without links are behind
 //! the facade):
-//! 1. [`target`]: the Laplacian-of-Gaussian edge map says where ink is wanted;
+//! 1. [`target`]: the Laplacian-of-Gaussian edge map says where ink is wanted
+//!    (with the photo's tone added in the tone style, [`Style::Tone`]);
 //! 2. `canvas`: accumulated ink and the exact running error, with
 //!    O(segment) scoring of candidate strokes;
 //! 3. `optimize`: a metaheuristic backbone ([`Algo`]) proposes points, the
@@ -176,6 +177,7 @@ pub fn draw(
         fresh_ink: config.fresh_ink,
         seek_unmet: config.seek_unmet,
         turn_penalty: config.turn_penalty,
+        curl: config.curl,
     };
     let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
     let darkness = composition.canvas.darkness();

@@ -13,7 +13,10 @@
 //! percentile of the non-zero strengths (so the result does not depend on
 //! image contrast), `lo` a fraction of it (so faint texture wants no ink),
 //! and `peak` the darkness one pass of the pen lays (so demand met is used
-//! up as it is drawn, instead of keeping the line on one spot).
+//! up as it is drawn, instead of keeping the line on one spot). The tone
+//! style adds the photo's darkness through a tone curve ([`Tone`]), so
+//! that the line's density follows the photo's light and dark with the
+//! contours on top.
 
 use image::{DynamicImage, GrayImage, ImageBuffer, Luma, Rgba32FImage, imageops};
 

@@ -159,3 +159,54 @@ fn a_tone_drawing_is_the_same_bytes_on_every_run() {
     };
     assert_eq!(svg(), svg());
 }
+
+/// The signed turn of each stroke from the one before, for the strokes
+/// of `points` shorter than `jump` (the pen down).
+fn turns(points: &[kurbo::Point], jump: f64) -> Vec<f64> {
+    points
+        .windows(3)
+        .filter(|w| w[0].distance(w[1]) <= jump && w[1].distance(w[2]) <= jump)
+        .map(|w| {
+            let (a, b) = (w[1] - w[0], w[2] - w[1]);
+            a.cross(b).atan2(a.dot(b))
+        })
+        .collect()
+}
+
+#[test]
+fn the_curl_coils_the_line_in_loops() {
+    // Without the curl the line wanders, turning left and right about as
+    // often; with it, it keeps turning one way, and by about 50° a stroke.
+    let image = load("panda.jpg");
+    let run = |curl: f64| {
+        let config = Config {
+            curl,
+            points: 4000,
+            ..Config::tone()
+        };
+        let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+        let jump = config.max_jump_mm.unwrap() / d.layout.mm_per_px();
+        turns(&d.runs[0].points, jump)
+    };
+    let same_way = |t: &[f64]| {
+        let kept = t.windows(2).filter(|w| w[0] * w[1] > 0.0).count();
+        kept as f64 / (t.len() - 1) as f64
+    };
+    let (wander, coil) = (run(0.0), run(1.0));
+    assert!(
+        same_way(&coil) > same_way(&wander) + 0.15,
+        "turns kept in one sense: {:.2} with the curl, {:.2} without",
+        same_way(&coil),
+        same_way(&wander)
+    );
+    let median = |t: &[f64]| {
+        let mut a: Vec<f64> = t.iter().map(|x| x.abs()).collect();
+        a.sort_by(f64::total_cmp);
+        a[a.len() / 2]
+    };
+    assert!(
+        (median(&coil) - 0.87).abs() < 0.35,
+        "median turn {:.2}",
+        median(&coil)
+    );
+}

@@ -48,7 +48,8 @@ pub struct ScribbleArgs {
     #[arg(long)]
     pub algo: Option<Algo>,
     /// Generations, and so points of the scribble (shared by composite
-    /// runs) [default: 2000].
+    /// runs) [default: 2000; tone: as many as the photo's light and dark
+    /// need, at most 200 000].
     #[arg(long)]
     pub points: Option<usize>,
     /// Seed of the random generator; same seed, same drawing [default: 1].

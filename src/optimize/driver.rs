@@ -68,6 +68,11 @@ pub struct ProgressiveParams {
     /// one loses (in proportion to how far it turns back beyond a right
     /// angle): 0 scores by the error alone.
     pub turn_penalty: f64,
+    /// How much of its gain a stroke loses for not turning as the line
+    /// turns: [`CURL_TURN`] further in the sense of the last turn. The line
+    /// coils in small loops that drift where ink is wanted, the circular
+    /// scribble's texture (Chiu et al. 2015); 0: none.
+    pub curl: f64,
     /// Threads that score each generation's batch (1 = the calling thread
     /// alone); see [`scoring_threads`](super::scoring_threads).
     pub threads: usize,
@@ -83,6 +88,10 @@ impl ProgressiveParams {
 /// Generations in a row without a gain after which a run with
 /// [`ProgressiveParams::until_met`] stops: the line only hops about.
 pub const STALL: usize = 200;
+
+/// The turn per stroke that [`ProgressiveParams::curl`] asks for, radians
+/// (50°): with strokes of 2.5 mm, loops about 3 mm across.
+pub const CURL_TURN: f64 = 0.87;
 
 /// Window of the local immigrants, as a fraction of the long side.
 const LOCAL_REACH: f64 = 0.05;
@@ -144,6 +153,7 @@ pub fn progressive(
         path: GrowingPath::new(canvas.width(), canvas.height(), params.grow == Grow::Insert),
         unmet_at_end: 0,
         heading: None,
+        turning: 0.0,
         params: ProgressiveParams {
             immigrants: if backbone.takes_immigrants() {
                 params.immigrants
@@ -328,6 +338,9 @@ struct LineState<'a> {
     /// The direction of the last stroke drawn up to the path's end (none
     /// at the start or after a pen-up jump), for the turn penalty.
     heading: Option<Vec2>,
+    /// The signed angle the last stroke turned from the one before it
+    /// (0 at the start or after a jump), for the curl.
+    turning: f64,
     params: ProgressiveParams,
     space: &'a SearchSpace,
 }
@@ -363,6 +376,7 @@ impl Replica for LineState<'_> {
         );
         // An insertion leaves the end, and so the heading, where they were.
         if !matches!(change.placement, Placement::Insert { .. }) {
+            let before = self.heading;
             self.heading = from
                 .filter(|&a| {
                     change.placement == Placement::Append && !self.params.is_jump(a, change.point)
@@ -370,6 +384,10 @@ impl Replica for LineState<'_> {
                 .map(|a| change.point - a)
                 .filter(|d| d.hypot2() > 0.0)
                 .map(|d| d.normalize());
+            self.turning = match (before, self.heading) {
+                (Some(a), Some(b)) => a.cross(b).atan2(a.dot(b)),
+                _ => 0.0,
+            };
         }
         self.unmet_at_end = self.end().map_or(0, |end| self.canvas.unmet_near(end));
     }
@@ -391,8 +409,12 @@ impl Replica for LineState<'_> {
         // zigzags across a contour hatch it instead of tracing it.
         let credit = match (placement, self.heading, end) {
             (Placement::Append, Some(heading), Some(end)) if !jump && delta.error < 0 => {
-                let turn = (p - end).normalize().dot(heading);
+                let towards = (p - end).normalize();
+                let turn = towards.dot(heading);
+                let wanted = CURL_TURN.copysign(self.turning);
+                let angle = heading.cross(towards).atan2(turn);
                 1.0 - self.params.turn_penalty * (-turn).max(0.0)
+                    - self.params.curl * (1.0 - (angle - wanted).cos()) / 2.0
             }
             _ => 1.0,
         };
@@ -757,6 +779,7 @@ mod tests {
             fresh_ink: true,
             seek_unmet: false,
             turn_penalty: 0.0,
+            curl: 0.0,
             threads,
         };
         let mut rng = Rng::seed_from_u64(11);

@@ -1,0 +1,64 @@
+"""Blind A/B sheets of the tone style against its opponents (QUALITY.md,
+rounds 24 and 25): photo | A | B, one folder per judge, each judge with
+their own random order of sheets and their own random side for the tone
+drawing, the key kept apart.
+
+    python3 sheets.py DRAWINGS OUT ROUND_SEED JUDGES OPPONENT [OPPONENT ...]
+
+DRAWINGS holds NAME-photo.png, NAME-tone.png and NAME-OPPONENT.png for
+every photo of tests/data (the CLI's PNGs at --png-size 1024; the hatched
+drawings from hatched_opponent.py). Writes OUT/judgeJ/sheet-NN.png and
+OUT/keyJ.json. Needs Pillow.
+"""
+import json
+import os
+import random
+import sys
+
+from PIL import Image, ImageDraw
+
+PHOTOS = ['astronaut', 'building', 'camera', 'chelsea', 'coffee', 'dog',
+          'drums', 'flower', 'horse', 'kingfisher', 'panda']
+HEIGHT = 520
+
+
+def fit(image):
+    image = image.convert('RGB')
+    return image.resize((int(image.width * HEIGHT / image.height), HEIGHT), Image.LANCZOS)
+
+
+def sheet(files, out):
+    images = [fit(Image.open(f)) for f in files]
+    page = Image.new('RGB', (sum(i.width for i in images) + 40, HEIGHT + 40), 'white')
+    draw = ImageDraw.Draw(page)
+    x = 0
+    for label, image in zip(['photo', 'A', 'B'], images):
+        page.paste(image, (x, 40))
+        draw.text((x + image.width // 2 - 10, 10), label, fill='black', font_size=24)
+        draw.rectangle([x, 40, x + image.width - 1, 40 + HEIGHT - 1], outline=(180, 180, 180))
+        x += image.width + 20
+    page.save(out)
+
+
+def main():
+    drawings, out, seed, judges = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+    opponents = sys.argv[5:]
+    for judge in range(1, judges + 1):
+        rng = random.Random(seed + judge)
+        pairs = [(p, o) for p in PHOTOS for o in opponents]
+        rng.shuffle(pairs)
+        os.makedirs(f'{out}/judge{judge}', exist_ok=True)
+        key = []
+        for i, (photo, opponent) in enumerate(pairs, 1):
+            tone_first = rng.random() < 0.5
+            tone, other = f'{drawings}/{photo}-tone.png', f'{drawings}/{photo}-{opponent}.png'
+            a, b = (tone, other) if tone_first else (other, tone)
+            sheet([f'{drawings}/{photo}-photo.png', a, b], f'{out}/judge{judge}/sheet-{i:02d}.png')
+            key.append({'sheet': i, 'photo': photo, 'opponent': opponent,
+                        'tone_is': 'A' if tone_first else 'B'})
+        with open(f'{out}/key{judge}.json', 'w') as f:
+            json.dump(key, f, indent=1)
+
+
+if __name__ == '__main__':
+    main()
