@@ -210,3 +210,57 @@ fn the_curl_coils_the_line_in_loops() {
         median(&coil)
     );
 }
+
+#[test]
+fn the_tone_preset_spells_out_the_tone_style() {
+    let preset = Config::from_file(
+        std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/presets/tone.toml"
+        )),
+        None,
+    )
+    .unwrap();
+    assert_eq!(preset, Config::tone());
+}
+
+#[test]
+fn the_contour_and_paper_styles_keep_their_bytes() {
+    // The SVGs of camera at each style's defaults, as drawn before the
+    // tone style existed (checked against that build's binary when it
+    // was added): every setting the tone style brought is left out of
+    // the metadata while off, and none changes a drawing without it.
+    use sha2::Digest;
+    let camera = load("camera.png");
+    for (config, expected) in [
+        (
+            Config::default(),
+            "e770116f5a57b50c057d2cf7e8f9575871c6a4d6880bd8514aab7c0005686034",
+        ),
+        (
+            Config::paper(),
+            "62c0c5da59ff1aabfda53da8cd7a8386238b2cfdf3f8687fd1a4fba9a1b92c4e",
+        ),
+    ] {
+        let d = scribgen::draw(&camera, &config, &mut |_| {}).unwrap();
+        let svg = scribgen::output::svg::to_svg(&d.document);
+        let digest = sha2::Sha256::digest(svg.as_bytes());
+        let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(hex, expected, "{:?} style", config.style);
+    }
+}
+
+#[test]
+fn a_one_line_tone_drawing_reaches_the_whole_picture() {
+    // --max-jump 0: the pen never lifts, so where short strokes only
+    // crawl over white paper the line reaches out with a long one; before,
+    // it stalled with the astronaut's head undrawn (tone 0.53).
+    let config = Config {
+        max_jump_mm: None,
+        ..Config::tone()
+    };
+    let d = scribgen::draw(&load("astronaut.png"), &config, &mut |_| {}).unwrap();
+    assert_eq!(d.document.path_count(), 1);
+    let q = d.written_quality();
+    assert!(q.tone > 0.8, "tone {:.3}", q.tone);
+}

@@ -154,6 +154,7 @@ pub fn progressive(
         unmet_at_end: 0,
         heading: None,
         turning: 0.0,
+        reach_out: false,
         params: ProgressiveParams {
             immigrants: if backbone.takes_immigrants() {
                 params.immigrants
@@ -245,6 +246,9 @@ fn generation<'a>(
     // only when no jump is on offer.
     let stuck = !scores.iter().any(Scored::improves);
     let lift = stuck && scores.iter().any(|s| s.jump);
+    // A line that may never lift the pen and cannot improve where it is
+    // reaches out with a long stroke next, instead of crawling.
+    let reach_out = stuck && params.max_jump.is_none();
     let fitness: Vec<Option<f64>> = scores
         .iter()
         .map(|s| s.counts(stuck, lift).then_some(s.value))
@@ -284,6 +288,7 @@ fn generation<'a>(
         }
     });
     pool.changed(choice.map(|c| c.0), immigrant_seed);
+    state.reach_out = reach_out;
     backbone.tell(&fitness, &generation, rng);
     if state.params.immigrants > 0 {
         backbone.immigrate(pool.prepared(state));
@@ -341,6 +346,10 @@ struct LineState<'a> {
     /// The signed angle the last stroke turned from the one before it
     /// (0 at the start or after a jump), for the curl.
     turning: f64,
+    /// Whether the next stroke may be longer than `max_step`: the line
+    /// was stuck and may not lift the pen (no `max_jump`), so a short
+    /// stroke would only crawl across paper that wants no ink.
+    reach_out: bool,
     params: ProgressiveParams,
     space: &'a SearchSpace,
 }
@@ -469,11 +478,15 @@ impl LineState<'_> {
     }
 
     /// `p`, or the point `max_step` from the end towards it when it is
-    /// farther and not a pen-up jump ([`ProgressiveParams::max_step`]).
+    /// farther and not a pen-up jump ([`ProgressiveParams::max_step`]),
+    /// unless the line is to reach out ([`LineState::reach_out`]).
     fn within_step(&self, p: Point) -> Point {
         let (Some(step), Some(end)) = (self.params.max_step, self.end()) else {
             return p;
         };
+        if self.reach_out {
+            return p;
+        }
         let reach = p - end;
         let length = reach.hypot();
         if length <= step || self.params.is_jump(end, p) {
