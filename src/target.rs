@@ -93,8 +93,10 @@ pub struct TargetParams {
 
 /// How the photo's darkness becomes ink demand: the tone curve. A pixel
 /// of luminance `L` asks for darkness
-/// `darkness · clamp((white − L) / (white − black), 0, 1)^gamma`, less
-/// beside the contours ([`Tone::halo`]). The demand is compared with the
+/// `min(1, darkness · density · clamp((white − L) / (white − black), 0, 1)^gamma)`,
+/// less beside the contours ([`Tone::halo`]) and on the ground
+/// ([`Tone::ground`]), none below a tenth; the contours' own demand is
+/// added to it. The demand is compared with the
 /// ink pixel by pixel, and a working pixel is a few pen widths wide
 /// ([`crate::Config::tone`]), so a pixel is the patch of paper the eye
 /// reads as one grey: three passes of a pen a third of it wide make it

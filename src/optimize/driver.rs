@@ -70,8 +70,8 @@ pub struct ProgressiveParams {
     pub turn_penalty: f64,
     /// How much of its gain a stroke loses for not turning as the line
     /// turns: [`CURL_TURN`] further in the sense of the last turn. The line
-    /// coils in small loops that drift where ink is wanted, the circular
-    /// scribble's texture (Chiu et al. 2015); 0: none.
+    /// coils in small loops that drift where ink is wanted, the texture of
+    /// circular scribble art (Chiu et al.); 0: none.
     pub curl: f64,
     /// Threads that score each generation's batch (1 = the calling thread
     /// alone); see [`scoring_threads`](super::scoring_threads).
