@@ -53,15 +53,16 @@ fn main() {
             }
             std::process::exit(0);
         }
-        // A value its flag refuses: one line, like every other usage error
-        // (clap adds a blank line and a pointer to --help).
-        Err(e) if e.kind() == clap::error::ErrorKind::ValueValidation => {
-            let text = e.render().to_string();
-            let line = text.lines().next().unwrap_or_default();
-            let _ = writeln!(std::io::stderr(), "scribgen: {line} (see --help)");
+        // `scribgen` or `scribgen draw` alone: the usage is the answer.
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            e.exit()
+        }
+        // Every other usage error in one line, like scribgen's own (clap
+        // spreads one over a screen, with the usage and a pointer to --help).
+        Err(e) => {
+            let _ = writeln!(std::io::stderr(), "scribgen: {} (see --help)", one_line(&e));
             std::process::exit(2);
         }
-        Err(e) => e.exit(),
     };
     let cli = scribgen::cli::Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     if let Err(e) = scribgen::cli::run(cli) {
@@ -71,4 +72,32 @@ fn main() {
         }
         std::process::exit(e.exit_code());
     }
+}
+
+/// A clap error as one line: its message (the lines of its first
+/// paragraph joined, so that a list of missing arguments stays), then
+/// what it suggests instead, if anything.
+fn one_line(e: &clap::Error) -> String {
+    use clap::error::{ContextKind, ContextValue};
+    let text = e.render().to_string();
+    let message: Vec<&str> = text
+        .lines()
+        .take_while(|line| !line.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let mut line = message.join(" ");
+    for kind in [
+        ContextKind::SuggestedArg,
+        ContextKind::SuggestedSubcommand,
+        ContextKind::SuggestedValue,
+    ] {
+        match e.get(kind) {
+            Some(ContextValue::String(s)) => line.push_str(&format!(": did you mean '{s}'?")),
+            Some(ContextValue::Strings(s)) if !s.is_empty() => {
+                line.push_str(&format!(": did you mean '{}'?", s.join("', '")))
+            }
+            _ => {}
+        }
+    }
+    line
 }

@@ -364,6 +364,28 @@ fn every_bad_flag_is_refused_and_changes_no_file() {
 }
 
 #[test]
+fn a_mistyped_command_line_is_one_line_with_the_fix() {
+    // Issue 30: clap's own errors took a screen (usage, tips, a pointer
+    // to --help); now one line, with the suggestion where clap has one.
+    let dir = scratch_dir("typos");
+    let camera = camera();
+    for (args, needle) in [
+        (
+            vec!["draw", camera.as_str(), "-o", "out.svg", "--pointz", "5"],
+            "did you mean '--points'?",
+        ),
+        (vec!["drow", camera.as_str()], "did you mean 'draw'?"),
+        (vec!["draw", camera.as_str()], "--output"),
+        (
+            vec!["draw", camera.as_str(), "-o", "out.svg", "--points", "many"],
+            "invalid value 'many'",
+        ),
+    ] {
+        refused(&dir, &args, 2, needle);
+    }
+}
+
+#[test]
 fn a_good_run_writes_every_output_and_no_temporary_file() {
     let dir = scratch_dir("good");
     let (code, _, stderr) = scribgen(&[
