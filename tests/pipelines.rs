@@ -181,3 +181,28 @@ fn the_library_example_runs() {
     assert!(hpgl.starts_with("IN;") && hpgl.contains("SP2;"));
     assert!(dir.join("library.svg").is_file());
 }
+
+#[test]
+fn an_animation_alone_needs_no_other_output() {
+    // Issue 30: `--animate FILE` was refused without an `-o` too.
+    let dir = scratch_dir("animation-alone");
+    let input = data("horse.png");
+    let (status, _, stderr) = common::scribgen_in(
+        &dir,
+        &[
+            "draw",
+            input.to_str().unwrap(),
+            "--animate",
+            "growing.gif",
+            "--points",
+            "300",
+            "--frames",
+            "5",
+            "--quiet",
+        ],
+    );
+    assert_eq!(status, 0, "{stderr}");
+    assert_eq!(common::files_in(&dir), ["growing.gif"]);
+    let gif = std::fs::read(dir.join("growing.gif")).unwrap();
+    assert!(gif.starts_with(b"GIF89a"));
+}

@@ -24,7 +24,8 @@ pub struct DrawArgs {
     /// Output file; the format follows the extension (.svg, .png, .hpgl/.plt,
     /// .gcode/.nc); `-` writes `--format` to stdout. Repeat for several. An
     /// HP-GL file gets FILE.scribgen.json beside it, its layout for eval.
-    #[arg(short, long = "output", required = true)]
+    /// May be left out when --animate writes the one output wanted.
+    #[arg(short, long = "output", required_unless_present = "animate")]
     pub outputs: Vec<PathBuf>,
     /// Format of the `-o -` output (stdout): svg, png, hpgl or gcode; files
     /// take the format of their extension [default: svg].
