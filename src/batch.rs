@@ -606,6 +606,7 @@ pub fn run(
         ))
     })?;
     let manifest = batch.outdir.join(manifest_name(batch.shard));
+    refuse_link(&manifest)?;
     check_writable(&manifest)?;
     let plans: Vec<Planned> = plan(batch, images)?
         .into_iter()
@@ -667,6 +668,19 @@ fn check_batch(batch: &Batch) -> Result<(), Error> {
         )));
     }
     Ok(())
+}
+
+/// Refuses a manifest that is a link: appending through it would write
+/// wherever the link points, outside the output folder (as batch refuses
+/// links to folders).
+fn refuse_link(manifest: &Path) -> Result<(), Error> {
+    match std::fs::symlink_metadata(manifest) {
+        Ok(meta) if meta.file_type().is_symlink() => Err(Error::runtime(format!(
+            "'{}' is a link: batch never writes through one; remove it, or choose another output folder",
+            manifest.display()
+        ))),
+        _ => Ok(()),
+    }
 }
 
 /// The manifest, opened for appending and locked: it is the run's lock, so

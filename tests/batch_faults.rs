@@ -354,6 +354,39 @@ fn a_folder_link_inside_the_output_folder_is_not_followed() {
     assert!(out.join("camera.svg").is_file());
 }
 
+#[cfg(unix)]
+#[test]
+fn a_manifest_that_is_a_link_is_refused_and_its_target_untouched() {
+    // Issue 29.1: appending to a linked manifest wrote outside the output
+    // folder (and a fresh run emptied the file the link named).
+    let dir = scratch_dir("faults-manifest-link");
+    let input = dir.join("in");
+    std::fs::create_dir_all(&input).unwrap();
+    std::fs::copy(data("horse.png"), input.join("horse.png")).unwrap();
+    let victim = dir.join("victim.txt");
+    for (name, extra) in [
+        ("manifest.jsonl", &[][..]),
+        ("manifest-1-of-2.jsonl", &["--shard", "1/2"][..]),
+    ] {
+        std::fs::write(&victim, "keep me\n").unwrap();
+        let out = dir.join(format!("out-{name}"));
+        std::fs::create_dir_all(&out).unwrap();
+        std::os::unix::fs::symlink(&victim, out.join(name)).unwrap();
+        let (code, err) = batch(&input, &out, extra);
+        assert_eq!(code, 1, "{name}: {err}");
+        assert!(
+            err.contains("is a link") && err.trim_end().lines().count() == 1,
+            "{err}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(&victim).unwrap(),
+            "keep me\n",
+            "{name}"
+        );
+        assert!(!out.join("horse.svg").exists(), "{name}: drew anyway");
+    }
+}
+
 #[test]
 fn tiff_webp_and_bmp_are_drawn_and_the_rest_listed() {
     // Issue 17.11.
