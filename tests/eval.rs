@@ -338,10 +338,11 @@ fn eval_of_a_scribgen_hpgl_file_needs_no_flags() {
     assert!((q(&flagged, "psnr") - q(&from_hpgl, "psnr")).abs() < 1e-9);
 }
 
-/// A profile given as a file is recorded by its full path, so eval finds it
-/// from any folder.
+/// A profile given as a file is recorded, but eval never opens a path a
+/// record names (issue 29.2: the record is untrusted input): from any
+/// folder, the user types the profile file, and eval places the plot by it.
 #[test]
-fn a_profile_file_is_found_again_from_another_folder() {
+fn a_profile_file_is_typed_again_not_followed_from_the_record() {
     let dir = scratch_dir("eval-profile-file");
     std::fs::copy(
         concat!(env!("CARGO_MANIFEST_DIR"), "/plotter-profiles/hp7550a.toml"),
@@ -355,13 +356,12 @@ fn a_profile_file_is_found_again_from_another_folder() {
             .current_dir(cwd)
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
     };
-    run(
+    let (code, err) = run(
         &[
             "draw",
             input.to_str().unwrap(),
@@ -375,16 +375,25 @@ fn a_profile_file_is_found_again_from_another_folder() {
         ],
         &dir,
     );
+    assert_eq!(code, Some(0), "{err}");
     let elsewhere = scratch_dir("eval-profile-file-elsewhere");
-    run(
-        &[
+    let hpgl = dir.join("mine.hpgl");
+    let eval = |extra: &[&str]| {
+        let mut args = vec![
             "eval",
-            dir.join("mine.hpgl").to_str().unwrap(),
+            hpgl.to_str().unwrap(),
             "--target",
             input.to_str().unwrap(),
-        ],
-        &elsewhere,
-    );
+        ];
+        args.extend_from_slice(extra);
+        run(&args, &elsewhere)
+    };
+    let (code, err) = eval(&[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--profile FILE.toml"), "{err}");
+    let profile = dir.join("mine.toml");
+    let (code, err) = eval(&["--profile", profile.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{err}");
 }
 
 /// A composite in four colours retraces the strongest outlines four times:
@@ -434,4 +443,86 @@ fn composite_knots_are_judged_per_pen_colour() {
     }
     assert!(knots[0] < 0.10, "four colours: {:.3}", knots[0]);
     assert!(knots[1] > 0.15, "four black pens: {:.3}", knots[1]);
+}
+
+/// An HP-GL drawing of camera with its layout record, the record's JSON
+/// changed by `edit`, in `dir`: the file's path.
+fn hpgl_with_record(dir: &std::path::Path, edit: impl FnOnce(&mut serde_json::Value)) -> String {
+    let file = dir.join("plot.hpgl");
+    let (code, _, err) = scribgen(&[
+        "draw",
+        data("camera.png").to_str().unwrap(),
+        "-o",
+        file.to_str().unwrap(),
+        "--points",
+        "300",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let record = dir.join("plot.hpgl.scribgen.json");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&record).unwrap()).unwrap();
+    edit(&mut json);
+    std::fs::write(&record, json.to_string()).unwrap();
+    file.to_str().unwrap().to_string()
+}
+
+#[test]
+fn eval_opens_no_file_the_layout_record_names() {
+    // Issue 29.2: the record's profile was opened as a path (a secret, a
+    // FIFO that hung eval); a record may name a built-in profile only,
+    // else the user types the profile file.
+    let dir = scratch_dir("eval-record-profile");
+    let secret = dir.join("secret.toml");
+    std::fs::write(&secret, "language = \"SECRET\"\n").unwrap();
+    let file = hpgl_with_record(&dir, |r| {
+        r["plotter_profile"] = secret.to_str().unwrap().into();
+    });
+    let camera = data("camera.png");
+    common::refused(
+        &dir,
+        &["eval", &file, "--target", camera.to_str().unwrap()],
+        2,
+        "give that profile as --profile",
+    );
+    let (_, _, err) = scribgen(&["eval", &file, "--target", camera.to_str().unwrap()]);
+    assert!(!err.contains("SECRET"), "{err}");
+    // Typed, the built-in profile it was drawn for places it.
+    let (code, out, err) = scribgen(&[
+        "eval",
+        &file,
+        "--target",
+        camera.to_str().unwrap(),
+        "--profile",
+        "hp7475a",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("coverage"), "{out}");
+}
+
+#[test]
+fn the_layout_records_resolution_is_reserved_before_the_target_is_read() {
+    // Issue 29.4: a record's resolution of 4096 bypassed the budget that a
+    // typed --resolution 4096 meets.
+    let dir = scratch_dir("eval-record-budget");
+    let file = hpgl_with_record(&dir, |r| {
+        r["resolution"] = "4096".into();
+        r["working_size"] = "4096x4096".into();
+    });
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_scribgen"))
+        .args([
+            "eval",
+            &file,
+            "--target",
+            data("camera.png").to_str().unwrap(),
+        ])
+        .env("SCRIBGEN_MEMORY_MIB", "512")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("memory budget") && err.trim_end().lines().count() == 1,
+        "{err}"
+    );
 }

@@ -105,6 +105,12 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
         (Some(text), Some("svg")) => {
             crate::evaluate::target_params_from_svg_under(text, &fallback, explicit)?
         }
+        // An HP-GL file's layout record names the raster its target is
+        // made on: the memory is reserved for that one, not the flags'.
+        (Some(_), Some("hpgl" | "plt")) => match read_record(args)? {
+            Some(record) => record.target,
+            None => fallback.clone(),
+        },
         _ => fallback.clone(),
     };
     let drawing_probe = match kind.as_deref() {
@@ -285,11 +291,7 @@ fn hpgl_layout(
         &args.file.display().to_string(),
         &record_path.display().to_string(),
     )?;
-    let (profile, paper) = PlotterChoice {
-        profile: r.profile.clone(),
-        paper: r.paper.clone(),
-    }
-    .load()?;
+    let (profile, paper) = recorded_plotter(args, &r)?;
     let target = Target::from_image(image, &r.target);
     if (target.width() as u32, target.height() as u32) != r.working_size {
         return Err(Error::usage(format!(
@@ -303,7 +305,7 @@ fn hpgl_layout(
         page_mm: r.page_mm,
     };
     if !flags.is_empty() {
-        agree_with_record(args, &r, &target, image, &place, &flags)?;
+        agree_with_record(args, &r, &profile, &target, image, &place, &flags)?;
     }
     Ok(HpglLayout {
         profile,
@@ -397,11 +399,31 @@ fn with_pen_peak(
     }
 }
 
+/// The plotter a record names. The record is untrusted input beside the
+/// file, so eval never opens a path it names (it could name any file, a
+/// FIFO, a secret): a built-in profile by name, else the profile file the
+/// user typed as `--profile`.
+fn recorded_plotter(args: &EvalArgs, record: &Record) -> Result<(Profile, Paper), Error> {
+    let profile = match (Profile::builtin(&record.profile), &args.profile) {
+        (Ok(builtin), _) => builtin,
+        (Err(_), Some(typed)) => Profile::load(typed)?,
+        (Err(_), None) => {
+            return Err(Error::usage(format!(
+                "the layout record of '{}' names a profile file, not a built-in profile: eval opens no file a record names; give that profile as --profile FILE.toml",
+                args.file.display()
+            )));
+        }
+    };
+    let paper = profile.paper(&record.paper)?.clone();
+    Ok((profile, paper))
+}
+
 /// Layout flags typed beside a record must say what the record says, so
 /// none is silently overruled.
 fn agree_with_record(
     args: &EvalArgs,
     record: &Record,
+    recorded_profile: &Profile,
     target: &Target,
     image: &image::DynamicImage,
     recorded: &Placement,
@@ -409,15 +431,14 @@ fn agree_with_record(
 ) -> Result<(), Error> {
     let same_target = args.raster.resolution.unwrap_or(record.resolution) == record.resolution
         && args.raster.sigma.unwrap_or(record.sigma) == record.sigma;
-    let name = args
-        .profile
-        .clone()
-        .unwrap_or_else(|| record.profile.clone());
-    let profile = Profile::load(&name)?;
+    let (name, profile) = match &args.profile {
+        Some(typed) => (typed.clone(), Profile::load(typed)?),
+        None => (recorded_profile.name.clone(), recorded_profile.clone()),
+    };
     let paper = profile
         .paper(args.paper.as_deref().unwrap_or(&record.paper))?
         .clone();
-    let same_plotter = profile.name == Profile::load(&record.profile)?.name
+    let same_plotter = profile.name == recorded_profile.name
         && profile
             .paper(&record.paper)
             .is_ok_and(|p| p.name == paper.name);

@@ -70,11 +70,18 @@ SETTINGS = {
     "horse":      dict(levels=(128,), blur=4),
     "kingfisher": dict(levels=(80, 125, 150), blur=8),
     "panda":      dict(levels=(40, 100, 175), blur=8),
+    # examples/panel/photos (round 27): levels near the 10th, 35th and
+    # 65th percentile of each photo's grey, the lightest parts left white.
+    "dandelion":    dict(levels=(30, 60, 110), blur=6),
+    "airplane":     dict(levels=(55, 75, 110), blur=8),
+    "greatwall":    dict(levels=(60, 110, 175), blur=8),
+    "montstmichel": dict(levels=(90, 130, 190), blur=8),
+    "bison":        dict(levels=(55, 110, 165), blur=10),
 }
 
 
 def find_photo(name: str) -> Path:
-    for p in DATA.iterdir():
+    for p in [*DATA.iterdir(), *Path("examples/panel/photos").iterdir()]:
         if p.stem == name and p.suffix.lower() in (".png", ".jpg", ".jpeg"):
             return p
     raise FileNotFoundError(name)

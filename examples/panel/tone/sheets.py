@@ -7,7 +7,8 @@ drawing, the key kept apart.
 
 DRAWINGS holds NAME-photo.png, NAME-tone.png and NAME-OPPONENT.png for
 every photo of tests/data (the CLI's PNGs at --png-size 1024; the hatched
-drawings from hatched_opponent.py). Writes OUT/judgeJ/sheet-NN.png and
+drawings from hatched_opponent.py); PHOTOS=a,b,c in the environment names
+other photos instead (round 27: those of examples/panel/photos). Writes OUT/judgeJ/sheet-NN.png and
 OUT/keyJ.json. Needs Pillow.
 """
 import json
@@ -43,9 +44,10 @@ def sheet(files, out):
 def main():
     drawings, out, seed, judges = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
     opponents = sys.argv[5:]
+    photos = os.environ['PHOTOS'].split(',') if 'PHOTOS' in os.environ else PHOTOS
     for judge in range(1, judges + 1):
         rng = random.Random(seed + judge)
-        pairs = [(p, o) for p in PHOTOS for o in opponents]
+        pairs = [(p, o) for p in photos for o in opponents]
         rng.shuffle(pairs)
         os.makedirs(f'{out}/judge{judge}', exist_ok=True)
         key = []
