@@ -333,6 +333,7 @@ impl Config {
         range("pen_width_mm", self.pen_width_mm, 0.01, 50.0)?;
         range("--lookahead", self.lookahead, 0.0, 100.0)?;
         range("--immigrants", self.immigrants, 0.0, 1.0)?;
+        range("turn_penalty", self.turn_penalty, 0.0, 10.0)?;
         range("curl", self.curl, 0.0, 1.0)?;
         range(
             "--composite",
@@ -649,7 +650,19 @@ fn range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {
         Ok(())
     } else {
         Err(Error::usage(format!(
-            "{flag} {value} is out of range: use a value from {lo} to {hi}"
+            "{flag} {} is out of range: use a value from {lo} to {hi}",
+            short(value)
         )))
+    }
+}
+
+/// `value` as a person reads it in one line: in full when it is of a
+/// usual size, else as `1e300` (in full, 1e300 is 301 digits).
+fn short(value: f64) -> String {
+    let magnitude = value.abs();
+    if value == 0.0 || !value.is_finite() || (1e-4..1e9).contains(&magnitude) {
+        value.to_string()
+    } else {
+        format!("{value:e}")
     }
 }

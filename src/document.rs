@@ -116,6 +116,7 @@ pub const DEFAULT_COLORS: [&str; 8] = [
 
 /// A pen as the user asks for it: colour and width in mm.
 #[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PenSpec {
     /// An SVG colour: a CSS name, `#rgb` or `#rrggbb` ([`COLOR_FORMS`]).
     pub color: String,

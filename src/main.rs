@@ -53,9 +53,20 @@ fn main() {
             }
             std::process::exit(0);
         }
-        // `scribgen` or `scribgen draw` alone: the usage is the answer.
+        // `scribgen` alone: the commands to choose from, in one line too.
         Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-            e.exit()
+            let command = scribgen::cli::Cli::command();
+            let names: Vec<&str> = command
+                .get_subcommands()
+                .map(|c| c.get_name())
+                .filter(|&name| name != "help")
+                .collect();
+            let _ = writeln!(
+                std::io::stderr(),
+                "scribgen: error: give a command: {} (see --help)",
+                names.join(", ")
+            );
+            std::process::exit(2);
         }
         // Every other usage error in one line, like scribgen's own (clap
         // spreads one over a screen, with the usage and a pointer to --help).

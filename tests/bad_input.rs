@@ -524,3 +524,45 @@ fn a_very_thin_image_draws_or_says_why() {
         "{code}: {err}"
     );
 }
+
+#[test]
+fn every_preset_table_refuses_unknown_keys_and_every_number_its_range() {
+    // Issue 29.12: unknown keys under [backbone.ga] and [[pens]] were
+    // ignored, turn_penalty took any number; 29.21: an out-of-range 1e300
+    // was printed in full, 301 digits.
+    for (name, toml, needle) in [
+        (
+            "ga-key",
+            "[backbone.ga]\nmutaton_rate = 0.5\n",
+            "unknown field `mutaton_rate`",
+        ),
+        (
+            "pen-key",
+            "[[pens]]\ncolor = \"red\"\nwidth_mm = 0.3\nwidht = 2\n",
+            "unknown field `widht`",
+        ),
+        (
+            "turn-negative",
+            "turn_penalty = -1\n",
+            "turn_penalty -1 is out of range",
+        ),
+        (
+            "turn-huge",
+            "turn_penalty = 1e300\n",
+            "turn_penalty 1e300 is out of range",
+        ),
+    ] {
+        refuses(name, with_preset(toml), 2, needle);
+    }
+}
+
+#[test]
+fn the_command_alone_names_the_commands_in_one_line() {
+    let dir = scratch_dir("no-command");
+    refused(
+        &dir,
+        &[],
+        2,
+        "give a command: draw, compare, eval, profiles, batch",
+    );
+}

@@ -18,7 +18,7 @@ use rand::RngExt;
 
 /// ScribGA's settings.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct GaParams {
     /// Probability that a child is a blend of its parents (else a copy).
     pub crossover_rate: f64,
