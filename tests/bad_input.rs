@@ -566,3 +566,45 @@ fn the_command_alone_names_the_commands_in_one_line() {
         "give a command: draw, compare, eval, profiles, batch",
     );
 }
+
+#[test]
+fn a_cut_off_jpeg_is_refused_not_drawn_in_part() {
+    // Issue 29.6: a JPEG cut to 90, 50, 20 or 5 % was drawn with grey
+    // where its end was, exit 0; data appended after a whole JPEG's end,
+    // as some cameras write, is still read.
+    let jpeg = std::fs::read(common::data("dog.jpg")).unwrap();
+    for percent in [90, 50, 20, 5] {
+        let cut = jpeg[..jpeg.len() * percent / 100].to_vec();
+        refuses(
+            &format!("cut-jpeg-{percent}"),
+            move |d: &Path| {
+                std::fs::write(d.join("cut.jpg"), &cut).unwrap();
+                vec![
+                    "draw".into(),
+                    s(&d.join("cut.jpg")),
+                    "-o".into(),
+                    s(&d.join("out.svg")),
+                ]
+            },
+            1,
+            "stops before its end (is the file complete?)",
+        );
+    }
+    let dir = scratch_dir("jpeg-with-trailer");
+    let mut trailer = jpeg.clone();
+    trailer.extend_from_slice(b"\0\0camera data");
+    std::fs::write(dir.join("photo.jpg"), trailer).unwrap();
+    let (code, _, err) = common::scribgen_in(
+        &dir,
+        &[
+            "draw",
+            "photo.jpg",
+            "-o",
+            "out.svg",
+            "--points",
+            "50",
+            "--quiet",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+}

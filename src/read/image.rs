@@ -5,7 +5,7 @@
 use crate::Error;
 use image::metadata::Orientation;
 use image::{DynamicImage, ImageDecoder, ImageReader, Limits};
-use std::io::{BufRead, Cursor, Seek};
+use std::io::{BufRead, Cursor, Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// Largest accepted width or height, pixels.
@@ -91,6 +91,19 @@ fn probe_from<'a, R: BufRead + Seek + 'a>(reader: R, name: &str) -> Result<Probe
             "cannot decode '{name}': not a {FORMATS} image"
         )));
     }
+    if reader.format() == Some(image::ImageFormat::Jpeg) {
+        // The JPEG decoder draws a cut-off file with grey where its end
+        // was; a PNG's checksums refuse one.
+        let mut inner = reader.into_inner();
+        let ended = jpeg_is_complete(&mut inner)
+            .map_err(|e| Error::runtime(format!("cannot read '{name}': {e}")))?;
+        if !ended {
+            return Err(Error::decode(format!(
+                "cannot decode '{name}': the JPEG stops before its end (is the file complete?)"
+            )));
+        }
+        reader = ImageReader::with_format(inner, image::ImageFormat::Jpeg);
+    }
     reader.limits(limits());
     let broken = format!(
         "cannot decode '{name}': the image decoder failed on its header (is the file complete?)"
@@ -113,6 +126,39 @@ fn probe_from<'a, R: BufRead + Seek + 'a>(reader: R, name: &str) -> Result<Probe
         return Err(too_large(name));
     }
     Ok(probe)
+}
+
+/// Whether the JPEG `reader` holds ends its last scan with the end-of-image
+/// marker (FF D9): a file cut anywhere after its header has none after its
+/// last start-of-scan (FF DA). Scan data escape every FF byte, so a marker
+/// is never data; an EXIF thumbnail's own markers come before the main
+/// image's scans, and data a camera appends after the end is allowed.
+/// Read through once in blocks (no copy of the file); the reader is left
+/// at its start.
+fn jpeg_is_complete<R: Read + Seek>(reader: &mut R) -> std::io::Result<bool> {
+    reader.seek(SeekFrom::Start(0))?;
+    let (mut scanned, mut ended, mut after_ff) = (false, false, false);
+    let mut block = [0u8; 64 * 1024];
+    loop {
+        let n = match reader.read(&mut block) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        for &byte in &block[..n] {
+            if after_ff {
+                match byte {
+                    0xDA => (scanned, ended) = (true, false),
+                    0xD9 if scanned => ended = true,
+                    _ => {}
+                }
+            }
+            after_ff = byte == 0xFF;
+        }
+    }
+    reader.seek(SeekFrom::Start(0))?;
+    Ok(scanned && ended)
 }
 
 impl Probe<'_> {
