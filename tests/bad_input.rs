@@ -608,3 +608,33 @@ fn a_cut_off_jpeg_is_refused_not_drawn_in_part() {
     );
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn compare_never_overwrites_its_input_and_a_failed_one_makes_no_folder() {
+    // Issue 29.10 and 29.22.
+    for name in ["ga.png", "contact-sheet.png"] {
+        refuses(
+            &format!("compare-input-{name}"),
+            move |d: &Path| {
+                std::fs::copy(common::data("camera.png"), d.join(name)).unwrap();
+                vec![
+                    "compare".into(),
+                    s(&d.join(name)),
+                    "-o".into(),
+                    s(d),
+                    "--algos".into(),
+                    "ga".into(),
+                ]
+            },
+            2,
+            "is the input image",
+        );
+    }
+    let dir = scratch_dir("compare-missing-input");
+    let (nope, newdir) = (s(&dir.join("nope.png")), s(&dir.join("newdir")));
+    refused(&dir, &["compare", &nope, "-o", &newdir], 1, "cannot read");
+    assert!(
+        !dir.join("newdir").exists(),
+        "a failed compare made its folder"
+    );
+}

@@ -56,6 +56,24 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
         }
         backbones.push(algo);
     }
+    // The input is read before the folder is made, so that a failed
+    // compare leaves no new empty folder, and no output may be the input.
+    let probe = crate::read::image::probe_file(&args.input)?;
+    let names = backbones
+        .iter()
+        .flat_map(|algo| [format!("{algo}.svg"), format!("{algo}.png")])
+        .chain(
+            [
+                "contact-sheet.png",
+                "convergence.svg",
+                "summary.md",
+                "summary.json",
+            ]
+            .map(String::from),
+        );
+    for name in names {
+        super::refuse_input_as_output(&args.input, &args.out_dir.join(name))?;
+    }
     std::fs::create_dir_all(&args.out_dir).map_err(|e| {
         Error::runtime(format!(
             "cannot create folder '{}': {e}",
@@ -63,7 +81,6 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
         ))
     })?;
     check_writable(&args.out_dir.join("summary.md"))?;
-    let probe = crate::read::image::probe_file(&args.input)?;
     let mut estimate = crate::budget::image_estimate(&probe, &config);
     estimate.add(
         "the PNG outputs (--png-size)",
