@@ -638,3 +638,54 @@ fn compare_never_overwrites_its_input_and_a_failed_one_makes_no_folder() {
         "a failed compare made its folder"
     );
 }
+
+#[test]
+fn a_png_colour_profile_bomb_is_refused_before_it_inflates() {
+    // Issue 29.3: a PNG whose iCCP chunk inflates to 4 GiB was drawn at
+    // 3.7–4.3 GB; the decoder inflates up to its whole limit and drops
+    // the error. Here 64 MiB of zeros, four times the profile bound, in
+    // a 64 kB chunk; a real profile (astronaut's) still draws.
+    let png = std::fs::read(common::data("camera.png")).unwrap();
+    let mut chunk = b"iCCPbomb\0\0".to_vec();
+    chunk.extend(fdeflate::compress_to_vec(&vec![0u8; 64 << 20]));
+    let mut bomb = png[..33].to_vec(); // the signature and IHDR
+    bomb.extend(((chunk.len() - 4) as u32).to_be_bytes());
+    bomb.extend(&chunk);
+    bomb.extend(crc32(&chunk).to_be_bytes());
+    bomb.extend(&png[33..]);
+    for command in ["draw", "eval"] {
+        let bomb = bomb.clone();
+        refuses(
+            &format!("iccp-bomb-{command}"),
+            move |d: &Path| {
+                std::fs::write(d.join("bomb.png"), &bomb).unwrap();
+                match command {
+                    "draw" => vec![
+                        "draw".into(),
+                        s(&d.join("bomb.png")),
+                        "-o".into(),
+                        s(&d.join("out.svg")),
+                    ],
+                    _ => vec![
+                        "eval".into(),
+                        camera(),
+                        "--target".into(),
+                        s(&d.join("bomb.png")),
+                    ],
+                }
+            },
+            1,
+            "colour profile (iCCP chunk) inflates past 16 MiB",
+        );
+    }
+    let (code, _, err) = scribgen(&[
+        "draw",
+        common::data("astronaut.png").to_str().unwrap(),
+        "-o",
+        &s(&scratch_dir("iccp-real").join("a.svg")),
+        "--points",
+        "50",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+}

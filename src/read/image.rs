@@ -91,6 +91,20 @@ fn probe_from<'a, R: BufRead + Seek + 'a>(reader: R, name: &str) -> Result<Probe
             "cannot decode '{name}': not a {FORMATS} image"
         )));
     }
+    if reader.format() == Some(image::ImageFormat::Png) {
+        // The PNG decoder inflates a colour profile (iCCP) up to the whole
+        // decode limit and drops the error: a small file can cost gigabytes.
+        let mut inner = reader.into_inner();
+        let profile = png_profile_within_bound(&mut inner)
+            .map_err(|e| Error::runtime(format!("cannot read '{name}': {e}")))?;
+        if !profile {
+            return Err(Error::decode(format!(
+                "cannot decode '{name}': its colour profile (iCCP chunk) inflates past {} MiB, a decompression bomb: remove the profile (it is not needed to draw)",
+                MAX_PROFILE >> 20
+            )));
+        }
+        reader = ImageReader::with_format(inner, image::ImageFormat::Png);
+    }
     if reader.format() == Some(image::ImageFormat::Jpeg) {
         // The JPEG decoder draws a cut-off file with grey where its end
         // was; a PNG's checksums refuse one.
@@ -126,6 +140,55 @@ fn probe_from<'a, R: BufRead + Seek + 'a>(reader: R, name: &str) -> Result<Probe
         return Err(too_large(name));
     }
     Ok(probe)
+}
+
+/// The largest colour profile a PNG may carry once inflated, bytes (real
+/// ICC profiles are a few hundred kB at most).
+const MAX_PROFILE: usize = 16 << 20;
+
+/// Whether the colour profile (iCCP chunk) of the PNG `reader` holds, if
+/// it has one, inflates to at most [`MAX_PROFILE`] bytes. Only the chunks
+/// before the image data are read (iCCP must come before them); a file too
+/// broken to tell is left to the decoder's own errors. The reader is left
+/// at its start.
+fn png_profile_within_bound<R: Read + Seek>(reader: &mut R) -> std::io::Result<bool> {
+    let mut within = true;
+    reader.seek(SeekFrom::Start(8))?;
+    loop {
+        let mut header = [0u8; 8];
+        if reader.read_exact(&mut header).is_err() {
+            break;
+        }
+        let length = u32::from_be_bytes([header[0], header[1], header[2], header[3]]);
+        match &header[4..] {
+            b"IDAT" | b"IEND" => break,
+            b"iCCP" => {
+                let mut data = Vec::new();
+                reader
+                    .by_ref()
+                    .take(u64::from(length))
+                    .read_to_end(&mut data)?;
+                // A keyword of 1 to 79 bytes, its NUL, the method byte.
+                let start = data
+                    .iter()
+                    .position(|&b| b == 0)
+                    .map_or(data.len(), |n| n + 2);
+                within = !matches!(
+                    fdeflate::decompress_to_vec_bounded(
+                        data.get(start..).unwrap_or(&[]),
+                        MAX_PROFILE
+                    ),
+                    Err(fdeflate::BoundedDecompressionError::OutputTooLarge { .. })
+                );
+                break;
+            }
+            _ => {
+                reader.seek(SeekFrom::Current(i64::from(length) + 4))?;
+            }
+        }
+    }
+    reader.seek(SeekFrom::Start(0))?;
+    Ok(within)
 }
 
 /// Whether the JPEG `reader` holds ends its last scan with the end-of-image
