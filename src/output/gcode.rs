@@ -50,9 +50,11 @@ pub fn to_gcode(
     }
     // The sheet as the profile describes it (a portrait page on a
     // landscape bed is turned onto it).
+    // A name is untrusted text (a profile file's): never a line of its
+    // own, so that it cannot become a command.
     let values = [
-        profile.name.clone(),
-        paper.name.clone(),
+        on_one_line(&profile.name),
+        on_one_line(&paper.name),
         number(paper.size_mm[0]),
         number(paper.size_mm[1]),
     ];
@@ -101,6 +103,14 @@ pub fn to_gcode(
     }
     out.lines(&footer);
     Ok(out.text)
+}
+
+/// `text` with every control character (a line break, a carriage return)
+/// made a space.
+fn on_one_line(text: &str) -> String {
+    text.chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect()
 }
 
 /// `template` with each `{name}` replaced by its value (in the order of
@@ -355,6 +365,27 @@ mod tests {
             out.contains("; grbl-pen, paper bed (300 x 200 mm)"),
             "{out}"
         );
+    }
+
+    /// Issue 29.18: a name holding a line break became a G-code line of
+    /// its own (`G0 X9999 Y9999`, off the bed).
+    #[test]
+    fn a_name_never_becomes_a_line_of_its_own() {
+        let mut hostile = grbl();
+        hostile.name = "grbl\nG0 X9999 Y9999\r".into();
+        let out = to_gcode(
+            &tiny(148.0, 105.0),
+            &hostile,
+            hostile.paper("a6").unwrap(),
+            &coarse(),
+        )
+        .unwrap();
+        assert!(
+            !out.lines()
+                .any(|line| line.trim_start().starts_with("G0 X9999")),
+            "{out}"
+        );
+        assert!(out.contains("; grbl G0 X9999 Y9999 , paper"), "{out}");
     }
 
     #[test]
