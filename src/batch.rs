@@ -306,10 +306,11 @@ pub fn list_inputs(indir: &Path, skip: Option<&Path>) -> Result<(Vec<Image>, Vec
         } else if kind.is_symlink() && path.is_dir() {
             skip_it("a link to a folder (not followed)");
         } else if !(kind.is_file() || (kind.is_symlink() && path.is_file())) {
-            skip_it(if kind.is_symlink() {
-                "a broken link"
-            } else {
-                "not a regular file"
+            skip_it(match (kind.is_symlink(), path.exists()) {
+                (true, false) => "a broken link",
+                // A link to a device, a FIFO or a socket.
+                (true, true) => "a link to something that is not a regular file",
+                (false, _) => "not a regular file",
             });
         } else if is_image_name(&rel_path) {
             images.push(Image {

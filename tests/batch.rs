@@ -584,3 +584,25 @@ fn outputs_replace_the_extension() {
         "x.y/cat.tar.hpgl"
     );
 }
+
+#[cfg(unix)]
+#[test]
+fn a_link_to_a_device_is_named_for_what_it_is() {
+    // Issue 29.20: a link to /dev/zero was listed as "a broken link".
+    let dir = scratch_dir("batch-device-link");
+    let input = dir.join("in");
+    std::fs::create_dir_all(&input).unwrap();
+    std::fs::copy(data("horse.png"), input.join("horse.png")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", input.join("zero.png")).unwrap();
+    std::os::unix::fs::symlink(dir.join("gone.png"), input.join("gone.png")).unwrap();
+    let (code, stderr) = batch(&input, &dir.join("out"), &[]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("not drawn: zero.png: a link to something that is not a regular file"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("not drawn: gone.png: a broken link"),
+        "{stderr}"
+    );
+}
