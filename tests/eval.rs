@@ -526,3 +526,73 @@ fn the_layout_records_resolution_is_reserved_before_the_target_is_read() {
         "{err}"
     );
 }
+
+#[test]
+fn bad_svg_metadata_names_the_field_at_fault() {
+    // Issue 29.16: an invalid recorded frame or working size was reported
+    // as "it has no scribgen metadata".
+    let dir = scratch_dir("eval-bad-metadata");
+    let svg = dir.join("drawn.svg");
+    let camera = data("camera.png");
+    let (code, _, err) = scribgen(&[
+        "draw",
+        camera.to_str().unwrap(),
+        "-o",
+        svg.to_str().unwrap(),
+        "--points",
+        "100",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let frame = metadata_value(&text, "frame");
+    let size = metadata_value(&text, "working_size");
+    for (from, to, needle) in [
+        (
+            format!("\"frame\":\"{frame}\""),
+            "\"frame\":\"1 0 0 1 0\"".to_string(),
+            "a frame of 5 numbers, not 6",
+        ),
+        (
+            format!("\"frame\":\"{frame}\""),
+            "\"frame\":\"0 0 0 0 0 0\"".to_string(),
+            "maps no area",
+        ),
+        (
+            format!("\"frame\":\"{frame}\""),
+            "\"frame\":\"NaN 0 0 1 0 0\"".to_string(),
+            "not finite",
+        ),
+        (
+            format!("\"working_size\":\"{size}\""),
+            "\"working_size\":\"0x0\"".to_string(),
+            "a working_size that is not WxH",
+        ),
+        (
+            format!(",\"working_size\":\"{size}\""),
+            String::new(),
+            "no working_size",
+        ),
+    ] {
+        let broken = dir.join("broken.svg");
+        assert!(text.contains(&from), "{from}");
+        std::fs::write(&broken, text.replace(&from, &to)).unwrap();
+        let (code, _, err) = scribgen(&[
+            "eval",
+            broken.to_str().unwrap(),
+            "--target",
+            camera.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{needle}: {err}");
+        assert!(
+            err.contains(needle) && err.contains("--page"),
+            "{needle}: {err}"
+        );
+    }
+}
+
+/// The value of `"key":"…"` in the SVG's metadata JSON.
+fn metadata_value(text: &str, key: &str) -> String {
+    let start = text.find(&format!("\"{key}\":\"")).unwrap() + key.len() + 4;
+    text[start..][..text[start..].find('"').unwrap()].to_string()
+}

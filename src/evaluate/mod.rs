@@ -170,9 +170,9 @@ pub fn evaluate_svg(
 ) -> Result<Evaluation, Error> {
     let recorded = read::svg::metadata(text)?
         .as_ref()
-        .and_then(read::svg::frame_from_metadata);
+        .map(read::svg::frame_from_metadata);
     let frame = match (recorded, placement) {
-        (Some((frame, size)), _) => {
+        (Some(Ok((frame, size))), _) => {
             if size != (target.width() as u32, target.height() as u32) {
                 return Err(Error::usage(format!(
                     "the SVG was drawn on a {}×{} working raster but the target is {}×{}: give the same --resolution as to draw",
@@ -184,7 +184,13 @@ pub fn evaluate_svg(
             }
             frame
         }
-        (None, Some(p)) => p.frame,
+        // Typed layout flags place a drawing whose record is unusable.
+        (None | Some(Err(_)), Some(p)) => p.frame,
+        (Some(Err(why)), None) => {
+            return Err(Error::usage(format!(
+                "cannot place this SVG on the image: its scribgen metadata has {why}; give the --page, --orientation and --margin used to draw it"
+            )));
+        }
         (None, None) => {
             return Err(Error::usage(
                 "cannot place this SVG on the image: it has no scribgen metadata; give the --page, --orientation and --margin used to draw it",

@@ -125,7 +125,7 @@ pub fn parse(text: &str, source: &str) -> Result<Record, Error> {
             .ok_or_else(|| bad(&format!("has no {key}")))
     };
     let (frame, working_size) =
-        crate::read::svg::frame_from_metadata(&meta).ok_or_else(|| bad("has no frame"))?;
+        crate::read::svg::frame_from_metadata(&meta).map_err(|why| bad(&format!("has {why}")))?;
     let resolution = text_of("resolution")?
         .parse()
         .map_err(|_| bad("has a bad resolution"))?;

@@ -37,31 +37,39 @@ pub fn metadata(text: &str) -> Result<Option<Map<String, Value>>, Error> {
 }
 
 /// The frame (working pixels → mm) and working raster size recorded in the
-/// metadata by `draw`.
-pub fn frame_from_metadata(meta: &Map<String, Value>) -> Option<(Affine, (u32, u32))> {
-    let coeffs: Vec<f64> = meta
-        .get("frame")?
-        .as_str()?
+/// metadata by `draw`; else what is wrong with them, as a phrase that
+/// follows "has" (the metadata is untrusted: a frame scribgen could have
+/// written maps pixels to a page of sane size and can be inverted).
+pub fn frame_from_metadata(meta: &Map<String, Value>) -> Result<(Affine, (u32, u32)), String> {
+    let text = meta
+        .get("frame")
+        .and_then(Value::as_str)
+        .ok_or("no frame")?;
+    let coeffs: Vec<f64> = text
         .split_whitespace()
         .map(str::parse)
         .collect::<Result<_, _>>()
-        .ok()?;
-    let coeffs: [f64; 6] = coeffs.try_into().ok()?;
-    // Untrusted: a frame scribgen could have written maps pixels to a
-    // page of sane size and can be inverted.
+        .map_err(|_| "a frame that is not six numbers".to_string())?;
+    let count = coeffs.len();
+    let coeffs: [f64; 6] = coeffs
+        .try_into()
+        .map_err(|_| format!("a frame of {count} numbers, not 6"))?;
     let frame = Affine::new(coeffs);
     if !(coeffs.iter().all(|c| c.is_finite() && c.abs() <= 1e6)
         && frame.determinant().abs() > 1e-12)
     {
-        return None;
+        return Err("a frame that is not finite, too large or maps no area".into());
     }
-    let (w, h) = meta.get("working_size")?.as_str()?.split_once('x')?;
-    let (w, h): (u32, u32) = (w.parse().ok()?, h.parse().ok()?);
     let max = crate::config::MAX_RESOLUTION;
-    if !((1..=max).contains(&w) && (1..=max).contains(&h)) {
-        return None;
-    }
-    Some((frame, (w, h)))
+    let size = meta
+        .get("working_size")
+        .and_then(Value::as_str)
+        .ok_or("no working_size")?
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
+        .filter(|&(w, h)| (1..=max).contains(&w) && (1..=max).contains(&h))
+        .ok_or_else(|| format!("a working_size that is not WxH with sides from 1 to {max} px"))?;
+    Ok((frame, size))
 }
 
 /// The stroked paths of an SVG in page millimetres, one layer per distinct
