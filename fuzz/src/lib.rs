@@ -129,7 +129,7 @@ pub fn svg_eval_with(bytes: &[u8], skip_known: bool) -> Vec<Error> {
     let meta = note(scribgen::read::svg::metadata(text), &mut errors).flatten();
     let recorded = meta
         .as_ref()
-        .and_then(scribgen::read::svg::frame_from_metadata)
+        .and_then(|meta| scribgen::read::svg::frame_from_metadata(meta).ok())
         .map(|(_, size)| size)
         .filter(|&(w, h)| {
             (1..=RECORDED_SIDE_LIMIT).contains(&w) && (1..=RECORDED_SIDE_LIMIT).contains(&h)
@@ -170,7 +170,7 @@ fn within_device_limit(
         return true; // nothing drawn
     };
     let frame = meta
-        .and_then(scribgen::read::svg::frame_from_metadata)
+        .and_then(|meta| scribgen::read::svg::frame_from_metadata(meta).ok())
         .map_or(fallback, |(frame, _)| frame);
     let to_device = kurbo::Affine::scale(f64::from(scribgen::evaluate::raster::SUPERSAMPLE))
         * frame.inverse()
