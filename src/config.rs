@@ -185,8 +185,8 @@ impl Config {
 
     /// The tone style: the contour style's features over the photo's light
     /// and dark ([`crate::target::Tone`]), the line as long as the demand
-    /// needs. Three choices make the density of the line read as grey:
-    /// - a working pixel three pen widths across
+    /// needs. Four choices make the density of the line read as grey:
+    /// - a working pixel 10/3 pen widths across
     ///   ([`TargetParams::pixel_pens`]), so that the pixel-by-pixel error
     ///   compares the ink and the demand over the patch the eye reads as
     ///   one grey (three passes make it black), whatever the page and pen;
@@ -202,7 +202,9 @@ impl Config {
     ///   instead of wandering in worms (QUALITY.md, round 26).
     ///
     /// The run stops when 98 % of the error that more ink can win is won
-    /// (`until_met`), at most [`MAX_POINTS`] points.
+    /// (`until_met`), at most [`MAX_POINTS`] points. Against the default,
+    /// blind panels chose it 39 of 48 times; against a hatching tool, 5 of
+    /// 48 (QUALITY.md, rounds 24 to 27).
     pub fn tone() -> Self {
         Self {
             style: Style::Tone,
