@@ -206,3 +206,28 @@ fn an_animation_alone_needs_no_other_output() {
     let gif = std::fs::read(dir.join("growing.gif")).unwrap();
     assert!(gif.starts_with(b"GIF89a"));
 }
+
+#[test]
+fn each_psnr_says_what_it_measures() {
+    // Issue 30.5: the summary, the metadata and the chart gave three PSNRs
+    // of one drawing, unlabelled: the written curves' and the polyline's.
+    let dir = scratch_dir("psnr-labels");
+    let input = data("horse.png");
+    let (status, _, stderr) = common::scribgen_in(
+        &dir,
+        &[
+            "draw",
+            input.to_str().unwrap(),
+            "-o",
+            "a.svg",
+            "--convergence",
+            "c.svg",
+            "--points",
+            "200",
+        ],
+    );
+    assert_eq!(status, 0, "{stderr}");
+    assert!(stderr.contains("dB as written"), "{stderr}");
+    let chart = std::fs::read_to_string(dir.join("c.svg")).unwrap();
+    assert!(chart.contains("PSNR of the polyline (dB)"));
+}

@@ -398,7 +398,7 @@ fn report(
         })
         .unwrap_or_default();
     log_line!(
-        "{} points · tone {:.2} · coverage {:.2} · edge coverage {:.2} · precision {:.2} · knots {:.2} · blots {:.2} · long strokes {:.2} · ink {:.3} · PSNR {:.2} dB · {:.1} m of ink, {} pen lifts, {:.1} m pen up{fitted}{plot} · {:.2} s → {}",
+        "{} points · tone {:.2} · coverage {:.2} · edge coverage {:.2} · precision {:.2} · knots {:.2} · blots {:.2} · long strokes {:.2} · ink {:.3} · PSNR {:.2} dB as written · {:.1} m of ink, {} pen lifts, {:.1} m pen up{fitted}{plot} · {:.2} s → {}",
         drawing.point_count(),
         q.tone,
         q.coverage,

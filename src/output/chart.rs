@@ -118,7 +118,7 @@ pub fn convergence_svg(title: &str, series: &[(&str, &[GenerationStats])]) -> St
     chart = chart
         .add(label(LEFT + PLOT_W / 2.0, HEIGHT - 12.0, "generation").set("text-anchor", "middle"))
         .add(
-            Text::new("PSNR (dB)")
+            Text::new("PSNR of the polyline (dB)")
                 .set(
                     "transform",
                     format!("translate(16 {}) rotate(-90)", TOP + PLOT_H / 2.0),
