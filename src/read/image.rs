@@ -162,6 +162,12 @@ fn png_profile_within_bound<R: Read + Seek>(reader: &mut R) -> std::io::Result<b
         let length = u32::from_be_bytes([header[0], header[1], header[2], header[3]]);
         match &header[4..] {
             b"IDAT" | b"IEND" => break,
+            // A compressed profile larger than the bound is no real one
+            // (and is not read into memory to find out).
+            b"iCCP" if length as usize > MAX_PROFILE => {
+                within = false;
+                break;
+            }
             b"iCCP" => {
                 let mut data = Vec::new();
                 reader
