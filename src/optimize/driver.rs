@@ -420,10 +420,16 @@ impl Replica for LineState<'_> {
             (Placement::Append, Some(heading), Some(end)) if !jump && delta.error < 0 => {
                 let towards = (p - end).normalize();
                 let turn = towards.dot(heading);
-                let wanted = CURL_TURN.copysign(self.turning);
-                let angle = heading.cross(towards).atan2(turn);
-                1.0 - self.params.turn_penalty * (-turn).max(0.0)
-                    - self.params.curl * (1.0 - (angle - wanted).cos()) / 2.0
+                // The curl's trigonometry only where it is on: this runs
+                // for every candidate.
+                let uncurled = if self.params.curl > 0.0 {
+                    let wanted = CURL_TURN.copysign(self.turning);
+                    let angle = heading.cross(towards).atan2(turn);
+                    self.params.curl * (1.0 - (angle - wanted).cos()) / 2.0
+                } else {
+                    0.0
+                };
+                1.0 - self.params.turn_penalty * (-turn).max(0.0) - uncurled
             }
             _ => 1.0,
         };

@@ -91,32 +91,34 @@ fn probe_from<'a, R: BufRead + Seek + 'a>(reader: R, name: &str) -> Result<Probe
             "cannot decode '{name}': not a {FORMATS} image"
         )));
     }
-    if reader.format() == Some(image::ImageFormat::Png) {
-        // The PNG decoder inflates a colour profile (iCCP) up to the whole
-        // decode limit and drops the error: a small file can cost gigabytes.
-        let mut inner = reader.into_inner();
-        let profile = png_profile_within_bound(&mut inner)
-            .map_err(|e| Error::runtime(format!("cannot read '{name}': {e}")))?;
-        if !profile {
-            return Err(Error::decode(format!(
+    // Two ways a small file fools its decoder, caught before it decodes:
+    // the PNG decoder inflates a colour profile (iCCP) up to the whole
+    // decode limit and drops the error, so a small file can cost
+    // gigabytes; the JPEG decoder draws a cut-off file with grey where its
+    // end was (a PNG's checksums refuse one).
+    type Check<R> = fn(&mut R) -> std::io::Result<bool>;
+    let check: Option<(Check<R>, String)> = match reader.format() {
+        Some(image::ImageFormat::Png) => Some((
+            png_profile_within_bound,
+            format!(
                 "cannot decode '{name}': its colour profile (iCCP chunk) inflates past {} MiB, a decompression bomb: remove the profile (it is not needed to draw)",
                 MAX_PROFILE >> 20
-            )));
-        }
-        reader = ImageReader::with_format(inner, image::ImageFormat::Png);
-    }
-    if reader.format() == Some(image::ImageFormat::Jpeg) {
-        // The JPEG decoder draws a cut-off file with grey where its end
-        // was; a PNG's checksums refuse one.
-        let mut inner = reader.into_inner();
-        let ended = jpeg_is_complete(&mut inner)
-            .map_err(|e| Error::runtime(format!("cannot read '{name}': {e}")))?;
-        if !ended {
-            return Err(Error::decode(format!(
+            ),
+        )),
+        Some(image::ImageFormat::Jpeg) => Some((
+            jpeg_is_complete,
+            format!(
                 "cannot decode '{name}': the JPEG stops before its end (is the file complete?)"
-            )));
+            ),
+        )),
+        _ => None,
+    };
+    if let (Some((sound, why)), Some(format)) = (check, reader.format()) {
+        let mut inner = reader.into_inner();
+        if !sound(&mut inner).map_err(|e| Error::runtime(format!("cannot read '{name}': {e}")))? {
+            return Err(Error::decode(why));
         }
-        reader = ImageReader::with_format(inner, image::ImageFormat::Jpeg);
+        reader = ImageReader::with_format(inner, format);
     }
     reader.limits(limits());
     let broken = format!(
