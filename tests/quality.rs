@@ -180,3 +180,37 @@ fn the_detailed_preset_draws_the_astronauts_eyes_and_mouth() {
         assert!(ink > 8.0, "{feature}: {ink:.1} px of ink");
     }
 }
+
+#[test]
+fn the_paper_frames_preset_crawls_in_short_strokes_where_the_paper_style_rules_long_ones() {
+    // Issue 33: the authors' published frames are short local strokes
+    // (2–4 % of the side); the paper style's line jumps across the figure
+    // (long strokes 0.34 on the camera). The preset keeps the paper's rule
+    // (one unbroken line, 2000 points) with no stroke over 8 mm: long
+    // strokes 0.00 (QUALITY.md, "Round 28").
+    let image = image::open(common::data("camera.png")).unwrap();
+    let preset = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/presets/paper-frames.toml"
+    );
+    let config = Config::from_file(std::path::Path::new(preset), None).unwrap();
+    let frames = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
+    let paper = scribgen::draw(&image, &Config::paper(), &mut |_| {}).unwrap();
+    assert_eq!(
+        frames.document.path_count(),
+        1,
+        "the paper's line never lifts"
+    );
+    assert_eq!(frames.point_count(), 2000);
+    let long = |d: &scribgen::Drawing| d.written_quality().long_strokes.unwrap();
+    assert!(
+        long(&frames) <= 0.02,
+        "preset: long strokes {:.3}",
+        long(&frames)
+    );
+    assert!(
+        long(&paper) >= 0.2,
+        "paper style: long strokes {:.3}",
+        long(&paper)
+    );
+}
