@@ -689,3 +689,124 @@ fn a_png_colour_profile_bomb_is_refused_before_it_inflates() {
     ]);
     assert_eq!(code, 0, "{err}");
 }
+
+/// A PNG of `width` × `height` grey pixels whose image data is a few bytes
+/// of a stream far too short for them: what a small file with a huge
+/// header looks like before anything is decoded.
+fn png_claiming(width: u32, height: u32) -> Vec<u8> {
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut chunk = |kind: &[u8], data: &[u8]| {
+        let mut body = kind.to_vec();
+        body.extend(data);
+        png.extend((data.len() as u32).to_be_bytes());
+        png.extend(&body);
+        png.extend(crc32(&body).to_be_bytes());
+    };
+    let mut header = width.to_be_bytes().to_vec();
+    header.extend(height.to_be_bytes());
+    header.extend([8, 0, 0, 0, 0]); // 8-bit grey, no interlace
+    chunk(b"IHDR", &header);
+    chunk(b"IDAT", &fdeflate::compress_to_vec(&[0u8; 1024]));
+    chunk(b"IEND", &[]);
+    png
+}
+
+/// The bundled JPEG `name` with its frame header (SOF0) patched to claim
+/// `width` × `height`: a complete file of a few kB.
+fn jpeg_claiming(name: &str, width: u16, height: u16) -> Vec<u8> {
+    let mut jpeg = std::fs::read(data(name)).unwrap();
+    let sof = jpeg
+        .windows(2)
+        .position(|w| w == [0xFF, 0xC0])
+        .expect("a baseline JPEG");
+    jpeg[sof + 5..sof + 7].copy_from_slice(&height.to_be_bytes());
+    jpeg[sof + 7..sof + 9].copy_from_slice(&width.to_be_bytes());
+    jpeg
+}
+
+/// A 43-byte GIF: one black pixel on a `side` × `side` logical screen.
+fn gif_claiming(side: u16) -> Vec<u8> {
+    let mut gif = b"GIF89a".to_vec();
+    gif.extend(side.to_le_bytes());
+    gif.extend(side.to_le_bytes());
+    gif.extend([0x80, 0, 0]); // a global table of two colours
+    gif.extend([0, 0, 0, 255, 255, 255]);
+    gif.extend([0x2C, 0, 0, 0, 0, 1, 0, 1, 0, 0]); // a 1 × 1 image at 0, 0
+    gif.extend([2, 2, 0x44, 0x01, 0]); // its LZW data
+    gif.push(0x3B);
+    gif
+}
+
+#[test]
+fn a_small_file_claiming_hundreds_of_megapixels_is_refused_from_its_header() {
+    // Issue 29.5: a 2 MB PNG of 26000 × 27000, a 2.5 kB JPEG claiming as
+    // much, a 1 kB grey JPEG claiming 40000² and a 43-byte GIF with a
+    // 23000² screen each took 1.7–2.3 GB and up to 18 s. Over 179
+    // megapixels is refused before a pixel is decoded, as draw's input,
+    // as eval's target and inside a batch; an image just under it draws.
+    let bombs: [(&str, Vec<u8>, &str); 4] = [
+        (
+            "png",
+            png_claiming(26_000, 27_000),
+            "26000 × 27000 px (702 megapixels)",
+        ),
+        (
+            "jpg",
+            jpeg_claiming("building.jpg", 26_000, 27_000),
+            "(702 megapixels)",
+        ),
+        (
+            "jpg",
+            jpeg_claiming("building.jpg", 40_000, 40_000),
+            "(1600 megapixels)",
+        ),
+        (
+            "gif",
+            gif_claiming(23_000),
+            "23000 × 23000 px (529 megapixels)",
+        ),
+    ];
+    for (i, (ext, bytes, needle)) in bombs.into_iter().enumerate() {
+        assert!(bytes.len() < 64 << 10, "{ext}: {} bytes", bytes.len());
+        for command in ["draw", "eval"] {
+            let bytes = bytes.clone();
+            refuses(
+                &format!("pixel-bomb-{i}-{command}"),
+                move |d: &Path| {
+                    let bomb = d.join(format!("bomb.{ext}"));
+                    std::fs::write(&bomb, &bytes).unwrap();
+                    match command {
+                        "draw" => vec!["draw".into(), s(&bomb), "-o".into(), s(&d.join("o.svg"))],
+                        _ => vec!["eval".into(), camera(), "--target".into(), s(&bomb)],
+                    }
+                },
+                1,
+                needle,
+            );
+        }
+        // A batch goes on past a bad image and lists it as failed.
+        let dir = scratch_dir(&format!("pixel-bomb-{i}-batch"));
+        let input = dir.join("in");
+        std::fs::create_dir(&input).unwrap();
+        std::fs::write(input.join(format!("bomb.{ext}")), &bytes).unwrap();
+        let out = dir.join("out");
+        let (code, _, err) = scribgen(&["batch", &s(&input), "-o", &s(&out)]);
+        assert_eq!(code, 1, "{err}");
+        assert!(err.contains(needle), "{err}");
+        let manifest = std::fs::read_to_string(out.join("manifest.jsonl")).unwrap();
+        assert!(manifest.contains("megapixels"), "{manifest}");
+        assert!(!out.join("bomb.svg").exists(), "a drawing of the bomb");
+    }
+    let dir = scratch_dir("pixel-bomb-under");
+    let under = dir.join("under.png");
+    std::fs::write(&under, png_claiming(13_000, 13_700)).unwrap();
+    let (code, _, err) = scribgen(&["draw", &s(&under), "-o", &s(&dir.join("o.svg"))]);
+    assert!(
+        !err.contains("megapixels"),
+        "178 megapixels are decoded, not refused: {err}"
+    );
+    assert_eq!(
+        code, 1,
+        "the short image data is refused by the decoder: {err}"
+    );
+}

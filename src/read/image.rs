@@ -10,6 +10,12 @@ use std::path::Path;
 
 /// Largest accepted width or height, pixels.
 pub const MAX_SIDE: u32 = 40_000;
+/// Most pixels an image may have (Pillow's decompression-bomb bound, twice
+/// its 89.5-megapixel warning): a 200-byte header can claim gigapixels,
+/// and decoding them costs seconds and gigabytes whatever the file's size.
+/// No drawing needs more: the working raster is at most
+/// [`crate::MAX_RESOLUTION`] px a side.
+pub const MAX_PIXELS: u64 = 179_000_000;
 /// Largest decoded size, bytes, a copy made by the EXIF rotation included
 /// (a 100-megapixel 16-bit RGBA photo is 800 MB). The process's memory
 /// budget bounds it further with everything else a run holds.
@@ -135,6 +141,16 @@ fn probe_from<'a, R: BufRead + Seek + 'a>(reader: R, name: &str) -> Result<Probe
         orientation,
         name: name.to_string(),
     };
+    let (width, height) = probe.decoder.dimensions();
+    let pixels = u64::from(width) * u64::from(height);
+    if pixels > MAX_PIXELS {
+        return Err(Error::decode(format!(
+            "'{name}' is {width} × {height} px ({} megapixels), more than the {} scribgen decodes: downscale it first (a drawing uses at most {} px a side)",
+            pixels / 1_000_000,
+            MAX_PIXELS / 1_000_000,
+            crate::MAX_RESOLUTION
+        )));
+    }
     // image 0.25 checks `max_alloc` only in `ImageReader::decode`; with a
     // decoder of our own (for EXIF orientation) the budget is checked here,
     // the rotation's copy included.
