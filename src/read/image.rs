@@ -145,7 +145,7 @@ fn probe_from<'a, R: BufRead + Seek + 'a>(reader: R, name: &str) -> Result<Probe
     let pixels = u64::from(width) * u64::from(height);
     if pixels > MAX_PIXELS {
         return Err(Error::decode(format!(
-            "'{name}' is {width} × {height} px ({} megapixels), more than the {} scribgen decodes: downscale it first (a drawing uses at most {} px a side)",
+            "'{name}' is too large to decode: {width} × {height} px ({} megapixels), more than the {} scribgen takes; downscale it first (a drawing uses at most {} px a side)",
             pixels / 1_000_000,
             MAX_PIXELS / 1_000_000,
             crate::MAX_RESOLUTION
@@ -369,13 +369,13 @@ mod tests {
         out
     }
 
-    /// The header of a `side × side` 8-bit gray PNG with EXIF orientation
-    /// `orientation`, and no pixels.
+    /// The header of a `side × side` 16-bit RGBA PNG (8 bytes a pixel)
+    /// with EXIF orientation `orientation`, and no pixels.
     fn png_header(side: u32, orientation: u16) -> Vec<u8> {
         let mut bytes = b"\x89PNG\r\n\x1a\n".to_vec();
         let mut ihdr = side.to_be_bytes().to_vec();
         ihdr.extend_from_slice(&side.to_be_bytes());
-        ihdr.extend_from_slice(&[8, 0, 0, 0, 0]);
+        ihdr.extend_from_slice(&[16, 6, 0, 0, 0]);
         bytes.extend(chunk(b"IHDR", &ihdr));
         let mut exif = b"MM\0*\0\0\0\x08\0\x01\x01\x12\0\x03\0\0\0\x01".to_vec();
         exif.extend_from_slice(&orientation.to_be_bytes());
@@ -388,19 +388,20 @@ mod tests {
 
     #[test]
     fn the_copy_an_exif_rotation_makes_counts_against_the_decode_budget() {
-        // 33 000² gray is 1.09 GB: within the budget unrotated, twice that
-        // with a quarter turn, which must be refused before decoding.
+        // 12 000² 16-bit RGBA is 1.15 GB: within the budget unrotated,
+        // twice that with a quarter turn, which must be refused before
+        // decoding.
         let (turned, upright, small) = (
-            png_header(33_000, 6),
-            png_header(33_000, 1),
+            png_header(12_000, 6),
+            png_header(12_000, 1),
             png_header(300, 6),
         );
         let e = probe_bytes(&turned, "turned.png").err().expect("refused");
         assert!(e.message.contains("too large to decode"), "{e}");
         let upright = probe_bytes(&upright, "upright.png").unwrap();
-        assert_eq!(upright.decoded_bytes(), 33_000 * 33_000);
+        assert_eq!(upright.decoded_bytes(), 12_000 * 12_000 * 8);
         let small = probe_bytes(&small, "small.png").unwrap();
-        assert_eq!(small.decoded_bytes(), 2 * 300 * 300);
+        assert_eq!(small.decoded_bytes(), 2 * 300 * 300 * 8);
         assert_eq!(small.dimensions(), (300, 300));
     }
 
