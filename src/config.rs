@@ -306,6 +306,13 @@ pub const MAX_PAGE_MM: f64 = 10_000.0;
 /// once the layout turns it into pixels): the scorer's work per candidate
 /// grows with it.
 pub const MAX_PEN_WIDTH_PX: f64 = 64.0;
+/// Thinnest pen in working pixels (`--pen-width`, and every pen once the
+/// layout turns its mm into pixels): half a sub-pixel of the scorer's
+/// 4 × 4 coverage mask. A thinner line passes between the sub-pixel
+/// centres most of the way and the drawing comes out faint or blank (on
+/// the camera, coverage 0.63 at 0.128 px, 0.26 at 0.096 px, nothing at
+/// 0.008 px, the 10 m page).
+pub const MIN_PEN_WIDTH_PX: f64 = 0.125;
 
 impl Config {
     /// Checks every value, with a message naming the flag and the valid range.
@@ -330,7 +337,7 @@ impl Config {
         }
         check_target_params(&self.target)?;
         if let Some(px) = self.pen_width_px {
-            range("--pen-width", px, 0.05, MAX_PEN_WIDTH_PX)?;
+            range("--pen-width", px, MIN_PEN_WIDTH_PX, MAX_PEN_WIDTH_PX)?;
         }
         range("pen_width_mm", self.pen_width_mm, 0.01, 50.0)?;
         range("--lookahead", self.lookahead, 0.0, 100.0)?;

@@ -62,7 +62,7 @@ mod vector;
 pub use compose::CompositeMode;
 pub use config::{
     Config, MAX_COMPOSITE, MAX_EVALUATIONS, MAX_PAGE_MM, MAX_PEN_WIDTH_PX, MAX_PENS, MAX_POINTS,
-    MAX_POPULATION, MAX_RESOLUTION, MAX_SIGMA, Style, check_target_params,
+    MAX_POPULATION, MAX_RESOLUTION, MAX_SIGMA, MIN_PEN_WIDTH_PX, Style, check_target_params,
 };
 pub use error::{Error, ErrorKind};
 // The facade: the types a caller fills a Config with or gets back from
@@ -245,20 +245,37 @@ fn target_for(
     ))
 }
 
-/// Refuses a pen wider than the scorer's limit on this page.
+/// Refuses a pen wider than the scorer's limit on this page, or thinner
+/// than the working raster can see ([`MIN_PEN_WIDTH_PX`]; a 0.3 mm pen on
+/// a 10 m page is 0.008 px at 256, and its drawing was blank).
 fn check_pen_widths(config: &Config, layout: &Layout, specs: &[RunSpec]) -> Result<(), Error> {
-    match (0..specs.len()).find(|&k| 2.0 * specs[k].pen_radius > MAX_PEN_WIDTH_PX) {
-        Some(k) => {
-            let pen = config.pen_of_layer(k, layout);
-            Err(Error::usage(format!(
-                "the pen '{}:{}' is {:.0} working pixels wide on this page, more than the {MAX_PEN_WIDTH_PX} allowed: use a thinner pen, a larger page or a lower --resolution",
-                pen.color,
-                pen.width_mm,
-                2.0 * specs[k].pen_radius
-            )))
-        }
-        None => Ok(()),
+    let width = |k: usize| 2.0 * specs[k].pen_radius;
+    if let Some(k) = (0..specs.len()).find(|&k| width(k) > MAX_PEN_WIDTH_PX) {
+        let pen = config.pen_of_layer(k, layout);
+        return Err(Error::usage(format!(
+            "the pen '{}:{}' is {:.0} working pixels wide on this page, more than the {MAX_PEN_WIDTH_PX} allowed: use a thinner pen, a larger page or a lower --resolution",
+            pen.color,
+            pen.width_mm,
+            width(k)
+        )));
     }
+    if let Some(k) = (0..specs.len()).find(|&k| width(k) < MIN_PEN_WIDTH_PX) {
+        let pen = config.pen_of_layer(k, layout);
+        // The pen's width in pixels grows with the raster's side.
+        let enough = (f64::from(config.target.resolution) * MIN_PEN_WIDTH_PX / width(k)).ceil();
+        let finer = if enough <= f64::from(MAX_RESOLUTION) {
+            format!("--resolution {enough} or more")
+        } else {
+            "a higher --resolution".to_string()
+        };
+        return Err(Error::usage(format!(
+            "the pen '{}:{}' is {:.3} working pixels wide on this page, too thin for the working raster to lay ink (at least {MIN_PEN_WIDTH_PX}): use a wider pen, a smaller page or {finer}",
+            pen.color,
+            pen.width_mm,
+            width(k)
+        )));
+    }
+    Ok(())
 }
 
 /// The runs as a document on `layout`. Smoothed curves may bulge a

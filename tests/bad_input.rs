@@ -810,3 +810,49 @@ fn a_small_file_claiming_hundreds_of_megapixels_is_refused_from_its_header() {
         "the short image data is refused by the decoder: {err}"
     );
 }
+
+#[test]
+fn a_pen_too_thin_for_the_working_raster_is_refused_not_drawn_blank() {
+    // Issue 29.13: the largest page, 10 m, made the default 0.3 mm pen
+    // 0.008 working pixels wide and the drawing blank, with exit 0. A
+    // pen under 0.125 px (half a sub-pixel of the coverage mask) is
+    // refused by name, with the three ways out; a finer raster draws it.
+    for (page, finer) in [
+        ("10000x10000mm", "a higher --resolution"),
+        ("1000x1000mm", "--resolution 409 or more"),
+    ] {
+        refuses(
+            &format!("thin-pen-{page}"),
+            |d: &Path| {
+                vec![
+                    "draw".into(),
+                    camera(),
+                    "--page".into(),
+                    page.into(),
+                    "-o".into(),
+                    s(&d.join("o.svg")),
+                ]
+            },
+            2,
+            &format!(
+                "too thin for the working raster to lay ink (at least 0.125): use a wider pen, a smaller page or {finer}"
+            ),
+        );
+    }
+    let dir = scratch_dir("thin-pen-finer-raster");
+    let out = dir.join("o.svg");
+    let (code, _, err) = scribgen(&[
+        "draw",
+        &camera(),
+        "--page",
+        "1000x1000mm",
+        "--resolution",
+        "409",
+        "--points",
+        "200",
+        "-o",
+        &s(&out),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(std::fs::read_to_string(&out).unwrap().contains("<path"));
+}
