@@ -473,6 +473,20 @@ impl Config {
         Self::deserialize(merged)
     }
 
+    /// These settings as a drawing's metadata, `--json` and the HP-GL
+    /// layout record show them: a plotter profile file by its name and
+    /// checksum, not its path ([`profile::PlotterChoice::recorded`]).
+    pub fn recorded(&self) -> Self {
+        Self {
+            plotters: self
+                .plotters
+                .iter()
+                .map(profile::PlotterChoice::recorded)
+                .collect(),
+            ..self.clone()
+        }
+    }
+
     /// The layout of a `raster` (working pixels, width and height) made from
     /// a photo of `photo` pixels: the page, margins and plotters of this
     /// config ([`Layout::fit_within`]).

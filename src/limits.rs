@@ -30,6 +30,22 @@ pub fn human(bytes: u64) -> String {
     }
 }
 
+/// Untrusted `text` (a value read from a file) as an error message may
+/// quote it: on one line, control characters made spaces, and at most 80
+/// characters.
+pub fn quoted(text: &str) -> String {
+    const MOST: usize = 80;
+    let mut shown: String = text
+        .chars()
+        .take(MOST)
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    if text.chars().nth(MOST).is_some() {
+        shown.push('…');
+    }
+    shown
+}
+
 /// Reads at most `limit` bytes from `reader`; more is an error naming
 /// `what` and the limit.
 pub fn read_limited(reader: impl Read, limit: u64, what: &str) -> Result<Vec<u8>, Error> {

@@ -176,6 +176,32 @@ impl PlotterChoice {
         let paper = profile.paper(&self.paper)?.clone();
         Ok((profile, paper))
     }
+
+    /// This choice as a drawing's metadata records it: a built-in profile
+    /// by its name; a profile file by its file name and a checksum of its
+    /// contents (`my-plotter.toml, fnv1a64 626cbfe02ebb433e`), never by
+    /// its path, which names the user's folders in files that get shared.
+    /// Eval never opens a file a record names anyway: the user types the
+    /// profile file again, and the checksum tells them which one.
+    pub fn recorded(&self) -> Self {
+        if Profile::builtin(&self.profile).is_ok() {
+            return self.clone();
+        }
+        let path = Path::new(&self.profile);
+        let name = path.file_name().map_or_else(
+            || self.profile.clone(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        let contents = crate::limits::read_file(path, crate::limits::MAX_PROFILE_BYTES, "")
+            .map_or_else(
+                |_| "unread".to_string(),
+                |bytes| crate::output::record::fnv1a64(&bytes),
+            );
+        Self {
+            profile: format!("{name}, fnv1a64 {contents}"),
+            paper: self.paper.clone(),
+        }
+    }
 }
 
 impl Profile {

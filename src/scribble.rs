@@ -162,7 +162,7 @@ pub fn metadata(
         ("seed".into(), config.seed.to_string()),
         (
             "config".into(),
-            serde_json::to_string(config).expect("config serialises"),
+            serde_json::to_string(&config.recorded()).expect("config serialises"),
         ),
         (
             "working_size".into(),

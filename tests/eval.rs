@@ -596,3 +596,62 @@ fn metadata_value(text: &str, key: &str) -> String {
     let start = text.find(&format!("\"{key}\":\"")).unwrap() + key.len() + 4;
     text[start..][..text[start..].find('"').unwrap()].to_string()
 }
+
+/// Issue 29.19: the SVG and the HP-GL layout record carried the absolute
+/// path of a `--profile` file (the user's name and folders, in files that
+/// get shared). They record its file name and a checksum instead, which
+/// eval's message names when it asks for the file.
+#[test]
+fn a_profile_file_is_recorded_by_name_and_checksum_not_by_path() {
+    let dir = scratch_dir("eval-profile-path");
+    let folder = dir.join("private-folder");
+    std::fs::create_dir(&folder).unwrap();
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/plotter-profiles/hp7550a.toml"),
+        folder.join("mine.toml"),
+    )
+    .unwrap();
+    let profile = folder.join("mine.toml");
+    let (hpgl, svg) = (dir.join("a.hpgl"), dir.join("a.svg"));
+    let input = data("horse.png");
+    let (code, json, err) = scribgen(&[
+        "draw",
+        input.to_str().unwrap(),
+        "--profile",
+        profile.to_str().unwrap(),
+        "-o",
+        hpgl.to_str().unwrap(),
+        "-o",
+        svg.to_str().unwrap(),
+        "--points",
+        "200",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let checksum = scribgen::output::record::fnv1a64(&std::fs::read(&profile).unwrap());
+    let record = std::fs::read_to_string(dir.join("a.hpgl.scribgen.json")).unwrap();
+    for (what, text) in [
+        ("svg", std::fs::read_to_string(&svg).unwrap()),
+        ("record", record),
+        ("--json", json),
+    ] {
+        assert!(!text.contains("private-folder"), "{what} holds the path");
+        assert!(
+            text.contains(&format!("mine.toml, fnv1a64 {checksum}")),
+            "{what} lacks the name and checksum"
+        );
+    }
+    let (code, _, err) = scribgen(&[
+        "eval",
+        hpgl.to_str().unwrap(),
+        "--target",
+        input.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!(
+            "names the profile file 'mine.toml, fnv1a64 {checksum}'"
+        )),
+        "{err}"
+    );
+}

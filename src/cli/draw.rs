@@ -368,7 +368,7 @@ fn report(
             "plot_time_s": plot_times.first().map(|t| t.1),
             "curves": curves.map(|c| c.0),
             "catmull_rom_curves": curves.map(|c| c.1),
-            "config": config,
+            "config": config.recorded(),
         });
         super::write_stdout(format!("{summary}\n").as_bytes())?;
     }

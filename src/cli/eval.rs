@@ -409,8 +409,9 @@ fn recorded_plotter(args: &EvalArgs, record: &Record) -> Result<(Profile, Paper)
         (Err(_), Some(typed)) => Profile::load(typed)?,
         (Err(_), None) => {
             return Err(Error::usage(format!(
-                "the layout record of '{}' names a profile file, not a built-in profile: eval opens no file a record names; give that profile as --profile FILE.toml",
-                args.file.display()
+                "the layout record of '{}' names the profile file '{}', not a built-in profile: eval opens no file a record names; give that profile as --profile FILE.toml",
+                args.file.display(),
+                crate::limits::quoted(&record.profile)
             )));
         }
     };

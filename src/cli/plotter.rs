@@ -126,18 +126,7 @@ fn plotters_of(
     for &language in languages {
         match given {
             Some(p) if p.language == language => {
-                // A profile file is named by its full path, so that the
-                // layout record finds it again from any folder.
-                let typed = args.profile.clone().map(|name| {
-                    let path = std::path::Path::new(&name);
-                    if path.is_file() {
-                        path.canonicalize()
-                            .map_or(name, |full| full.display().to_string())
-                    } else {
-                        name
-                    }
-                });
-                list.push((p.clone(), typed, true));
+                list.push((p.clone(), args.profile.clone(), true));
             }
             _ => list.push((
                 Profile::builtin(default_profile(language))?,
@@ -384,7 +373,13 @@ impl Plotters {
     /// `eval` ([`crate::output::record`]).
     pub fn record(&self, doc: &crate::document::Document, format: Format, file: &[u8]) -> String {
         let p = self.for_format(format);
-        crate::output::record::to_json(doc, file, &p.choice.profile, &p.profile, &p.paper)
+        crate::output::record::to_json(
+            doc,
+            file,
+            &p.choice.recorded().profile,
+            &p.profile,
+            &p.paper,
+        )
     }
 
     /// The profile and paper of `format`'s plotter.

@@ -104,7 +104,7 @@ impl From<&Entry> for SummaryRow {
 /// The summary as JSON: settings and one row per backbone.
 pub fn summary_json(config: &Config, entries: &[Entry]) -> String {
     let rows: Vec<SummaryRow> = entries.iter().map(SummaryRow::from).collect();
-    let value = serde_json::json!({ "config": config, "backbones": rows });
+    let value = serde_json::json!({ "config": config.recorded(), "backbones": rows });
     let mut out = serde_json::to_string_pretty(&value).expect("summary serialises");
     out.push('\n');
     out

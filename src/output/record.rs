@@ -71,8 +71,9 @@ pub fn fnv1a64(bytes: &[u8]) -> String {
 }
 
 /// The record of `doc` written as `file` (the plotter file's bytes) for
-/// `profile` on `paper`; `profile_name` is how draw was given the profile,
-/// so eval can load it again.
+/// `profile` on `paper`; `profile_name` names the profile: a built-in's
+/// name, which eval loads again, or a profile file's name and checksum
+/// ([`crate::profile::PlotterChoice::recorded`]), which the user types.
 pub fn to_json(
     doc: &Document,
     file: &[u8],
