@@ -856,3 +856,37 @@ fn a_pen_too_thin_for_the_working_raster_is_refused_not_drawn_blank() {
     assert_eq!(code, 0, "{err}");
     assert!(std::fs::read_to_string(&out).unwrap().contains("<path"));
 }
+
+#[test]
+fn a_failed_stdout_replaces_no_file_output() {
+    // Issue 29.17: `-o keep.svg -o - > /dev/full` exited 1 with keep.svg
+    // already replaced. Standard output is now written before the files
+    // are renamed into place, and its failure discards them.
+    let dir = scratch_dir("stdout-full");
+    let keep = dir.join("keep.svg");
+    std::fs::write(&keep, "OLD").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_scribgen"))
+        .args([
+            "draw",
+            &camera(),
+            "-o",
+            &s(&keep),
+            "-o",
+            "-",
+            "--points",
+            "100",
+        ])
+        .current_dir(&dir)
+        .stdout(std::fs::File::create("/dev/full").unwrap())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot write to stdout"), "{err}");
+    assert_eq!(std::fs::read_to_string(&keep).unwrap(), "OLD");
+    assert_eq!(
+        common::files_in(&dir),
+        ["keep.svg"],
+        "a temporary file was left"
+    );
+}

@@ -5,7 +5,7 @@ use super::progress::Progress;
 use super::{ScribbleArgs, check_png_size, refuse_input_as_output, side_output_format};
 use crate::optimize::Algo;
 use crate::output::animation::{self, AnimationFormat};
-use crate::output::file::{Format, check_writable, write_set};
+use crate::output::file::{Format, check_writable, write_set_then};
 use crate::output::plot::PlotterFrame;
 use crate::{Config, Drawing, Error};
 use clap::Args;
@@ -120,10 +120,13 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
         .filter(|f| !is_stdio(&f.0))
         .map(|(p, b)| (p.as_path(), b.as_slice()))
         .collect();
-    write_set(&set)?;
-    if let Some((_, bytes)) = files.iter().find(|f| is_stdio(&f.0)) {
-        super::write_stdout(bytes)?;
-    }
+    // Standard output is written before the files are renamed into
+    // place, so that when it fails (a full pipe, /dev/full) no file is.
+    let stdout = files.iter().find(|f| is_stdio(&f.0));
+    write_set_then(&set, || match stdout {
+        Some((_, bytes)) => super::write_stdout(bytes),
+        None => Ok(()),
+    })?;
     report(args, &drawing, &config, &files, &plot_times, seconds)
 }
 

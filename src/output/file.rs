@@ -124,6 +124,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 /// others old. The renames run under the same lock the signal handler takes
 /// ([`remove_temporaries`]), so an interrupt lands before or after them.
 pub fn write_set(files: &[(&Path, &[u8])]) -> Result<(), Error> {
+    write_set_then(files, || Ok(()))
+}
+
+/// [`write_set`] with one more output, `last`, written once every
+/// temporary file is (standard output, which cannot be taken back): when
+/// it fails, the temporaries are removed and no file is replaced.
+pub fn write_set_then(
+    files: &[(&Path, &[u8])],
+    last: impl FnOnce() -> Result<(), Error>,
+) -> Result<(), Error> {
     let mut temps: Vec<PathBuf> = Vec::with_capacity(files.len());
     let discard = |temps: &[PathBuf]| {
         for t in temps {
@@ -157,6 +167,10 @@ pub fn write_set(files: &[(&Path, &[u8])]) -> Result<(), Error> {
                 e,
             ));
         }
+    }
+    if let Err(e) = last() {
+        discard(&temps);
+        return Err(e);
     }
     let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
     let mut failure = None;
