@@ -14,9 +14,10 @@
 //! - a shard `i/n` takes the images at positions ≡ i − 1 (mod n) of the full
 //!   list, and writes its own manifest, so concurrent shards share no file;
 //! - with `resume`, an image is skipped only when its outputs are complete
-//!   (every file's size and SHA-256 match its manifest record) and were
-//!   made with the same settings (the record's settings hash); the rest are
-//!   drawn again, and the report says why;
+//!   (every file's size and SHA-256 match its manifest record, the layout
+//!   records beside HP-GL files included) and were made from the same
+//!   image (its SHA-256) with the same settings (the record's settings
+//!   hash); the rest are drawn again, and the report says why;
 //! - each image's record is appended to the manifest (and synced) as soon
 //!   as its outputs are written, so a run stopped in any way (Ctrl-C,
 //!   SIGTERM, kill -9, a full disk) leaves a manifest that agrees with the
@@ -168,6 +169,16 @@ pub fn fnv1a64_bytes(bytes: &[u8]) -> u64 {
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
     hex(&sha2::Sha256::digest(bytes))
+}
+
+/// SHA-256 of the file at `path`, lowercase hex, read in blocks (an input
+/// image may be hundreds of megabytes).
+fn file_sha256(path: &Path) -> std::io::Result<String> {
+    use sha2::Digest;
+    let mut file = std::fs::File::open(path)?;
+    let mut hasher = sha2::Sha256::new();
+    std::io::copy(&mut file, &mut hasher)?;
+    Ok(hex(&hasher.finalize()))
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -423,6 +434,17 @@ impl FileCheck {
     }
 }
 
+/// A file written beside an output (an HP-GL file's layout record, which
+/// eval needs), with its check.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BesideCheck {
+    /// Relative to the output folder, `/` separated.
+    pub path: String,
+    /// Its size and hash.
+    #[serde(flatten)]
+    pub check: FileCheck,
+}
+
 /// One manifest line: an image and what became of it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Record {
@@ -438,6 +460,14 @@ pub struct Record {
     /// images only).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub files: Vec<FileCheck>,
+    /// The files written beside the outputs, with their checks: an
+    /// output without its layout record is incomplete.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub beside: Vec<BesideCheck>,
+    /// SHA-256 of the input image as it was drawn, so that `resume`
+    /// draws a replaced image again (drawn images only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_sha256: Option<String>,
     /// Hash of every setting that decides the files ([`settings_hash`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settings: Option<String>,
@@ -816,6 +846,8 @@ fn process(p: &Planned, cx: &Context<'_>) -> Outcome {
         input_hex: (!utf8).then(|| hex(&p.image.rel_bytes)),
         outputs: p.outputs.iter().map(|o| o.0.clone()).collect(),
         files: Vec::new(),
+        beside: Vec::new(),
+        input_sha256: None,
         settings: Some(cx.settings.clone()),
         seed: p.seed,
         metrics: None,
@@ -852,10 +884,12 @@ fn process(p: &Planned, cx: &Context<'_>) -> Outcome {
         }
     }
     let status = match draw_one(p, cx) {
-        Ok((metrics, points, files)) => {
-            record.metrics = Some(metrics);
-            record.points = Some(points);
-            record.files = files;
+        Ok(drawn) => {
+            record.metrics = Some(drawn.metrics);
+            record.points = Some(drawn.points);
+            record.files = drawn.files;
+            record.beside = drawn.beside;
+            record.input_sha256 = Some(drawn.input_sha256);
             Status::Drawn
         }
         Err(e) => {
@@ -888,17 +922,33 @@ fn resumable<'c>(p: &Planned, cx: &'c Context<'_>) -> Result<&'c (Record, String
     if record.files.len() != p.outputs.len() {
         return Err(Some("its outputs were not all recorded".into()));
     }
-    for ((rel, path), check) in p.outputs.iter().zip(&record.files) {
+    let beside = record
+        .beside
+        .iter()
+        .map(|b| (&b.path, cx.outdir.join(&b.path), &b.check));
+    let outputs = p
+        .outputs
+        .iter()
+        .zip(&record.files)
+        .map(|((rel, path), check)| (rel, path.clone(), check));
+    for (rel, path, check) in outputs.chain(beside) {
         if !path.exists() {
             return Err(Some(format!("'{rel}' is missing")));
         }
-        if !check.matches(path) {
+        if !check.matches(&path) {
             return Err(Some(format!(
                 "'{rel}' is incomplete or changed (size or SHA-256 differ from the manifest)"
             )));
         }
     }
-    Ok(entry)
+    let input = cx.batch.indir.join(&p.image.rel_path);
+    match &record.input_sha256 {
+        Some(hash) if file_sha256(&input).is_ok_and(|h| &h == hash) => Ok(entry),
+        Some(_) => Err(Some("its input image changed since it was drawn".into())),
+        None => Err(Some(
+            "its input image was not recorded (drawn by an older scribgen)".into(),
+        )),
+    }
 }
 
 /// Creates the folders from `outdir` down to `path`'s, refusing any that
@@ -936,9 +986,22 @@ fn output_folder(outdir: &Path, path: &Path) -> Result<(), Error> {
 /// Reads, draws and writes one image: its memory reserved first (waiting
 /// for other images to leave room), every output rendered before any is
 /// written, and all written as a set.
-fn draw_one(p: &Planned, cx: &Context<'_>) -> Result<(Metrics, usize, Vec<FileCheck>), Error> {
+/// What drawing one image made, for its manifest line.
+struct Drawn {
+    metrics: Metrics,
+    points: usize,
+    files: Vec<FileCheck>,
+    beside: Vec<BesideCheck>,
+    input_sha256: String,
+}
+
+fn draw_one(p: &Planned, cx: &Context<'_>) -> Result<Drawn, Error> {
     let batch = cx.batch;
     let path = batch.indir.join(&p.image.rel_path);
+    // Hashed before it is read: an image replaced while it is drawn is
+    // drawn again by the next resume, never trusted as the new one.
+    let input_sha256 = file_sha256(&path)
+        .map_err(|e| Error::runtime(format!("cannot read '{}': {e}", path.display())))?;
     let probe = crate::read::image::probe_file(&path)?;
     let config = Config {
         seed: p.seed,
@@ -955,14 +1018,16 @@ fn draw_one(p: &Planned, cx: &Context<'_>) -> Result<(Metrics, usize, Vec<FileCh
     for (_, path) in &p.outputs {
         output_folder(&cx.outdir, path)?;
     }
-    let besides: Vec<(PathBuf, Vec<u8>)> = p
+    let besides: Vec<(String, PathBuf, Vec<u8>)> = p
         .outputs
         .iter()
         .zip(&files)
         .zip(&batch.formats)
-        .filter_map(|(((_, path), bytes), &format)| {
+        .filter_map(|(((rel, path), bytes), &format)| {
             let beside = cx.render.beside(&drawing, format, bytes)?;
-            Some((crate::output::record::path_for(path), beside))
+            let rel = crate::output::record::path_for(Path::new(rel));
+            let rel = rel.to_string_lossy().into_owned();
+            Some((rel, crate::output::record::path_for(path), beside))
         })
         .collect();
     let set: Vec<(&Path, &[u8])> = p
@@ -970,7 +1035,7 @@ fn draw_one(p: &Planned, cx: &Context<'_>) -> Result<(Metrics, usize, Vec<FileCh
         .iter()
         .map(|(_, path)| path)
         .zip(&files)
-        .chain(besides.iter().map(|(path, bytes)| (path, bytes)))
+        .chain(besides.iter().map(|(_, path, bytes)| (path, bytes)))
         .map(|(path, bytes)| (path.as_path(), bytes.as_slice()))
         .collect();
     write_set(&set)?;
@@ -978,8 +1043,19 @@ fn draw_one(p: &Planned, cx: &Context<'_>) -> Result<(Metrics, usize, Vec<FileCh
         .smoothed_quality
         .as_ref()
         .unwrap_or(&drawing.quality);
-    let checks = files.iter().map(|b| FileCheck::of(b)).collect();
-    Ok((quality.into(), drawing.point_count(), checks))
+    Ok(Drawn {
+        metrics: quality.into(),
+        points: drawing.point_count(),
+        files: files.iter().map(|b| FileCheck::of(b)).collect(),
+        beside: besides
+            .iter()
+            .map(|(rel, _, bytes)| BesideCheck {
+                path: rel.clone(),
+                check: FileCheck::of(bytes),
+            })
+            .collect(),
+        input_sha256,
+    })
 }
 
 /// The manifest: one JSON object per line.

@@ -606,3 +606,61 @@ fn a_link_to_a_device_is_named_for_what_it_is() {
         "{stderr}"
     );
 }
+
+#[test]
+fn resume_draws_again_a_replaced_image_and_an_hpgl_file_without_its_record() {
+    // Issue 29.7: an input replaced by another image of the same name was
+    // "skipped (outputs complete, same settings)", its stale drawing
+    // kept. Issue 29.8: with the HP-GL layout record deleted or damaged,
+    // the image was skipped and `eval out/a.hpgl` then failed.
+    let dir = scratch_dir("batch-resume-stale");
+    let input = dir.join("in");
+    std::fs::create_dir(&input).unwrap();
+    std::fs::copy(data("camera.png"), input.join("a.png")).unwrap();
+    std::fs::copy(data("horse.png"), input.join("b.png")).unwrap();
+    let out = dir.join("out");
+    let formats = ["--format", "svg,hpgl"];
+    let (code, stderr) = batch(&input, &out, &formats);
+    assert_eq!(code, 0, "{stderr}");
+    let first = outputs(&out);
+    let resume = ["--format", "svg,hpgl", "--resume", "-q"];
+    let redrawn = |stderr: &str, n: usize| {
+        assert!(
+            summary(stderr)
+                .starts_with(&format!("2 images: {n} drawn, 0 failed, {} skipped", 2 - n)),
+            "{stderr}"
+        );
+    };
+
+    std::fs::copy(data("coffee.png"), input.join("a.png")).unwrap();
+    let (code, stderr) = batch(&input, &out, &resume);
+    assert_eq!(code, 0, "{stderr}");
+    redrawn(&stderr, 1);
+    assert_ne!(
+        outputs(&out)["a.svg"],
+        first["a.svg"],
+        "the new image drawn"
+    );
+    assert_eq!(outputs(&out)["b.svg"], first["b.svg"]);
+
+    for damage in ["remove", "truncate"] {
+        let record = out.join("b.hpgl.scribgen.json");
+        match damage {
+            "remove" => std::fs::remove_file(&record).unwrap(),
+            _ => std::fs::write(&record, "{").unwrap(),
+        }
+        let (code, stderr) = batch(&input, &out, &resume);
+        assert_eq!(code, 0, "{stderr}");
+        redrawn(&stderr, 1);
+        let (code, _, err) = scribgen(&[
+            "eval",
+            &s(&out.join("b.hpgl")),
+            "--target",
+            &s(&input.join("b.png")),
+        ]);
+        assert_eq!(code, 0, "{damage}: {err}");
+    }
+    let (code, stderr) = batch(&input, &out, &resume);
+    assert_eq!(code, 0, "{stderr}");
+    redrawn(&stderr, 0);
+}
