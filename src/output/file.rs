@@ -11,12 +11,16 @@ use std::sync::Mutex;
 static IN_FLIGHT: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
 /// Deletes every temporary file still being written: for an interrupt
-/// handler, so that Ctrl-C leaves nothing behind.
+/// handler, so that Ctrl-C leaves nothing behind. The list stays locked
+/// for the rest of the process, so no new temporary file can be made
+/// between this and the handler's exit (the main thread, still running,
+/// waits at its next one).
 pub fn remove_temporaries() {
     let files = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
     for path in files.iter() {
         let _ = std::fs::remove_file(path);
     }
+    std::mem::forget(files);
 }
 
 /// The output formats, chosen by file extension.
@@ -109,6 +113,7 @@ pub fn check_writable(path: &Path) -> Result<(), Error> {
     let probe = tempfile_in(&dir, path)?;
     drop(probe.file);
     let _ = std::fs::remove_file(&probe.path);
+    untrack(&probe.path);
     Ok(())
 }
 
@@ -138,7 +143,7 @@ pub fn write_set_then(
     let discard = |temps: &[PathBuf]| {
         for t in temps {
             let _ = std::fs::remove_file(t);
-            track(t, false);
+            untrack(t);
         }
     };
     for &(path, bytes) in files {
@@ -150,7 +155,6 @@ pub fn write_set_then(
                 return Err(e);
             }
         };
-        track(&temp.path, true);
         temps.push(temp.path.clone());
         if let Err(e) = temp
             .file
@@ -211,14 +215,10 @@ fn sync_dirs<'a>(paths: impl Iterator<Item = &'a Path>) {
     }
 }
 
-/// Registers (or forgets) a temporary file being written.
-fn track(path: &Path, writing: bool) {
+/// Forgets a temporary file [`tempfile_in`] registered, once it is gone.
+fn untrack(path: &Path) {
     let mut files = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
-    if writing {
-        files.push(path.to_path_buf());
-    } else {
-        files.retain(|p| p != path);
-    }
+    files.retain(|p| p != path);
 }
 
 fn parent_dir(path: &Path) -> PathBuf {
@@ -276,8 +276,11 @@ fn temp_name(target: &Path, attempt: u32) -> std::ffi::OsString {
     }
 }
 
-/// A new hidden temporary file beside `target` in `dir` ([`temp_name`]).
+/// A new hidden temporary file beside `target` in `dir` ([`temp_name`]),
+/// registered for [`remove_temporaries`] in the same step as it is made
+/// (under the list's lock), so an interrupt finds every file there is.
 fn tempfile_in(dir: &Path, target: &Path) -> Result<TempFile, Error> {
+    let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
     for attempt in 0..100u32 {
         let path = dir.join(temp_name(target, attempt));
         match std::fs::OpenOptions::new()
@@ -285,7 +288,10 @@ fn tempfile_in(dir: &Path, target: &Path) -> Result<TempFile, Error> {
             .create_new(true)
             .open(&path)
         {
-            Ok(file) => return Ok(TempFile { file, path }),
+            Ok(file) => {
+                in_flight.push(path.clone());
+                return Ok(TempFile { file, path });
+            }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
             Err(e) => {
                 return Err(Error::runtime(format!(
@@ -304,6 +310,45 @@ fn tempfile_in(dir: &Path, target: &Path) -> Result<TempFile, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn registered(path: &Path) -> bool {
+        IN_FLIGHT
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .any(|p| p == path)
+    }
+
+    #[test]
+    fn a_temporary_file_is_registered_as_it_is_made_and_forgotten_when_gone() {
+        // Issue 29.9: the files check_writable makes were never
+        // registered, and write_set registered its own only after making
+        // them, so an interrupt in between left them behind. tempfile_in
+        // registers each under the lock it makes it in.
+        let dir = std::env::temp_dir().join(format!("scribgen-register-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("out.svg");
+        let temp = tempfile_in(&dir, &target).unwrap();
+        assert!(registered(&temp.path), "not registered when made");
+        drop(temp.file);
+        std::fs::remove_file(&temp.path).unwrap();
+        untrack(&temp.path);
+        assert!(!registered(&temp.path));
+        check_writable(&target).unwrap();
+        assert!(
+            !IN_FLIGHT
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .iter()
+                .any(|p| p.starts_with(&dir)),
+            "check_writable's probe is forgotten once removed"
+        );
+        assert!(
+            std::fs::read_dir(&dir).unwrap().next().is_none(),
+            "a file left"
+        );
+        std::fs::remove_dir(&dir).unwrap();
+    }
 
     #[test]
     fn temporary_names_fit_whenever_the_target_name_fits() {
