@@ -625,7 +625,8 @@ impl GrowingPath {
     /// Starts of the segments that touch the points nearest to `p`.
     fn segments_near(&self, p: Point) -> impl Iterator<Item = u32> + '_ {
         let mut starts: Vec<u32> = Vec::with_capacity(2 * INSERT_NEIGHBOURS);
-        for id in self.grid.nearest(p, &self.points, INSERT_NEIGHBOURS) {
+        let (nearest, found) = self.grid.nearest(p, &self.points);
+        for &id in &nearest[..found] {
             for start in [self.prev[id as usize], id] {
                 if start != NONE && self.next[start as usize] != NONE && !starts.contains(&start) {
                     starts.push(start);
@@ -738,20 +739,62 @@ impl PointGrid {
         self.cells[cy * self.cols + cx].push(id);
     }
 
-    /// Up to `k` ids nearest to `p` among the points in the 3 × 3 cells
-    /// around it (ties broken by id), nearest first.
-    fn nearest(&self, p: Point, points: &[Point], k: usize) -> Vec<u32> {
+    /// The [`INSERT_NEIGHBOURS`] ids nearest to `p` among the points in
+    /// the 3 × 3 cells around it (ties broken by id), nearest first, and
+    /// how many there are. A running top few, not a sort of every point
+    /// there: this runs for every candidate, and a long drawing puts
+    /// hundreds of points in those cells. Sorting them all made `--grow
+    /// insert` 30 times as slow as appending (20 000 points, population
+    /// 200, on the camera: 30.9 s against 1.0 s); this makes it 8 (8.1 s),
+    /// the rest being the scoring of up to six splits per candidate.
+    fn nearest(&self, p: Point, points: &[Point]) -> ([u32; INSERT_NEIGHBOURS], usize) {
         let (cx, cy) = self.cell_of(p);
-        let mut found: Vec<(f64, u32)> = Vec::new();
+        // The 3 × 3 cells nearest first, so that a cell none of whose
+        // points can beat the few found is passed over unread (the same
+        // few as reading them all: a point as far as the last of them is
+        // still read, for its id).
+        let mut cells = [(f64::INFINITY, 0usize); 9];
+        let mut count = 0;
+        let gap = |cell: usize, at: f64| {
+            let lo = cell as f64 * GRID_CELL;
+            (lo - at).max(at - (lo + GRID_CELL)).max(0.0)
+        };
         for y in cy.saturating_sub(1)..=(cy + 1).min(self.rows - 1) {
             for x in cx.saturating_sub(1)..=(cx + 1).min(self.cols - 1) {
-                for &id in &self.cells[y * self.cols + x] {
-                    found.push((points[id as usize].distance_squared(p), id));
+                let (gx, gy) = (gap(x, p.x), gap(y, p.y));
+                cells[count] = (gx * gx + gy * gy, y * self.cols + x);
+                count += 1;
+            }
+        }
+        let cells = &mut cells[..count];
+        cells.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let closer =
+            |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).is_lt();
+        let mut best = [(f64::INFINITY, NONE); INSERT_NEIGHBOURS];
+        let mut found = 0;
+        for &(reach, cell) in cells.iter() {
+            if found == INSERT_NEIGHBOURS && reach > best[INSERT_NEIGHBOURS - 1].0 {
+                break;
+            }
+            for &id in &self.cells[cell] {
+                let entry = (points[id as usize].distance_squared(p), id);
+                if found < INSERT_NEIGHBOURS {
+                    best[found] = entry;
+                    found += 1;
+                } else if closer(&entry, &best[INSERT_NEIGHBOURS - 1]) {
+                    best[INSERT_NEIGHBOURS - 1] = entry;
+                } else {
+                    continue;
+                }
+                // Keep the few in order: one step of an insertion sort.
+                let mut i = found - 1;
+                while i > 0 && closer(&best[i], &best[i - 1]) {
+                    best.swap(i, i - 1);
+                    i -= 1;
                 }
             }
         }
-        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        found.into_iter().take(k).map(|f| f.1).collect()
+        (best.map(|b| b.1), found)
     }
 }
 
@@ -759,6 +802,47 @@ impl PointGrid {
 mod tests {
     use super::*;
     use crate::optimize::{BackboneParams, backbone};
+
+    #[test]
+    fn the_nearest_points_are_those_a_sort_of_the_nine_cells_gives() {
+        // The pruned running top few against the plain definition: every
+        // point of the 3 × 3 cells sorted by distance, then id. Clustered
+        // points (a long drawing's) and exact ties included.
+        let mut rng = Rng::seed_from_u64(7);
+        let mut grid = PointGrid::new(100, 60);
+        let mut points = Vec::new();
+        for i in 0..3000u32 {
+            let p = if i % 3 == 0 {
+                Point::new(rng.random_range(40.0..44.0), rng.random_range(20.0..22.0))
+            } else {
+                Point::new(
+                    rng.random_range(0.0..100.0_f64).round(),
+                    rng.random_range(0.0..60.0_f64).round(),
+                )
+            };
+            grid.insert(p, i);
+            points.push(p);
+        }
+        for _ in 0..2000 {
+            let p = Point::new(
+                rng.random_range(0.0..100.0_f64).round(),
+                rng.random_range(0.0..60.0_f64).round(),
+            );
+            let (cx, cy) = grid.cell_of(p);
+            let mut all: Vec<(f64, u32)> = Vec::new();
+            for y in cy.saturating_sub(1)..=(cy + 1).min(grid.rows - 1) {
+                for x in cx.saturating_sub(1)..=(cx + 1).min(grid.cols - 1) {
+                    for &id in &grid.cells[y * grid.cols + x] {
+                        all.push((points[id as usize].distance_squared(p), id));
+                    }
+                }
+            }
+            all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let expected: Vec<u32> = all.iter().take(INSERT_NEIGHBOURS).map(|a| a.1).collect();
+            let (nearest, found) = grid.nearest(p, &points);
+            assert_eq!(&nearest[..found], expected.as_slice(), "at {p:?}");
+        }
+    }
     use crate::target::Target;
     use rand::SeedableRng;
 
