@@ -182,6 +182,7 @@ pub fn draw(
     let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
     let darkness = composition.canvas.darkness();
     let (mut document, layout) = document_within(&composition.runs, layout, config, &specs)?;
+    check_readable(&document)?;
     let (quality, smoothed_quality) = measure(
         &target,
         &darkness,
@@ -273,6 +274,38 @@ fn check_pen_widths(config: &Config, layout: &Layout, specs: &[RunSpec]) -> Resu
             pen.color,
             pen.width_mm,
             width(k)
+        )));
+    }
+    Ok(())
+}
+
+/// XML nodes of the SVG besides its strokes (the root, the metadata's
+/// facts and their text, a group per layer), with room to spare.
+const SVG_OVERHEAD_NODES: usize = 1000;
+
+/// Refuses a drawing scribgen could not read back: eval, the previews and
+/// the PNG writer read and render what draw writes with the limits they
+/// keep for untrusted files ([`evaluate::raster::MAX_SVG_NODES`] and
+/// [`evaluate::raster::MAX_RENDER_SEGMENTS`]). `--split-dist` on a huge
+/// page can cut a line into half a million strokes.
+fn check_readable(document: &Document) -> Result<(), Error> {
+    use evaluate::raster::{MAX_RENDER_SEGMENTS, MAX_SVG_NODES};
+    let strokes = document.path_count();
+    let most_strokes = MAX_SVG_NODES as usize - SVG_OVERHEAD_NODES - document.layers.len();
+    if strokes > most_strokes {
+        return Err(Error::usage(format!(
+            "the drawing has {strokes} strokes, more than the {most_strokes} scribgen reads back (eval, previews): raise --split-dist or lower --points"
+        )));
+    }
+    let segments: usize = document
+        .layers
+        .iter()
+        .flat_map(|l| &l.paths)
+        .map(|p| p.elements().len())
+        .sum();
+    if segments > MAX_RENDER_SEGMENTS {
+        return Err(Error::usage(format!(
+            "the drawing has {segments} path segments, more than the {MAX_RENDER_SEGMENTS} scribgen renders: lower --points"
         )));
     }
     Ok(())

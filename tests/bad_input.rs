@@ -890,3 +890,46 @@ fn a_failed_stdout_replaces_no_file_output() {
         "a temporary file was left"
     );
 }
+
+#[test]
+fn draw_refuses_a_drawing_its_own_reader_would_refuse() {
+    // Issue 29.14: `--split-dist 1` on a 2 m page cut the line into
+    // 580 553 strokes; eval refused the SVG (more than 500 000 nodes) and
+    // --preview failed after the whole run. Now draw refuses it, writing
+    // nothing, and what it does write eval reads.
+    let args = |d: &Path, points: &str| -> Vec<String> {
+        [
+            "draw",
+            &camera(),
+            "--page",
+            "2000x2000mm",
+            "--resolution",
+            "1024",
+            "--max-jump",
+            "0",
+            "--split-dist",
+            "1",
+            "--algo",
+            "random",
+            "--points",
+            points,
+            "-o",
+            &s(&d.join("big.svg")),
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    refuses(
+        "unreadable-drawing",
+        |d: &Path| args(d, "7000"),
+        2,
+        "strokes, more than the 498999 scribgen reads back (eval, previews): raise --split-dist or lower --points",
+    );
+    let dir = scratch_dir("readable-drawing");
+    let argv = args(&dir, "1000");
+    let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
+    let (code, _, err) = scribgen(&argv);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = scribgen(&["eval", &s(&dir.join("big.svg")), "--target", &camera()]);
+    assert_eq!(code, 0, "{err}");
+}
