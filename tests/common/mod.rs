@@ -51,13 +51,88 @@ pub fn scribgen_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
     )
 }
 
+/// Most memory a refused run may take, MiB: issue 29's promise that a
+/// small file costs at most 1 GiB.
+pub const REFUSAL_PEAK_MIB: u64 = 1024;
+/// Longest a refused run may take, seconds: the promise is 5 s; twice
+/// that leaves room for a machine busy with the other tests.
+pub const REFUSAL_SECONDS: f64 = 10.0;
+
+/// A finished run of the binary with its own resources.
+pub struct Measured {
+    pub code: i32,
+    pub stdout: String,
+    pub stderr: String,
+    /// Its peak resident memory (the kernel's maximum RSS), MiB.
+    pub peak_mib: u64,
+    /// Wall time from start to exit.
+    pub seconds: f64,
+}
+
+/// Runs the binary with `args` in `dir` (stdin empty) and reaps it with
+/// `wait4`, which gives that one child's peak memory (the process-wide
+/// `RUSAGE_CHILDREN` would mix in the other tests' runs).
+pub fn scribgen_measured(dir: &Path, args: &[&str]) -> Measured {
+    use std::io::Read;
+    let started = std::time::Instant::now();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_scribgen"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run scribgen");
+    let drain = |mut pipe: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut text = Vec::new();
+            let _ = pipe.read_to_end(&mut text);
+            String::from_utf8_lossy(&text).into_owned()
+        })
+    };
+    let stdout = drain(Box::new(child.stdout.take().unwrap()));
+    let stderr = drain(Box::new(child.stderr.take().unwrap()));
+    let mut status = 0;
+    // SAFETY: an all-zero rusage is a valid value, and wait4 is given the
+    // child's own pid and pointers to two live locals.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as libc::pid_t, "wait4");
+    let seconds = started.elapsed().as_secs_f64();
+    let code = if libc::WIFEXITED(status) {
+        libc::WEXITSTATUS(status)
+    } else {
+        -1
+    };
+    Measured {
+        code,
+        stdout: stdout.join().unwrap(),
+        stderr: stderr.join().unwrap(),
+        // ru_maxrss is in KiB on Linux.
+        peak_mib: usage.ru_maxrss as u64 / 1024,
+        seconds,
+    }
+}
+
 /// The bad-input contract (TESTING.md, "Bad input"): `args`, run in `dir`,
 /// exit with `code` (2 usage, 1 runtime), print one line on stderr that
-/// contains `needle` (case aside) and no panic, and leave every file in
-/// `dir` as it was: none created, none changed.
+/// contains `needle` (case aside) and no panic, leave every file in `dir`
+/// as it was (none created, none changed), and take at most
+/// [`REFUSAL_PEAK_MIB`] of memory and [`REFUSAL_SECONDS`] to refuse.
 pub fn refused(dir: &Path, args: &[&str], code: i32, needle: &str) {
     let before = snapshot(dir);
-    let (status, _, stderr) = scribgen_in(dir, args);
+    let run = scribgen_measured(dir, args);
+    let (status, stderr) = (run.code, run.stderr);
+    assert!(
+        run.peak_mib <= REFUSAL_PEAK_MIB,
+        "{args:?}: {} MiB at its peak",
+        run.peak_mib
+    );
+    assert!(
+        run.seconds <= REFUSAL_SECONDS,
+        "{args:?}: {:.1} s to refuse",
+        run.seconds
+    );
     assert_eq!(status, code, "{args:?}: exit code; stderr: {stderr}");
     assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr:?}");
