@@ -69,15 +69,18 @@ pub struct Measured {
     pub seconds: f64,
 }
 
-/// Runs the binary with `args` in `dir` (stdin empty) and reaps it with
+/// Runs the binary with `args` in `dir` (stdin empty, `HOME` and `TMPDIR`
+/// the folder `home`) and reaps it with
 /// `wait4`, which gives that one child's peak memory (the process-wide
 /// `RUSAGE_CHILDREN` would mix in the other tests' runs).
-pub fn scribgen_measured(dir: &Path, args: &[&str]) -> Measured {
+pub fn scribgen_measured(dir: &Path, args: &[&str], home: &Path) -> Measured {
     use std::io::Read;
     let started = std::time::Instant::now();
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_scribgen"))
         .args(args)
         .current_dir(dir)
+        .env("HOME", home)
+        .env("TMPDIR", home)
         .stdin(std::process::Stdio::null())
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -117,11 +120,22 @@ pub fn scribgen_measured(dir: &Path, args: &[&str]) -> Measured {
 /// The bad-input contract (TESTING.md, "Bad input"): `args`, run in `dir`,
 /// exit with `code` (2 usage, 1 runtime), print one line on stderr that
 /// contains `needle` (case aside) and no panic, leave every file in `dir`
-/// as it was (none created, none changed), and take at most
-/// [`REFUSAL_PEAK_MIB`] of memory and [`REFUSAL_SECONDS`] to refuse.
+/// as it was (none created, none changed), write nothing where a program
+/// writes outside its outputs (an empty `HOME` and `TMPDIR` stay empty),
+/// and take at most [`REFUSAL_PEAK_MIB`] of memory and
+/// [`REFUSAL_SECONDS`] to refuse.
 pub fn refused(dir: &Path, args: &[&str], code: i32, needle: &str) {
     let before = snapshot(dir);
-    let run = scribgen_measured(dir, args);
+    let home = dir.with_extension("home");
+    let _ = std::fs::remove_dir_all(&home);
+    std::fs::create_dir(&home).unwrap();
+    let run = scribgen_measured(dir, args, &home);
+    assert!(
+        files_in(&home).is_empty(),
+        "{args:?}: wrote {:?} in HOME or TMPDIR",
+        files_in(&home)
+    );
+    std::fs::remove_dir(&home).unwrap();
     let (status, stderr) = (run.code, run.stderr);
     assert!(
         run.peak_mib <= REFUSAL_PEAK_MIB,
