@@ -73,6 +73,10 @@ pub struct Measured {
 /// the folder `home`) and reaps it with
 /// `wait4`, which gives that one child's peak memory (the process-wide
 /// `RUSAGE_CHILDREN` would mix in the other tests' runs).
+#[allow(
+    clippy::zombie_processes,
+    reason = "the child is reaped by wait4, for its own rusage"
+)]
 pub fn scribgen_measured(dir: &Path, args: &[&str], home: &Path) -> Measured {
     use std::io::Read;
     let started = std::time::Instant::now();
