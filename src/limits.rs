@@ -33,6 +33,7 @@ pub fn human(bytes: u64) -> String {
 /// Untrusted `text` (a value read from a file) as an error message may
 /// quote it: on one line, control characters made spaces, and at most 80
 /// characters.
+#[cfg(feature = "cli")]
 pub fn quoted(text: &str) -> String {
     const MOST: usize = 80;
     let mut shown: String = text
