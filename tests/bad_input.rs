@@ -933,3 +933,46 @@ fn draw_refuses_a_drawing_its_own_reader_would_refuse() {
     let (code, _, err) = scribgen(&["eval", &s(&dir.join("big.svg")), "--target", &camera()]);
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn a_page_larger_than_the_plotters_paper_is_refused_naming_paper() {
+    // Issue 30.1: `-o x.hpgl -o x.svg --page a3` (hp7475a, A4 paper) wrote
+    // an A4 plot and an A3 SVG with the drawing in its top-left corner,
+    // without a word. One rule: with a plotter the page is its paper, a
+    // larger page is refused and --paper named; a smaller one is a page
+    // on the paper, as before.
+    for (outputs, needle) in [
+        (
+            &["x.hpgl", "x.svg"][..],
+            "--page a3 (297 × 420 mm) is larger than the hp7475a paper a4 (210 × 297 mm): with a plotter the page is its paper; choose that paper with --paper a3",
+        ),
+        (
+            &["x.gcode"][..],
+            "larger than the grbl-pen paper bed (200 × 300 mm): with a plotter the page is its paper; grbl-pen has no paper that large",
+        ),
+    ] {
+        refuses(
+            &format!("page-over-paper-{}", outputs.len()),
+            |d: &Path| {
+                let mut args = vec!["draw".to_string(), camera(), "--page".into(), "a3".into()];
+                for o in outputs {
+                    args.extend(["-o".into(), s(&d.join(o))]);
+                }
+                args
+            },
+            2,
+            needle,
+        );
+    }
+    let dir = scratch_dir("page-on-paper");
+    for extra in [&["--paper", "a3"][..], &["--page", "a5"][..]] {
+        let mut args = vec!["draw", "--points", "100", "-q"];
+        let (hpgl, svg) = (s(&dir.join("x.hpgl")), s(&dir.join("x.svg")));
+        args.extend(["-o", &hpgl, "-o", &svg]);
+        let input = camera();
+        args.push(&input);
+        args.extend_from_slice(extra);
+        let (code, _, err) = scribgen(&args);
+        assert_eq!(code, 0, "{extra:?}: {err}");
+    }
+}

@@ -121,6 +121,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Error> {
     let plotters = Plotters::from_args(&args.plotter, &formats)?;
     plotters.check_page(args.scribble.page.page)?;
     let mut config = args.scribble.config(plotters.page(), &args.algos)?;
+    plotters.check_page_fits(config.page)?;
     plotters.apply(&mut config)?;
     for note in pen_notes(&config, &plotters, &formats) {
         log_line!("scribgen: note: {note}");

@@ -95,6 +95,7 @@ pub fn run(args: &DrawArgs) -> Result<(), Error> {
     let plotters = Plotters::from_args(&args.plotter, &plan.formats)?;
     plotters.check_page(args.scribble.page.page)?;
     let mut config = args.scribble.config(plotters.page(), &args.algos)?;
+    plotters.check_page_fits(config.page)?;
     plotters.apply(&mut config)?;
     let (image, _memory) = read_input(args, &plan, &config)?;
     plotters.preflight(&config, &image, &plan.formats)?;

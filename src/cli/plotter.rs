@@ -243,6 +243,50 @@ impl Plotters {
         }
     }
 
+    /// Refuses a page larger than a plotter's paper. The plotter file is
+    /// drawn on the paper, so the SVG of the same run would put the
+    /// drawing in a paper-sized corner of the larger page: one rule for
+    /// both, the page is the paper, and a larger paper is `--paper`'s to
+    /// choose.
+    /// The page the plotters give by default (the first one's paper) is
+    /// not checked: the layout fits the drawing inside every plotter's
+    /// plottable area anyway (HP-GL on A4 beside G-code on a 200 × 300 mm
+    /// bed).
+    pub fn check_page_fits(&self, page: PageSize) -> Result<(), Error> {
+        if Some(page) == self.page() {
+            return Ok(());
+        }
+        let Some((w, h)) = page.sheet_mm() else {
+            // `--page image`: the plottable area's own check places it.
+            return Ok(());
+        };
+        let sorted = |a: f64, b: f64| (a.min(b), a.max(b));
+        // Half a millimetre: letter is 215.9 mm, and a typed 216x279mm is it.
+        let holds = |paper: &Paper, (short, long): (f64, f64)| {
+            let (ps, pl) = sorted(paper.size_mm[0], paper.size_mm[1]);
+            short <= ps + 0.5 && long <= pl + 0.5
+        };
+        let wanted = sorted(w, h);
+        for p in &self.list {
+            if holds(&p.paper, wanted) {
+                continue;
+            }
+            let fix = match p.profile.papers.iter().find(|q| holds(q, wanted)) {
+                Some(larger) => format!("choose that paper with --paper {}", larger.name),
+                None => format!(
+                    "{} has no paper that large; --page is for an SVG or PNG without a plotter output",
+                    p.profile.name
+                ),
+            };
+            let (ps, pl) = sorted(p.paper.size_mm[0], p.paper.size_mm[1]);
+            return Err(Error::usage(format!(
+                "--page {page} ({} × {} mm) is larger than the {} paper {} ({ps} × {pl} mm): with a plotter the page is its paper; {fix}",
+                wanted.0, wanted.1, p.profile.name, p.paper.name
+            )));
+        }
+        Ok(())
+    }
+
     /// The plotters, in order.
     pub fn list(&self) -> &[Plotter] {
         &self.list
