@@ -447,8 +447,10 @@ fn two_jobs_give_the_bytes_of_one() {
     args.extend(["--jobs", "2"]);
     assert_eq!(batch(&input, &two, &args).0, 0);
     let files = outputs(&one);
-    assert_eq!(files.len(), 15);
+    // Three formats and the G-code's layout record, for five images.
+    assert_eq!(files.len(), 20);
     assert!(files.contains_key("cats/deep/astronaut.gcode"));
+    assert!(files.contains_key("cats/deep/astronaut.gcode.scribgen.json"));
     assert_eq!(outputs(&two), files);
     assert_eq!(
         timeless(manifest(&two.join("manifest.jsonl"))),

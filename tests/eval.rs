@@ -655,3 +655,65 @@ fn a_profile_file_is_recorded_by_name_and_checksum_not_by_path() {
         "{err}"
     );
 }
+
+/// Issue 30.6: eval refused `.gcode` and `.nc` although draw writes them.
+/// A G-code plot now gets its layout record as an HP-GL one does, and eval
+/// scores it as it scores the same drawing's SVG; without the record it
+/// asks for the layout, and the flags place it again.
+#[test]
+fn eval_reads_the_g_code_draw_writes() {
+    let dir = scratch_dir("eval-gcode");
+    let input = data("horse.png");
+    let (svg, gcode, nc) = (dir.join("p.svg"), dir.join("p.gcode"), dir.join("q.nc"));
+    let (code, _, err) = scribgen(&[
+        "draw",
+        input.to_str().unwrap(),
+        "-o",
+        svg.to_str().unwrap(),
+        "-o",
+        gcode.to_str().unwrap(),
+        "--paper",
+        "a5",
+        "--points",
+        "800",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        dir.join("p.gcode.scribgen.json").is_file(),
+        "no layout record"
+    );
+    let from_svg = eval_json(&svg, &input);
+    let from_gcode = eval_json(&gcode, &input);
+    let q = |e: &serde_json::Value, k: &str| e["quality"][k].as_f64().unwrap();
+    for k in ["psnr", "coverage", "ink"] {
+        let (a, b) = (q(&from_svg, k), q(&from_gcode, k));
+        assert!(
+            (a - b).abs() <= 0.02 * a.abs().max(1e-3),
+            "{k}: svg {a} vs gcode {b}"
+        );
+    }
+    assert!(from_gcode["plot_time_s"].as_f64().unwrap() > 0.0);
+    // .nc is G-code too; without a record the layout flags place it.
+    std::fs::copy(&gcode, &nc).unwrap();
+    let (code, _, err) = scribgen(&[
+        "eval",
+        nc.to_str().unwrap(),
+        "--target",
+        input.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no layout record"), "{err}");
+    let (code, out, err) = scribgen(&[
+        "eval",
+        nc.to_str().unwrap(),
+        "--target",
+        input.to_str().unwrap(),
+        "--paper",
+        "a5",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let flagged: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!((q(&flagged, "psnr") - q(&from_gcode, "psnr")).abs() < 1e-9);
+}

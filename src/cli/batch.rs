@@ -89,7 +89,7 @@ impl Render for Files {
     }
 
     fn beside(&self, drawing: &Drawing, format: Format, bytes: &[u8]) -> Option<Vec<u8>> {
-        (format == Format::Hpgl).then(|| {
+        format.is_plotter().then(|| {
             self.plotters
                 .record(&drawing.document, format, bytes)
                 .into_bytes()

@@ -194,10 +194,10 @@ fn plan_outputs(args: &DrawArgs) -> Result<Plan<'_>, Error> {
     } else {
         Vec::new()
     };
-    // HP-GL files get their layout record beside them, for `eval`.
+    // Plotter files get their layout record beside them, for `eval`.
     let records: Vec<PathBuf> = outputs
         .iter()
-        .filter(|o| o.1 == Format::Hpgl && !is_stdio(o.0))
+        .filter(|o| o.1.is_plotter() && !is_stdio(o.0))
         .map(|o| crate::output::record::path_for(o.0))
         .collect();
     let side = [
@@ -296,7 +296,7 @@ fn render_files(
             let preview = preview_of(drawing, format, &bytes, plotters, config, args.png_size)?;
             files.push((preview_path(path), preview));
         }
-        if format == Format::Hpgl && !is_stdio(path) {
+        if format.is_plotter() && !is_stdio(path) {
             files.push((
                 crate::output::record::path_for(path),
                 plotters

@@ -7,7 +7,7 @@ use crate::evaluate::metrics::frame_scale;
 use crate::evaluate::{Evaluation, Placement};
 use crate::layout::PageSize;
 use crate::output::record::{self, Record, SlotPen};
-use crate::profile::{Paper, PlotterChoice, Profile};
+use crate::profile::{Language, Paper, PlotterChoice, Profile};
 use crate::target::{Target, TargetParams};
 use clap::Args;
 use kurbo::{Affine, Size};
@@ -18,7 +18,7 @@ use std::path::PathBuf;
 #[command(allow_negative_numbers = true)]
 pub struct EvalArgs {
     /// The drawing: .svg (rendered by resvg), .hpgl/.plt (the HPGL
-    /// interpreter) or .png.
+    /// interpreter), .gcode/.nc (the G-code interpreter) or .png.
     pub file: PathBuf,
     /// The input image the drawing was made from.
     #[arg(long)]
@@ -30,8 +30,8 @@ pub struct EvalArgs {
     /// PNG and foreign SVG).
     #[command(flatten)]
     pub page: PageArgs,
-    /// The plotter profile given to draw [default for HP-GL without its
-    /// record: hp7475a].
+    /// The plotter profile given to draw [default for a plotter file
+    /// without its record: hp7475a for HP-GL, grbl-pen for G-code].
     #[arg(long)]
     pub profile: Option<String>,
     /// The paper given to draw [default: the profile's first].
@@ -98,7 +98,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     // An SVG's own target settings (checked, flags winning) decide the
     // working raster, so they are read first.
     let text = match kind.as_deref() {
-        Some("svg" | "hpgl" | "plt") => Some(read_text()?),
+        Some("svg" | "hpgl" | "plt" | "gcode" | "nc") => Some(read_text()?),
         _ => None,
     };
     let params = match (&text, kind.as_deref()) {
@@ -107,7 +107,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
         }
         // An HP-GL file's layout record names the raster its target is
         // made on: the memory is reserved for that one, not the flags'.
-        (Some(_), Some("hpgl" | "plt")) => match read_record(args)? {
+        (Some(_), Some("hpgl" | "plt" | "gcode" | "nc")) => match read_record(args)? {
             Some(record) => record.target,
             None => fallback.clone(),
         },
@@ -135,9 +135,13 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
             }
             crate::evaluate::evaluate_svg(text, &target, placement)?
         }
-        Some("hpgl" | "plt") => {
+        Some(kind @ ("hpgl" | "plt" | "gcode" | "nc")) => {
             let text = text.as_deref().expect("read above");
-            let (evaluation, t) = evaluate_hpgl(args, text, &image, pens.as_deref())?;
+            let language = match kind {
+                "gcode" | "nc" => Language::Gcode,
+                _ => Language::Hpgl,
+            };
+            let (evaluation, t) = evaluate_plot(args, text, language, &image, pens.as_deref())?;
             plot_time = Some(t);
             evaluation
         }
@@ -153,7 +157,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
         }
         _ => {
             return Err(Error::usage(format!(
-                "cannot evaluate '{}': use a .svg, .hpgl/.plt or .png file",
+                "cannot evaluate '{}': use a .svg, .hpgl/.plt, .gcode/.nc or .png file",
                 args.file.display()
             )));
         }
@@ -224,8 +228,8 @@ fn plotter_of(
     Ok(Some((profile, paper, choice)))
 }
 
-/// Where an HP-GL file sits on its image and what drew it.
-struct HpglLayout {
+/// Where a plotter file sits on its image and what drew it.
+struct PlotLayout {
     profile: Profile,
     paper: Paper,
     target: Target,
@@ -249,14 +253,15 @@ fn read_record(args: &EvalArgs) -> Result<Option<Record>, Error> {
     Ok(Some(record::parse(&json, &shown)?))
 }
 
-/// The layout of an HP-GL file: by its record (typed layout flags must
+/// The layout of a plotter file: by its record (typed layout flags must
 /// agree with it), else by the layout flags, which must then be given.
-fn hpgl_layout(
+fn plot_layout(
     args: &EvalArgs,
     text: &str,
+    language: Language,
     image: &image::DynamicImage,
     pens: Option<&[PenSpec]>,
-) -> Result<HpglLayout, Error> {
+) -> Result<PlotLayout, Error> {
     let record_path = record::path_for(&args.file);
     let flags = args.layout_flags();
     let Some(r) = read_record(args)? else {
@@ -268,8 +273,11 @@ fn hpgl_layout(
                 record_path.display()
             )));
         }
-        let (profile, paper, choice) =
-            plotter_of(args, Some("hp7475a"))?.expect("a default profile");
+        let default = match language {
+            Language::Gcode => "grbl-pen",
+            _ => "hp7475a",
+        };
+        let (profile, paper, choice) = plotter_of(args, Some(default))?.expect("a default profile");
         let params = args.target_params();
         let place = placement(
             args,
@@ -278,7 +286,7 @@ fn hpgl_layout(
             Some(&(profile.clone(), paper.clone(), choice)),
         )?;
         let params = with_pen_peak(&params, &place, pens);
-        return Ok(HpglLayout {
+        return Ok(PlotLayout {
             profile,
             paper,
             target: Target::from_image(image, &params),
@@ -307,7 +315,7 @@ fn hpgl_layout(
     if !flags.is_empty() {
         agree_with_record(args, &r, &profile, &target, image, &place, &flags)?;
     }
-    Ok(HpglLayout {
+    Ok(PlotLayout {
         profile,
         paper,
         target,
@@ -316,22 +324,33 @@ fn hpgl_layout(
     })
 }
 
-/// An HP-GL file placed by [`hpgl_layout`], drawn with its pens' widths:
-/// its evaluation and plot time.
-fn evaluate_hpgl(
+/// A plotter file (HP-GL or G-code, as `language` says) placed by
+/// [`plot_layout`], drawn with its pens' widths: its evaluation and plot
+/// time.
+fn evaluate_plot(
     args: &EvalArgs,
     text: &str,
+    language: Language,
     image: &image::DynamicImage,
     pens: Option<&[PenSpec]>,
 ) -> Result<(Evaluation, f64), Error> {
-    let HpglLayout {
+    let PlotLayout {
         profile,
         paper,
         target,
         place,
         slot_pens,
-    } = hpgl_layout(args, text, image, pens)?;
-    let plot = crate::read::hpgl::read_hpgl(text)?;
+    } = plot_layout(args, text, language, image, pens)?;
+    let plot = match (language, &profile.gcode) {
+        (Language::Gcode, Some(gcode)) => crate::read::gcode::read_gcode(text, gcode)?,
+        (Language::Gcode, None) => {
+            return Err(Error::usage(format!(
+                "plotter profile '{}' does not speak G-code: give the G-code profile the file was drawn for as --profile",
+                profile.name
+            )));
+        }
+        _ => crate::read::hpgl::read_hpgl(text)?,
+    };
     let frame = crate::output::plot::PlotterFrame::new(
         &profile,
         &paper,

@@ -413,7 +413,8 @@ impl Plotters {
         })
     }
 
-    /// The layout record written beside a file in `format` (HP-GL), for
+    /// The layout record written beside a file in `format` (HP-GL or
+    /// G-code), for
     /// `eval` ([`crate::output::record`]).
     pub fn record(&self, doc: &crate::document::Document, format: Format, file: &[u8]) -> String {
         let p = self.for_format(format);

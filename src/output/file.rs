@@ -72,7 +72,8 @@ impl Format {
         }
     }
 
-    /// True for the plotter languages, which need a profile and paper.
+    /// True for the plotter languages, which need a profile and paper
+    /// (and get their layout record beside them, for `eval`).
     pub fn is_plotter(self) -> bool {
         matches!(self, Self::Hpgl | Self::Gcode)
     }
