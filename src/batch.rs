@@ -15,7 +15,7 @@
 //!   list, and writes its own manifest, so concurrent shards share no file;
 //! - with `resume`, an image is skipped only when its outputs are complete
 //!   (every file's size and SHA-256 match its manifest record, the layout
-//!   records beside HP-GL files included) and were made from the same
+//!   records beside HP-GL and G-code files included) and were made from the same
 //!   image (its SHA-256) with the same settings (the record's settings
 //!   hash); the rest are drawn again, and the report says why;
 //! - each image's record is appended to the manifest (and synced) as soon
@@ -434,7 +434,7 @@ impl FileCheck {
     }
 }
 
-/// A file written beside an output (an HP-GL file's layout record, which
+/// A file written beside an output (a plotter file's layout record, which
 /// eval needs), with its check.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct BesideCheck {
@@ -922,6 +922,21 @@ fn resumable<'c>(p: &Planned, cx: &'c Context<'_>) -> Result<&'c (Record, String
     if record.files.len() != p.outputs.len() {
         return Err(Some("its outputs were not all recorded".into()));
     }
+    // The manifest is read back, so it is untrusted: a file beside an
+    // output is only ever one of this image's layout records, never a
+    // path the line names elsewhere.
+    let records: Vec<String> = p
+        .outputs
+        .iter()
+        .map(|(rel, _)| crate::output::record::path_for(Path::new(rel)))
+        .map(|rel| rel.to_string_lossy().into_owned())
+        .collect();
+    if let Some(stray) = record.beside.iter().find(|b| !records.contains(&b.path)) {
+        return Err(Some(format!(
+            "its manifest line names '{}', which is none of its outputs' layout records",
+            stray.path
+        )));
+    }
     let beside = record
         .beside
         .iter()
@@ -983,9 +998,6 @@ fn output_folder(outdir: &Path, path: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-/// Reads, draws and writes one image: its memory reserved first (waiting
-/// for other images to leave room), every output rendered before any is
-/// written, and all written as a set.
 /// What drawing one image made, for its manifest line.
 struct Drawn {
     metrics: Metrics,
@@ -995,6 +1007,9 @@ struct Drawn {
     input_sha256: String,
 }
 
+/// Reads, draws and writes one image: its memory reserved first (waiting
+/// for other images to leave room), every output rendered before any is
+/// written, and all written as a set.
 fn draw_one(p: &Planned, cx: &Context<'_>) -> Result<Drawn, Error> {
     let batch = cx.batch;
     let path = batch.indir.join(&p.image.rel_path);

@@ -665,4 +665,31 @@ fn resume_draws_again_a_replaced_image_and_an_hpgl_file_without_its_record() {
     let (code, stderr) = batch(&input, &out, &resume);
     assert_eq!(code, 0, "{stderr}");
     redrawn(&stderr, 0);
+    // The manifest is untrusted when read back: a line naming a file
+    // outside the image's own records is drawn again, that file unread.
+    let secret = dir.join("secret.json");
+    std::fs::copy(out.join("b.hpgl.scribgen.json"), &secret).unwrap();
+    let manifest = out.join("manifest.jsonl");
+    let lines: Vec<String> = std::fs::read_to_string(&manifest)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let mut v: Value = serde_json::from_str(l).unwrap();
+            if v["input"] == "b.png" {
+                v["beside"][0]["path"] = "../secret.json".into();
+            }
+            v.to_string()
+        })
+        .collect();
+    std::fs::write(&manifest, lines.join("\n") + "\n").unwrap();
+    let (code, stderr) = batch(&input, &out, &["--format", "svg,hpgl", "--resume"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("none of its outputs' layout records"),
+        "{stderr}"
+    );
+    assert!(
+        summary(&stderr).starts_with("2 images: 1 drawn, 0 failed, 1 skipped"),
+        "{stderr}"
+    );
 }

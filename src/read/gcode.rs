@@ -41,7 +41,8 @@ pub fn read_gcode(text: &str, gcode: &Gcode) -> Result<Plot, Error> {
                 state.stroke.extend(state.at);
             }
         }
-        if code.is_empty() {
+        // `%` marks the start and end of a program on some controllers.
+        if code.is_empty() || code == "%" {
             continue;
         }
         if code == up {
@@ -276,7 +277,7 @@ mod tests {
         }
         // Comments and unknown codes are skipped; modal moves keep X or Y.
         let plot = read_gcode(
-            "G0 X1 Y1 (start)\nM3 S0 ; down\nG1 X5\nG1 Y5 F100\nM3 S30\nM5\n",
+            "%\nG0 X1 Y1 (start)\nM3 S0 ; down\nG1 X5\nG1 Y5 F100\nM3 S30\nM5\n%\n",
             g,
         )
         .unwrap();
