@@ -15,33 +15,12 @@ import os
 import random
 import sys
 
-from PIL import Image, ImageDraw
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
+from ab_sheet import sheet  # noqa: E402
 
 SUBJECTS = ['Bird', 'hand', 'hut']
 GENERATIONS = [500, 1000, 2000]
 HEIGHT = 600
-
-
-def fit(image):
-    # The published frames are greyscale with alpha: flatten on white.
-    image = image.convert('RGBA')
-    page = Image.new('RGBA', image.size, 'white')
-    page.alpha_composite(image)
-    image = page.convert('RGB')
-    return image.resize((int(image.width * HEIGHT / image.height), HEIGHT), Image.LANCZOS)
-
-
-def sheet(files, out):
-    images = [fit(Image.open(f)) for f in files]
-    page = Image.new('RGB', (sum(i.width for i in images) + 40, HEIGHT + 40), 'white')
-    draw = ImageDraw.Draw(page)
-    x = 0
-    for label, image in zip(['photo', 'A', 'B'], images):
-        page.paste(image, (x, 40))
-        draw.text((x + image.width // 2 - 10, 10), label, fill='black', font_size=24)
-        draw.rectangle([x, 40, x + image.width - 1, 40 + HEIGHT - 1], outline=(180, 180, 180))
-        x += image.width + 20
-    page.save(out)
 
 
 def main():
@@ -58,7 +37,8 @@ def main():
             published = f'{frames}/{subject}/GA-{generation}.png'
             ours = f'{drawings}/{subject}-{variant}-{generation}.png'
             a, b = (published, ours) if published_first else (ours, published)
-            sheet([f'{frames}/{subject}/input.png', a, b], f'{out}/judge{judge}/sheet-{i:02d}.png')
+            sheet([f'{frames}/{subject}/input.png', a, b],
+                  f'{out}/judge{judge}/sheet-{i:02d}.png', HEIGHT)
             key.append({'sheet': i, 'subject': subject, 'generation': generation,
                         'variant': variant, 'published_is': 'A' if published_first else 'B'})
         with open(f'{out}/key{judge}.json', 'w') as f:

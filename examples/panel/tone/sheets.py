@@ -16,29 +16,12 @@ import os
 import random
 import sys
 
-from PIL import Image, ImageDraw
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
+from ab_sheet import sheet  # noqa: E402
 
 PHOTOS = ['astronaut', 'building', 'camera', 'chelsea', 'coffee', 'dog',
           'drums', 'flower', 'horse', 'kingfisher', 'panda']
 HEIGHT = 520
-
-
-def fit(image):
-    image = image.convert('RGB')
-    return image.resize((int(image.width * HEIGHT / image.height), HEIGHT), Image.LANCZOS)
-
-
-def sheet(files, out):
-    images = [fit(Image.open(f)) for f in files]
-    page = Image.new('RGB', (sum(i.width for i in images) + 40, HEIGHT + 40), 'white')
-    draw = ImageDraw.Draw(page)
-    x = 0
-    for label, image in zip(['photo', 'A', 'B'], images):
-        page.paste(image, (x, 40))
-        draw.text((x + image.width // 2 - 10, 10), label, fill='black', font_size=24)
-        draw.rectangle([x, 40, x + image.width - 1, 40 + HEIGHT - 1], outline=(180, 180, 180))
-        x += image.width + 20
-    page.save(out)
 
 
 def main():
@@ -55,7 +38,8 @@ def main():
             tone_first = rng.random() < 0.5
             tone, other = f'{drawings}/{photo}-tone.png', f'{drawings}/{photo}-{opponent}.png'
             a, b = (tone, other) if tone_first else (other, tone)
-            sheet([f'{drawings}/{photo}-photo.png', a, b], f'{out}/judge{judge}/sheet-{i:02d}.png')
+            sheet([f'{drawings}/{photo}-photo.png', a, b],
+                  f'{out}/judge{judge}/sheet-{i:02d}.png', HEIGHT)
             key.append({'sheet': i, 'photo': photo, 'opponent': opponent,
                         'tone_is': 'A' if tone_first else 'B'})
         with open(f'{out}/key{judge}.json', 'w') as f:
