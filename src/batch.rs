@@ -925,12 +925,7 @@ fn resumable<'c>(p: &Planned, cx: &'c Context<'_>) -> Result<&'c (Record, String
     // The manifest is read back, so it is untrusted: a file beside an
     // output is only ever one of this image's layout records, never a
     // path the line names elsewhere.
-    let records: Vec<String> = p
-        .outputs
-        .iter()
-        .map(|(rel, _)| crate::output::record::path_for(Path::new(rel)))
-        .map(|rel| rel.to_string_lossy().into_owned())
-        .collect();
+    let records: Vec<String> = p.outputs.iter().map(|(rel, _)| record_rel(rel)).collect();
     if let Some(stray) = record.beside.iter().find(|b| !records.contains(&b.path)) {
         return Err(Some(format!(
             "its manifest line names '{}', which is none of its outputs' layout records",
@@ -998,6 +993,14 @@ fn output_folder(outdir: &Path, path: &Path) -> Result<(), Error> {
     Ok(())
 }
 
+/// The layout record beside the output `rel` (relative to the output
+/// folder, `/` separated), as the manifest names it.
+fn record_rel(rel: &str) -> String {
+    crate::output::record::path_for(Path::new(rel))
+        .to_string_lossy()
+        .into_owned()
+}
+
 /// What drawing one image made, for its manifest line.
 struct Drawn {
     metrics: Metrics,
@@ -1040,9 +1043,11 @@ fn draw_one(p: &Planned, cx: &Context<'_>) -> Result<Drawn, Error> {
         .zip(&batch.formats)
         .filter_map(|(((rel, path), bytes), &format)| {
             let beside = cx.render.beside(&drawing, format, bytes)?;
-            let rel = crate::output::record::path_for(Path::new(rel));
-            let rel = rel.to_string_lossy().into_owned();
-            Some((rel, crate::output::record::path_for(path), beside))
+            Some((
+                record_rel(rel),
+                crate::output::record::path_for(path),
+                beside,
+            ))
         })
         .collect();
     let set: Vec<(&Path, &[u8])> = p
