@@ -744,9 +744,10 @@ impl PointGrid {
     /// how many there are. A running top few, not a sort of every point
     /// there: this runs for every candidate, and a long drawing puts
     /// hundreds of points in those cells. Sorting them all made `--grow
-    /// insert` 30 times as slow as appending (20 000 points, population
-    /// 200, on the camera: 30.9 s against 1.0 s); this makes it 8 (8.1 s),
-    /// the rest being the scoring of up to six splits per candidate.
+    /// insert` 45 times as slow as appending (20 000 points, population
+    /// 200, on the camera: medians 28.5 s against 0.64 s); this makes it
+    /// 11 (6.9 s), the rest being the scoring of up to six splits per
+    /// candidate (BENCHMARKS.md).
     fn nearest(&self, p: Point, points: &[Point]) -> ([u32; INSERT_NEIGHBOURS], usize) {
         let (cx, cy) = self.cell_of(p);
         // The 3 × 3 cells nearest first, so that a cell none of whose
