@@ -73,6 +73,9 @@ pub struct Common {
 pub struct Composition {
     /// One result per run, in run order (one per pen layer).
     pub runs: Vec<RunResult>,
+    /// The tone's meander in the first layer, working pixels
+    /// ([`crate::shade`]; empty without tone).
+    pub shading: Vec<Vec<kurbo::Point>>,
     /// The union of every run's strokes: what the page shows.
     pub canvas: InkCanvas,
     /// Knots judged per pen colour ([`KnotsByColour`]), when the runs use
@@ -93,8 +96,11 @@ fn splitmix64(x: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Runs every spec on `target`. `progress` sees each generation, on the
-/// calling thread, with its index counted across all runs.
+/// Runs every spec on `target`, the first on a canvas that already holds
+/// `shading` (the tone's meander, [`crate::shade`], drawn in the first
+/// pen), so that its line draws the features the shading has not.
+/// `progress` sees each generation, on the calling thread, with its index
+/// counted across all runs.
 ///
 /// Independent runs share nothing, so with more than one scoring thread
 /// they run side by side, one thread each, and `progress` sees their
@@ -108,23 +114,32 @@ pub fn compose(
     specs: &[RunSpec],
     mode: CompositeMode,
     common: &Common,
+    shading: Vec<Vec<kurbo::Point>>,
     progress: &mut dyn FnMut(&GenerationStats),
 ) -> Result<Composition, Error> {
     let space = SearchSpace::weighted(target.width(), target.demand());
     let threads = crate::optimize::scoring_threads();
     let parallel = mode == CompositeMode::Independent && specs.len() > 1 && threads > 1;
+    let shading_radius = specs.first().map_or(0.0, |s| s.pen_radius);
+    let canvas_of_run = |k: usize| {
+        let mut canvas = InkCanvas::new(target);
+        if k == 0 {
+            lay_strokes(&mut canvas, &shading, shading_radius);
+        }
+        canvas
+    };
     let runs = if parallel {
-        side_by_side(target, &space, specs, common, threads, progress)
+        side_by_side(&space, specs, common, threads, &canvas_of_run, progress)
     } else {
-        let mut shared = InkCanvas::new(target);
+        let mut shared = canvas_of_run(0);
         let mut runs = Vec::with_capacity(specs.len());
         let mut offset = 0;
-        for spec in specs {
+        for (k, spec) in specs.iter().enumerate() {
             let mut own;
             let canvas = match mode {
                 CompositeMode::Shared => &mut shared,
                 CompositeMode::Independent => {
-                    own = InkCanvas::new(target);
+                    own = canvas_of_run(k);
                     &mut own
                 }
             };
@@ -137,9 +152,10 @@ pub fn compose(
             offset += spec.points;
         }
         if mode == CompositeMode::Shared {
-            let knots_by_colour = knots_by_colour(target, &runs, specs, common.max_jump);
+            let knots_by_colour = knots_by_colour(target, &runs, specs, common.max_jump, &shading);
             return Ok(Composition {
                 runs,
+                shading,
                 canvas: shared,
                 knots_by_colour,
             });
@@ -147,13 +163,14 @@ pub fn compose(
         runs
     };
     // The page shows the union of all layers.
-    let mut union = InkCanvas::new(target);
+    let mut union = canvas_of_run(0);
     for (run, spec) in runs.iter().zip(specs) {
         lay(&mut union, &run.points, spec.pen_radius, common.max_jump);
     }
-    let knots_by_colour = knots_by_colour(target, &runs, specs, common.max_jump);
+    let knots_by_colour = knots_by_colour(target, &runs, specs, common.max_jump, &shading);
     Ok(Composition {
         runs,
+        shading,
         canvas: union,
         knots_by_colour,
     })
@@ -166,6 +183,7 @@ fn knots_by_colour(
     runs: &[RunResult],
     specs: &[RunSpec],
     max_jump: Option<f64>,
+    shading: &[Vec<kurbo::Point>],
 ) -> Option<f64> {
     let mut colours: Vec<&str> = Vec::new();
     for spec in specs {
@@ -181,6 +199,9 @@ fn knots_by_colour(
     for colour in colours {
         let mut canvas = InkCanvas::new(target);
         let mut widest: f64 = 0.0;
+        if specs[0].colour.eq_ignore_ascii_case(colour) {
+            lay_strokes(&mut canvas, shading, specs[0].pen_radius);
+        }
         for (run, spec) in runs.iter().zip(specs) {
             if spec.colour.eq_ignore_ascii_case(colour) {
                 lay(&mut canvas, &run.points, spec.pen_radius, max_jump);
@@ -239,11 +260,11 @@ fn run(
 /// to `progress` between its own (so it never sleeps on the channel, or
 /// wakes for every message, while there is a run to do).
 fn side_by_side(
-    target: &Target,
     space: &SearchSpace,
     specs: &[RunSpec],
     common: &Common,
     threads: usize,
+    canvas_of_run: &(dyn Fn(usize) -> InkCanvas + Sync),
     progress: &mut dyn FnMut(&GenerationStats),
 ) -> Vec<RunResult> {
     use std::sync::atomic::{AtomicUsize, Ordering};
@@ -268,7 +289,7 @@ fn side_by_side(
                 scope.spawn(move || {
                     let mut finished = Vec::new();
                     while let Some((k, spec)) = next_run() {
-                        let mut own = InkCanvas::new(target);
+                        let mut own = canvas_of_run(k);
                         let result = run(&mut own, space, spec, common, 1, &mut |s| {
                             // The receiver outlives every helper.
                             let _ = sender.send(s.clone());
@@ -284,7 +305,7 @@ fn side_by_side(
         drop(sender);
         let mut finished = Vec::new();
         while let Some((k, spec)) = next_run() {
-            let mut own = InkCanvas::new(target);
+            let mut own = canvas_of_run(k);
             let result = run(&mut own, space, spec, common, 1, &mut |s| {
                 others.try_iter().for_each(|o| report(&o));
                 report(s);
@@ -355,6 +376,14 @@ const LAY_SCALE: usize = 2;
 const FLATTEN_PX: f64 = 0.1;
 
 /// Commits the strokes of a path (pen-up jumps excepted) to `canvas`.
+/// Lays each of `strokes` (polylines, working pixels) with a pen of
+/// `radius`.
+fn lay_strokes(canvas: &mut InkCanvas, strokes: &[Vec<kurbo::Point>], radius: f64) {
+    for stroke in strokes {
+        lay(canvas, stroke, radius, None);
+    }
+}
+
 fn lay(canvas: &mut InkCanvas, points: &[kurbo::Point], radius: f64, max_jump: Option<f64>) {
     let mut stamp = Stamp::new();
     if let Some(&first) = points.first() {

@@ -183,51 +183,32 @@ impl Config {
         }
     }
 
-    /// The tone style: the contour style's features over the photo's light
-    /// and dark ([`crate::target::Tone`]), the line as long as the demand
-    /// needs. Four choices make the density of the line read as grey:
-    /// - a working pixel 10/3 pen widths across
-    ///   ([`TargetParams::pixel_pens`]), so that the pixel-by-pixel error
-    ///   compares the ink and the demand over the patch the eye reads as
-    ///   one grey (three passes make it black), whatever the page and pen;
-    /// - strokes of at most 2.5 mm (`max_step_mm`), so that the line
-    ///   shades a dark region in small meandering loops, the scribble's own
-    ///   texture, instead of ruling long straight hatches across it;
-    /// - no lookahead: its value is summed over blocks of eight pixels,
-    ///   which outweighs a short stroke's gain and pulls the loops onto the
-    ///   blocks' grid;
-    /// - the curl (`curl` 1): each stroke keeps less of its gain the
-    ///   further it turns from 50° on in the sense of the last turn, so
-    ///   that the line coils in small loops, as circular scribbles do,
-    ///   instead of wandering in worms (QUALITY.md, round 26).
+    /// The tone style: the photo's light and dark shaded by a meander
+    /// whose spacing sets the grey ([`crate::target::Tone`],
+    /// `crate::shade`), and the features drawn over it by the optimiser,
+    /// on a canvas that already holds the shading (so it draws what the
+    /// shading has not: a face's eyes and mouth, outlines on light ground).
+    /// The features are the detailed preset's: 4000 points on a 384-pixel
+    /// raster, the ground's contours faded (QUALITY.md, rounds 18 to 23);
+    /// at the contour style's 2000 on 256 px a face kept no mouth.
     ///
-    /// The run stops when 98 % of the error that more ink can win is won
-    /// (`until_met`), at most [`MAX_POINTS`] points. Against the default,
-    /// blind panels chose it 39 of 48 times; against a hatching tool, 5 of
-    /// 48 (QUALITY.md, rounds 24 to 27).
+    /// Against the tone style of rounds 24 to 27, whose optimiser shaded
+    /// the tone itself, see QUALITY.md, round 29.
     pub fn tone() -> Self {
         Self {
             style: Style::Tone,
             target: TargetParams {
+                resolution: 384,
+                ground: 1.0,
                 // The ground (grass, a wall) half as dark as its photo, so
                 // that the subject stands out of it (QUALITY.md, round 25).
                 tone: Some(crate::target::Tone {
                     ground: 0.5,
                     ..Default::default()
                 }),
-                pixel_pens: Some(TONE_PIXEL_PENS),
-                // Half the contour style's: small features amid the
-                // shading (eyes, a mouth) keep their lines.
-                inhibition: 0.5,
                 ..TargetParams::contours()
             },
-            points: MAX_POINTS,
-            // The last few per cent are small features (an eye): at 5 %
-            // the line stopped before it reached them.
-            until_met: Some(0.02),
-            lookahead: 0.0,
-            max_step_mm: Some(2.5),
-            curl: 1.0,
+            points: 4000,
             ..Self::default()
         }
     }
@@ -285,9 +266,6 @@ fn is_off(value: &f64) -> bool {
 
 /// Largest accepted values, so that memory and time stay bounded.
 pub const MAX_POINTS: usize = 200_000;
-/// The tone style's working pixel, in pen widths: a pass of the pen darkens
-/// it by 0.3, three make it black.
-const TONE_PIXEL_PENS: f64 = 10.0 / 3.0;
 /// Largest `--population`: candidates scored per generation.
 pub const MAX_POPULATION: usize = 10_000;
 /// Largest `--resolution`: the working raster's long side, pixels.

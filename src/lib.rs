@@ -5,17 +5,20 @@
 //! The pipeline reads top to bottom (the modules without links are behind
 //! the facade):
 //! 1. [`target`]: the Laplacian-of-Gaussian edge map says where ink is wanted
-//!    (with the photo's tone added in the tone style, [`Style::Tone`]);
-//! 2. `canvas`: accumulated ink and the exact running error, with
+//!    (and, in the tone style, [`Style::Tone`], how much of the paper the
+//!    photo's tone asks to cover);
+//! 2. `shade`: the tone drawn as a meander whose spacing sets the grey
+//!    (the tone style only);
+//! 3. `canvas`: accumulated ink and the exact running error, with
 //!    O(segment) scoring of candidate strokes;
-//! 3. `optimize`: a metaheuristic backbone ([`Algo`]) proposes points, the
+//! 4. `optimize`: a metaheuristic backbone ([`Algo`]) proposes points, the
 //!    progressive driver adds the best one per generation;
-//! 4. composition: one run (continuous) or several (composite), each a pen
+//! 5. composition: one run (continuous) or several (composite), each a pen
 //!    ([`CompositeMode`]);
-//! 5. the point sequences become a [`Document`] of pen layers on a page in
+//! 6. the point sequences become a [`Document`] of pen layers on a page in
 //!    mm ([`Layout`]; smoothing, joining and ordering in `vector`);
-//! 6. [`output`]: writers for SVG, PNG, HPGL and G-code;
-//! 7. [`evaluate`]: what was written, rendered back and measured
+//! 7. [`output`]: writers for SVG, PNG, HPGL and G-code;
+//! 8. [`evaluate`]: what was written, rendered back and measured
 //!    ([`evaluate::metrics`], [`evaluate::raster`]).
 //!
 //! ```
@@ -56,6 +59,7 @@ pub mod output;
 pub mod profile;
 pub mod read;
 pub(crate) mod scribble;
+mod shade;
 pub mod target;
 mod vector;
 
@@ -103,6 +107,9 @@ pub struct Drawing {
     pub layout: Layout,
     /// One run per pen layer (one for continuous generation).
     pub runs: Vec<RunResult>,
+    /// The tone's meander, strokes in working pixels, drawn in the first
+    /// layer's pen; empty without tone ([`Style::Tone`]).
+    pub shading: Vec<Vec<kurbo::Point>>,
     /// The optimiser's own canvas darkness (all layers), working raster.
     pub darkness: Vec<f32>,
     /// Quality of the optimiser's canvas (the polylines it scored).
@@ -179,9 +186,33 @@ pub fn draw(
         turn_penalty: config.turn_penalty,
         curl: config.curl,
     };
-    let composition = compose::compose(&target, &specs, config.composite_mode, &common, progress)?;
+    let shading = match target.tone() {
+        Some(coverage) => shade::meander(
+            coverage,
+            target.width(),
+            target.height(),
+            2.0 * specs[0].pen_radius,
+            common.max_jump,
+            config.seed,
+        ),
+        None => Vec::new(),
+    };
+    let composition = compose::compose(
+        &target,
+        &specs,
+        config.composite_mode,
+        &common,
+        shading,
+        progress,
+    )?;
     let darkness = composition.canvas.darkness();
-    let (mut document, layout) = document_within(&composition.runs, layout, config, &specs)?;
+    let (mut document, layout) = document_within(
+        &composition.runs,
+        &composition.shading,
+        layout,
+        config,
+        &specs,
+    )?;
     check_readable(&document)?;
     let (quality, smoothed_quality) = measure(
         &target,
@@ -204,6 +235,7 @@ pub fn draw(
         target,
         layout,
         runs: composition.runs,
+        shading: composition.shading,
         darkness,
         quality,
         smoothed_quality,
@@ -320,11 +352,12 @@ fn check_readable(document: &Document) -> Result<(), Error> {
 /// layout it ends on is returned with it.
 fn document_within(
     runs: &[RunResult],
+    shading: &[Vec<kurbo::Point>],
     layout: Layout,
     config: &Config,
     specs: &[RunSpec],
 ) -> Result<(Document, Layout), Error> {
-    let mut document = scribble::document(runs, &layout, config, specs)?;
+    let mut document = scribble::document(runs, shading, &layout, config, specs)?;
     let bounds = document
         .layers
         .iter()
@@ -362,6 +395,7 @@ fn measure(
     let polyline = match smoothed {
         true => Some(scribble::document(
             runs,
+            &composition.shading,
             layout,
             &Config {
                 smooth: vector::smooth::Smooth::None,

@@ -12,22 +12,25 @@ use crate::layout::Layout;
 use crate::optimize::RunResult;
 use crate::target::Target;
 use crate::vector::order::{join, order};
-use crate::vector::smooth::smooth;
+use crate::vector::smooth::{Smoothing, smooth};
 use crate::vector::split::{split_by_length, split_jumps};
 use kurbo::{BezPath, Point};
 
 /// Strokes whose ends lie this close are joined into one, mm.
 pub const JOIN_TOLERANCE_MM: f64 = 0.1;
 
-/// The document of `runs` (one layer each) on `layout`.
+/// The document of `runs` (one layer each) on `layout`, the tone's
+/// `shading` ([`crate::shade`]) in the first layer.
 pub fn document(
     runs: &[RunResult],
+    shading: &[Vec<Point>],
     layout: &Layout,
     config: &Config,
     specs: &[RunSpec],
 ) -> Result<Document, Error> {
     document_of(
         runs.iter().map(|r| r.points.clone()).collect(),
+        shading,
         layout,
         config,
         specs,
@@ -35,10 +38,12 @@ pub fn document(
 }
 
 /// The document as it was after global generation `g` (generations counted
-/// across runs): for animation frames.
+/// across runs): for animation frames. The shading is drawn before the
+/// first generation.
 #[cfg(feature = "cli")]
 pub fn document_at(
     runs: &[RunResult],
+    shading: &[Vec<Point>],
     g: usize,
     layout: &Layout,
     config: &Config,
@@ -53,7 +58,7 @@ pub fn document_at(
         });
         offset += run.stats.len();
     }
-    document_of(paths, layout, config, specs)
+    document_of(paths, shading, layout, config, specs)
 }
 
 /// Most strokes (paths) a document may have after `--split-dist`.
@@ -90,6 +95,7 @@ fn polygon_mm(path: &BezPath) -> f64 {
 
 fn document_of(
     runs: Vec<Vec<Point>>,
+    shading: &[Vec<Point>],
     layout: &Layout,
     config: &Config,
     specs: &[RunSpec],
@@ -97,19 +103,37 @@ fn document_of(
     let smoothing = config.smoothing(layout.mm_per_px());
     let frame = layout.frame();
     let max_jump_px = config.max_jump_mm.map(|mm| mm / layout.mm_per_px());
+    let to_path = |stroke: &[Point], smoothing: Smoothing| {
+        let mm: Vec<Point> = stroke.iter().map(|&p| frame * p).collect();
+        smooth(&mm, smoothing)
+    };
     let layers = runs
         .iter()
         .zip(specs)
         .enumerate()
         .map(|(k, (points, _))| -> Result<Layer, Error> {
-            let strokes: Vec<BezPath> = split_jumps(points, max_jump_px.unwrap_or(f64::INFINITY))
-                .into_iter()
-                .map(|stroke| {
-                    let mm: Vec<Point> = stroke.iter().map(|&p| frame * p).collect();
-                    smooth(&mm, smoothing)
-                })
-                .filter(|p| p.elements().len() > 1)
-                .collect();
+            let shading = match k {
+                0 => shading,
+                _ => &[],
+            };
+            let pen_mm = config.pen_of_layer(k, layout).width_mm;
+            let fine = shading_smoothing(smoothing, pen_mm);
+            let strokes: Vec<BezPath> = match max_jump_px {
+                // One line: the features' line goes on from the shading's.
+                None if !shading.is_empty() => {
+                    vec![to_path(&[shading.concat(), points.clone()].concat(), fine)]
+                }
+                _ => shading
+                    .iter()
+                    .map(|stroke| to_path(stroke, fine))
+                    .chain(
+                        split_jumps(points, max_jump_px.unwrap_or(f64::INFINITY))
+                            .iter()
+                            .map(|stroke| to_path(stroke, smoothing)),
+                    )
+                    .filter(|p| p.elements().len() > 1)
+                    .collect(),
+            };
             // Join strokes that meet, order them to cut pen-up travel, and
             // only then cut them for refills (joining would undo the cuts).
             let ordered = order(join(strokes, JOIN_TOLERANCE_MM));
@@ -141,6 +165,19 @@ fn document_of(
         frame,
         metadata: Vec::new(),
     })
+}
+
+/// The smoothing of the shading's strokes: the line's own, a fit no
+/// looser than a quarter of the pen (a working pixel, the line's
+/// tolerance, is wider than the meander's spacing, and would iron its
+/// loops flat).
+fn shading_smoothing(line: Smoothing, pen_mm: f64) -> Smoothing {
+    match line {
+        Smoothing::Fit { tolerance_mm } => Smoothing::Fit {
+            tolerance_mm: tolerance_mm.min(pen_mm / 4.0),
+        },
+        other => other,
+    }
 }
 
 /// The facts kept in the SVG's metadata: enough to reproduce the drawing and

@@ -14,9 +14,9 @@
 //! image contrast), `lo` a fraction of it (so faint texture wants no ink),
 //! and `peak` the darkness one pass of the pen lays (so demand met is used
 //! up as it is drawn, instead of keeping the line on one spot). The tone
-//! style adds the photo's darkness through a tone curve ([`Tone`]), so
-//! that the line's density follows the photo's light and dark with the
-//! contours on top.
+//! style also maps the photo's darkness through a tone curve ([`Tone`]) to
+//! the share of the paper a shading line should cover
+//! ([`Target::tone`]), which the `shade` module draws as a meander.
 
 use image::{DynamicImage, GrayImage, ImageBuffer, Luma, Rgba32FImage, imageops};
 
@@ -91,25 +91,29 @@ pub struct TargetParams {
     pub tone: Option<Tone>,
 }
 
-/// How the photo's darkness becomes ink demand: the tone curve. A pixel
-/// of luminance `L` asks for darkness
+/// How the photo's darkness becomes the shading's density: the tone
+/// curve. The luminance is first blurred a little (the eye reads tone over
+/// a few pen widths, not a pixel) and stretched so that the photo's 2nd
+/// percentile is 0 and its 97th is 1 (a grey, low-contrast photo is shaded
+/// from white to black as its own range allows, as a hatching tool's
+/// levels are chosen per photo). A pixel of stretched luminance `L` then
+/// asks for the share of the paper under ink
 /// `min(1, darkness · density · clamp((white − L) / (white − black), 0, 1)^gamma)`,
 /// less beside the contours ([`Tone::halo`]) and on the ground
-/// ([`Tone::ground`]), none below a tenth; the contours' own demand is
-/// added to it. The demand is compared with the
-/// ink pixel by pixel, and a working pixel is a few pen widths wide
-/// ([`crate::Config::tone`]), so a pixel is the patch of paper the eye
-/// reads as one grey: three passes of a pen a third of it wide make it
-/// black.
+/// ([`Tone::ground`]), none below a tenth. The shading draws it as a
+/// meander whose spacing sets the grey (the `shade` module); the contours'
+/// demand stays their own.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Tone {
-    /// The darkness the photo's black asks for, in (0, 1]: the density
-    /// of the line in the darkest parts (1: solid).
+    /// The share of the paper under ink where the photo is black, in
+    /// (0, 1] (1: solid).
     pub darkness: f64,
-    /// Luminance at or above which the paper stays white, in (0, 1].
+    /// Stretched luminance at or above which the paper stays white, in
+    /// (0, 1].
     pub white: f64,
-    /// Luminance at or below which the photo is black, below `white`.
+    /// Stretched luminance at or below which the photo is black, below
+    /// `white`.
     pub black: f64,
     /// Exponent of the curve between them: above 1 keeps the mid-tones
     /// lighter, below 1 darker.
@@ -119,10 +123,10 @@ pub struct Tone {
     /// 1 all of it.
     pub halo: f64,
     /// The user's setting for a lighter or denser drawing (`--density`):
-    /// the tone's demand is `density` times the curve's, each pixel at
-    /// most solid (so above 1 the mid-tones darken most).
-    /// The line's length follows (about in proportion where the photo is
-    /// dark), since the drawing is as long as its demand needs.
+    /// the tone's share of the paper under ink is `density` times the
+    /// curve's, each pixel at most solid (so above 1 the mid-tones darken
+    /// most). The shading's length follows, about as its square root: a
+    /// meander twice as dense is twice as long per area, on a finer grid.
     pub density: f64,
     /// Grey levels the tone is drawn in besides white (as a hatching
     /// tool's): each region of the photo is shaded evenly, its edge
@@ -136,12 +140,16 @@ pub struct Tone {
 }
 
 impl Default for Tone {
+    /// The tone style's curve: black three quarters under ink (a meander
+    /// denser than that closes into solid patches), the mid-tones kept
+    /// light by gamma 2 so that the subject's dark masses stand out of a
+    /// mid-grey ground.
     fn default() -> Self {
         Self {
-            darkness: 0.85,
-            white: 0.78,
-            black: 0.12,
-            gamma: 1.4,
+            darkness: 0.9,
+            white: 1.0,
+            black: 0.0,
+            gamma: 2.0,
             halo: 0.6,
             density: 1.0,
             levels: 0,
@@ -263,6 +271,9 @@ pub struct Target {
     /// the tone measure compares the drawing's darkness with
     /// ([`crate::evaluate::metrics::tone`]).
     photo_darkness: Vec<f32>,
+    /// The share of the paper the shading's line should cover per pixel
+    /// ([`Tone`]), when the target has tone.
+    tone: Option<Vec<f32>>,
     /// The darkness full demand asks for.
     peak: f64,
 }
@@ -313,11 +324,11 @@ impl Target {
         );
         let strength = contours.unwrap_or_else(|| magnitude.clone());
         let peak = params.peak.unwrap_or(1.0);
-        let mut demand = normalise(&strength, params, peak);
-        if let Some(tone) = &params.tone {
+        let demand = normalise(&strength, params, peak);
+        let tone = params.tone.as_ref().map(|tone| {
             let ground = (tone.ground > 0.0).then(|| ground_likelihood(&blur, rgba.as_ref(), w, h));
-            add_tone(&mut demand, &resized, ground.as_deref(), tone, peak);
-        }
+            tone_coverage(&demand, &blur(TONE_BLUR), ground.as_deref(), tone, peak)
+        });
         Self {
             width: w as usize,
             height: h as usize,
@@ -325,6 +336,7 @@ impl Target {
             magnitude,
             gradient,
             photo_darkness: resized.iter().map(|l| 1.0 - l).collect(),
+            tone,
             peak,
         }
     }
@@ -341,6 +353,7 @@ impl Target {
             gradient: magnitude.clone(),
             photo_darkness: magnitude.clone(),
             magnitude,
+            tone: None,
             peak: 1.0,
         }
     }
@@ -387,9 +400,19 @@ impl Target {
         &self.photo_darkness
     }
 
+    /// The share of the paper the shading's line should cover, per pixel,
+    /// row-major, when the target has tone ([`Tone`]).
+    pub fn tone(&self) -> Option<&[f32]> {
+        self.tone.as_deref()
+    }
+
     /// True when no pixel wants ink (a flat image): there is nothing to draw.
     pub fn is_blank(&self) -> bool {
         self.demand.iter().all(|&d| d == 0)
+            && self
+                .tone
+                .as_ref()
+                .is_none_or(|t| t.iter().all(|&c| c == 0.0))
     }
 
     /// The demand as an 8-bit image, black = full ink, for inspection.
@@ -657,18 +680,18 @@ fn zero_crossings(lap: &[f32], w: usize) -> Vec<f32> {
     out
 }
 
-/// Raises `demand` (the contours', 0..=255 for darkness 0..=1, `peak` at
-/// full strength) to the tone curve's darkness of the working luminance
-/// `luminance` where that asks for more, the tone first lightened by
-/// [`Tone::halo`] where a contour is near: the contour demand blurred by
-/// [`HALO_SIGMA`], relative to `peak`.
-fn add_tone(
-    demand: &mut [u8],
+/// The share of the paper the shading should cover per pixel, from the
+/// working luminance `luminance` (blurred by [`TONE_BLUR`]) through the
+/// tone curve ([`Tone`]), lightened by [`Tone::halo`] where a contour is
+/// near (the contour demand `demand` blurred by [`HALO_SIGMA`], relative
+/// to `peak`) and by [`Tone::ground`] on the ground.
+fn tone_coverage(
+    demand: &[u8],
     luminance: &ImageBuffer<Luma<f32>, Vec<f32>>,
     ground: Option<&[f32]>,
     tone: &Tone,
     peak: f64,
-) {
+) -> Vec<f32> {
     let (w, h) = luminance.dimensions();
     let near_contour = blurred(
         demand.iter().map(|&d| d as f32 / 255.0).collect(),
@@ -676,34 +699,62 @@ fn add_tone(
         h,
         HALO_SIGMA,
     );
+    let values: Vec<f32> = luminance.iter().copied().collect();
+    let (low, range) = stretch(&values);
     let span = (tone.white - tone.black).max(1e-6) as f32;
     let halo_gain = (1.0 / peak.max(1e-6)) as f32 * HALO_GAIN;
-    for (i, ((d, l), near)) in demand
-        .iter_mut()
-        .zip(luminance.iter())
+    values
+        .iter()
         .zip(&near_contour)
         .enumerate()
-    {
-        let ground = ground.map_or(0.0, |g| g[i]) * tone.ground as f32;
-        let dark = ((tone.white as f32 - l) / span).clamp(0.0, 1.0);
-        let dark = match tone.levels {
-            0 => dark,
-            n => (dark * n as f32).ceil() / n as f32,
-        };
-        let halo = 1.0 - tone.halo as f32 * (near * halo_gain).min(1.0);
-        let curve = dark.powf(tone.gamma as f32) * (tone.darkness * tone.density) as f32;
-        let wanted = curve.min(1.0) * halo * (1.0 - ground);
-        // Less than a third of a pass is not drawn as tone: met by a
-        // stroke now and then, it would speckle light ground with short
-        // strokes between pen lifts.
-        let wanted = if wanted < TONE_FLOOR { 0.0 } else { wanted };
-        *d = (*d as f32 + wanted * 255.0).round().min(255.0) as u8;
-    }
+        .map(|(i, (&l, &near))| {
+            let stretched = (l - low) / range;
+            let ground = ground.map_or(0.0, |g| g[i]) * tone.ground as f32;
+            let dark = ((tone.white as f32 - stretched) / span).clamp(0.0, 1.0);
+            let dark = match tone.levels {
+                0 => dark,
+                n => (dark * n as f32).ceil() / n as f32,
+            };
+            let halo = 1.0 - tone.halo as f32 * (near * halo_gain).min(1.0);
+            let curve = dark.powf(tone.gamma as f32) * (tone.darkness * tone.density) as f32;
+            let wanted = curve.min(1.0) * halo * (1.0 - ground);
+            // A tenth of the paper or less is not shaded: a meander that
+            // sparse is a few loose squiggles on white, not a grey.
+            if wanted < TONE_FLOOR { 0.0 } else { wanted }
+        })
+        .collect()
 }
 
-/// The least tone demand drawn, as darkness: a third of what one pass of
-/// the default pen lays on the tone style's pixel.
-const TONE_FLOOR: f32 = 0.1;
+/// The least share of the paper the shading covers.
+const TONE_FLOOR: f32 = 0.15;
+
+/// The blur of the luminance before the tone curve, working pixels: the
+/// eye reads tone over a few pen widths, and a blade of grass or a hair
+/// is the contours' to draw, not the shading's.
+const TONE_BLUR: f64 = 1.0;
+
+/// The luminance that the tone curve's stretch maps to black, and the
+/// range mapped to black through white ([`Tone`]): the photo's
+/// [`STRETCH_LOW`] to [`STRETCH_HIGH`] percentiles, widened about their
+/// middle to at least [`MIN_STRETCH`] and kept within 0 to 1, so that a
+/// flat or nearly flat photo keeps its own grey (a white page stays white,
+/// a grey one grey) instead of being stretched to black and white.
+fn stretch(luminance: &[f32]) -> (f32, f32) {
+    let low = crate::evaluate::metrics::percentile(luminance, STRETCH_LOW);
+    let high = crate::evaluate::metrics::percentile(luminance, STRETCH_HIGH);
+    let range = (high - low).max(MIN_STRETCH);
+    let low = ((low + high - range) / 2.0).clamp(0.0, 1.0 - range);
+    (low, range)
+}
+
+/// The luminance percentiles stretched to black and white: the darkest
+/// and lightest few per cent (a specular glint, a black pupil) are
+/// clipped, as an artist choosing levels would.
+const STRETCH_LOW: f64 = 0.02;
+const STRETCH_HIGH: f64 = 0.97;
+
+/// The narrowest luminance range stretched to black through white.
+const MIN_STRETCH: f32 = 0.5;
 
 /// How far beside a contour its halo reaches ([`Tone::halo`]), working
 /// pixels.

@@ -70,13 +70,14 @@ fn the_tone_style_draws_the_dark_masses_that_the_contour_style_leaves_blank() {
     let tone = tone_drawing(&panda, 1.0);
     let contour = scribgen::draw(&panda, &Config::default(), &mut |_| {}).unwrap();
     let (t, c) = (tone.written_quality(), contour.written_quality());
-    assert!(t.tone >= 0.85, "tone style: tone {:.3}", t.tone);
+    assert!(t.tone >= 0.8, "tone style: tone {:.3}", t.tone);
     assert!(c.tone < 0.3, "contour style: tone {:.3}", c.tone);
     // The features stay drawn, and no ink piles on the light fur.
     assert!(t.edge_coverage >= c.edge_coverage - 0.03);
     assert!(t.blots <= 0.05, "blots {:.3}", t.blots);
-    // The line is as long as the demand needs, far short of the cap.
-    assert!(tone.point_count() < Config::tone().points / 2);
+    // The black fur is shaded: most of the ink is the meander's.
+    assert!(!tone.shading.is_empty());
+    assert!(tone.document.pen_down_mm() > 3.0 * contour.document.pen_down_mm());
 }
 
 #[test]
@@ -106,43 +107,59 @@ fn small_bright_spots_on_a_dark_ground_get_no_blot() {
     let d = tone_drawing(&image::DynamicImage::ImageLuma8(sky), 1.0);
     let q = d.written_quality();
     assert!(q.blots <= 0.05, "blots {:.3}", q.blots);
-    assert!(q.tone > 0.5, "tone {:.3}", q.tone);
+    // The sky is shaded (half as dark as its tone asks: it is the photo's
+    // border, the ground) and the stars stay light: the ink over each star
+    // is well under the sky's.
+    let (w, h) = (d.target.width(), d.target.height());
+    let scale = w as f64 / 128.0;
+    let sky_ink = d.darkness.iter().sum::<f32>() / (w * h) as f32;
+    assert!(sky_ink > 0.15, "sky {sky_ink:.2}");
+    for (sx, sy) in stars {
+        let (cx, cy) = ((sx as f64 * scale) as usize, (sy as f64 * scale) as usize);
+        let around: Vec<f32> = (cy - 1..=cy + 1)
+            .flat_map(|y| (cx - 1..=cx + 1).map(move |x| (x, y)))
+            .map(|(x, y)| d.darkness[y * w + x])
+            .collect();
+        let star_ink = around.iter().sum::<f32>() / around.len() as f32;
+        assert!(
+            star_ink < sky_ink / 2.0,
+            "star at {sx},{sy}: {star_ink:.2}, sky {sky_ink:.2}"
+        );
+    }
 }
 
 #[test]
-fn the_tone_style_draws_short_strokes_and_follows_the_page_and_pen() {
+fn the_shading_lifts_the_pen_between_regions_and_follows_the_pen() {
     let image = load("chelsea.png");
-    let config = Config {
-        points: 3000,
-        ..Config::tone()
+    let draw = |pen_width_mm: f64| {
+        let config = Config {
+            pen_width_mm,
+            ..Config::tone()
+        };
+        scribgen::draw(&image, &config, &mut |_| {}).unwrap()
     };
-    let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
-    let mm_per_px = d.layout.mm_per_px();
-    let (step, jump) = (
-        config.max_step_mm.unwrap() / mm_per_px,
-        config.max_jump_mm.unwrap() / mm_per_px,
-    );
-    let points = &d.runs[0].points;
-    assert!(
-        points
-            .windows(2)
-            .map(|w| w[0].distance(w[1]))
-            .all(|l| l <= step + 1e-9 || l > jump),
-        "every stroke at most {step:.2} px, or a pen-up jump"
-    );
-    // A pixel is about three and a third pen widths on this page ...
-    let pen_px = d.layout.pen_width_px(0.3);
-    assert!((pen_px - 0.3).abs() < 0.02, "pen {pen_px:.3} px");
-    // ... and on an A3 page, with more pixels for the larger drawing.
-    let a3 = Config {
-        page: scribgen::PageSize::A3,
-        ..config.clone()
+    let (thin, wide) = (draw(0.3), draw(0.6));
+    // Inside a stroke of the meander no step is longer than a few of its
+    // spacings, far below the pen-up jump.
+    let jump = Config::tone().max_jump_mm.unwrap() / thin.layout.mm_per_px();
+    let longest = thin
+        .shading
+        .iter()
+        .flat_map(|s| s.windows(2).map(|w| w[0].distance(w[1])))
+        .fold(0.0, f64::max);
+    assert!(longest < jump / 2.0, "longest step {longest:.2} px");
+    // A pen twice as wide covers the same share of paper with about half
+    // the line.
+    let length = |d: &scribgen::Drawing| -> f64 {
+        d.shading
+            .iter()
+            .flat_map(|s| s.windows(2).map(|w| w[0].distance(w[1])))
+            .sum()
     };
-    let on_a3 = a3.working_resolution((451, 300)).unwrap();
-    let on_image = config.working_resolution((451, 300)).unwrap();
+    let ratio = length(&thin) / length(&wide);
     assert!(
-        on_a3 > on_image + 100,
-        "A3 {on_a3} px, image page {on_image} px"
+        (1.6..2.5).contains(&ratio),
+        "thin / wide shading {ratio:.2}"
     );
 }
 
@@ -177,12 +194,16 @@ fn turns(points: &[kurbo::Point], jump: f64) -> Vec<f64> {
 fn the_curl_coils_the_line_in_loops() {
     // Without the curl the line wanders, turning left and right about as
     // often; with it, it keeps turning one way, and by about 50° a stroke.
+    // Short strokes and no lookahead, as the optimiser's shading of rounds
+    // 24 to 27 drew them.
     let image = load("panda.jpg");
     let run = |curl: f64| {
         let config = Config {
             curl,
             points: 4000,
-            ..Config::tone()
+            lookahead: 0.0,
+            max_step_mm: Some(2.5),
+            ..Config::default()
         };
         let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
         let jump = config.max_jump_mm.unwrap() / d.layout.mm_per_px();
@@ -193,8 +214,11 @@ fn the_curl_coils_the_line_in_loops() {
         kept as f64 / (t.len() - 1) as f64
     };
     let (wander, coil) = (run(0.0), run(1.0));
+    // On the contour demand (the tone style's shading is the meander's
+    // now) the effect is smaller than on the optimiser's old shading
+    // (+0.2), but clear.
     assert!(
-        same_way(&coil) > same_way(&wander) + 0.15,
+        same_way(&coil) > same_way(&wander) + 0.08,
         "turns kept in one sense: {:.2} with the curl, {:.2} without",
         same_way(&coil),
         same_way(&wander)

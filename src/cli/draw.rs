@@ -452,7 +452,13 @@ fn curve_counts(drawing: &Drawing, config: &Config) -> Result<Option<(usize, usi
         ..config.clone()
     };
     let specs = crate::run_specs(config, &drawing.layout);
-    let reference = crate::scribble::document(&drawing.runs, &drawing.layout, &spline, &specs)?;
+    let reference = crate::scribble::document(
+        &drawing.runs,
+        &drawing.shading,
+        &drawing.layout,
+        &spline,
+        &specs,
+    )?;
     Ok(Some((
         drawing.document.cubic_count(),
         reference.cubic_count(),
@@ -547,6 +553,7 @@ fn animate(
     animation::encode_streaming(generations.len(), format, 80, &mut |i| {
         let doc = crate::scribble::document_at(
             &drawing.runs,
+            &drawing.shading,
             generations[i],
             &drawing.layout,
             config,

@@ -27,15 +27,15 @@ use std::path::PathBuf;
 pub struct ScribbleArgs {
     /// Drawing style: contour (scribgen's: a thin pen tracing the subject's
     /// contours), paper (the paper's rule: a mesh of short strokes) or
-    /// tone (light and dark by the density of a meandering line, the
-    /// contours over it; as many points as the photo needs) [default:
-    /// contour]. Every other setting defaults to the style's.
+    /// tone (light and dark by the spacing of a meandering line, the
+    /// contours drawn over it) [default: contour]. Every other setting
+    /// defaults to the style's.
     #[arg(long, value_enum)]
     #[serde(skip)]
     pub style: Option<Style>,
     /// Tone style: lighter or denser shading, 0.05 to 4 (2 = twice the
-    /// ink in the dark parts); the line grows or shrinks to match
-    /// [default: 1].
+    /// share of paper under ink in the mid-tones, at most solid; the
+    /// meander's line grows about as the square root) [default: 1].
     #[arg(long, value_parser = finite)]
     #[serde(skip)]
     pub density: Option<f64>,
@@ -48,8 +48,8 @@ pub struct ScribbleArgs {
     #[arg(long)]
     pub algo: Option<Algo>,
     /// Generations, and so points of the scribble (shared by composite
-    /// runs) [default: 2000; tone: as many as the photo's light and dark
-    /// need, at most 200 000].
+    /// runs) [default: 2000; tone: 4000 for the features, over the
+    /// shading's meander].
     #[arg(long)]
     pub points: Option<usize>,
     /// Seed of the random generator; same seed, same drawing [default: 1].
@@ -407,9 +407,13 @@ mod tests {
 
     #[test]
     fn an_explicit_resolution_wins_over_the_raster_that_follows_the_pen() {
-        let tone = config_of(&["--style", "tone", "--resolution", "300"]);
-        assert_eq!(tone["target"]["resolution"], 300);
-        assert!(tone["target"].get("pixel_pens").is_none());
+        let preset =
+            std::env::temp_dir().join(format!("scribgen-pixel-pens-{}.toml", std::process::id()));
+        std::fs::write(&preset, "[target]\npixel_pens = 2.0\n").unwrap();
+        let given = config_of(&["--config", preset.to_str().unwrap(), "--resolution", "300"]);
+        std::fs::remove_file(&preset).unwrap();
+        assert_eq!(given["target"]["resolution"], 300);
+        assert!(given["target"].get("pixel_pens").is_none());
     }
 
     #[test]

@@ -1,0 +1,448 @@
+//! The photo's light and dark as a meander: one line wanders through the
+//! dark parts of the picture, and its spacing sets the grey, as a scribble
+//! artist shades (and as in TSP art, Kaplan and Bosch 2005, and the
+//! circular scribbles of Chiu et al. 2015, which start from the same tour).
+//!
+//! Three steps, each linear in the points:
+//! 1. **stipple** ([`stipple`]): the points a tour needs for the tone's
+//!    share of paper under ink ([`crate::target::Target::tone`]), by error
+//!    diffusion on a grid finer than the pen, each point jittered within its
+//!    cell (blue noise: even spacing, no grid);
+//! 2. **tour** ([`tour`]): greedy nearest neighbour through them, cut
+//!    where the next point is much farther than the local spacing, so the
+//!    pen lifts between regions, not inside them;
+//! 3. **soften**: three passes of a binomial filter, so the tour's zigzag
+//!    at the points' scale becomes a soft meander.
+//!
+//! Why here rather than by the optimiser: the pixel-by-pixel error cannot
+//! see a grey made of line spacing (a third of a pen's pass on a pixel
+//! ties with none), and the metaheuristic shaded dark regions in noisy
+//! knots of uneven density that blind panels read as clutter (QUALITY.md,
+//! rounds 24 to 29). The optimiser draws the features over the shading,
+//! on a canvas that already holds its ink. Why hand-written: no crate
+//! stipples a density field or tours a point set with pen lifts; the
+//! bucket grid is the nearest-neighbour index a greedy tour needs (points
+//! leave it as they are visited).
+
+use crate::optimize::Rng;
+use kurbo::Point;
+use rand::{RngExt, SeedableRng};
+
+/// Spacing of the meander's points where the paper is all ink, in pen
+/// widths; elsewhere `SPACING_AT_FULL / coverage`. The tour lays about one
+/// step of line per point, a step a little under the spacing, so the share
+/// of paper under ink is about pen × step / spacing²; measured on flat
+/// greys by the optimiser's ink model, the darkness is within 0.03 of the
+/// coverage asked up to 0.4, and 0.54 at 0.6 (the loops overlap more as
+/// they close up).
+const SPACING_AT_FULL: f64 = 0.68;
+
+/// The tour lifts the pen when the next point is more than this many local
+/// spacings away: a gap the meander would bridge with a visible straight
+/// line.
+const JUMP_SPACINGS: f64 = 4.0;
+
+/// Passes of the binomial filter over each stroke.
+const SOFTEN_PASSES: usize = 3;
+
+/// The stipple grid's cell, in pen widths: where the paper is all ink a
+/// cell asks for (0.4 / 0.68)² ≈ 0.35 points, under the half at which the
+/// error diffusion would saturate.
+const CELL_PENS: f64 = 0.4;
+
+/// Most stipple cells: the grid coarsens beyond it (a huge page with a
+/// thin pen), so that memory stays bounded.
+const MAX_CELLS: f64 = 16.0e6;
+
+/// The meander for `coverage` (the share of paper under ink per pixel of a
+/// `width` × `height` raster): strokes in working pixels, for a pen
+/// `pen_px` wide. `max_jump`: the pen never lifts for less; `None`, it
+/// never lifts at all (one line). Same inputs and seed, same strokes.
+pub fn meander(
+    coverage: &[f32],
+    width: usize,
+    height: usize,
+    pen_px: f64,
+    max_jump: Option<f64>,
+    seed: u64,
+) -> Vec<Vec<Point>> {
+    let spacing = |c: f32| SPACING_AT_FULL * pen_px / f64::from(c).max(1e-3);
+    let points = stipple(coverage, width, height, pen_px, seed);
+    let local = |p: Point| spacing(sample(coverage, width, height, p));
+    tour(&points, local, max_jump)
+        .into_iter()
+        .map(soften)
+        .filter(|s| s.len() > 1)
+        .collect()
+}
+
+/// The coverage at `p` (working pixels), by the nearest pixel.
+fn sample(coverage: &[f32], width: usize, height: usize, p: Point) -> f32 {
+    let x = (p.x.max(0.0) as usize).min(width - 1);
+    let y = (p.y.max(0.0) as usize).min(height - 1);
+    coverage[y * width + x]
+}
+
+/// Points whose density follows `coverage` (a share of paper under ink
+/// needs `(coverage / (SPACING_AT_FULL × pen))²` points per square pixel):
+/// Floyd–Steinberg error diffusion in serpentine order on a grid of
+/// [`CELL_PENS`] pen widths, each point placed at random within its cell.
+/// In raster order of their cells.
+pub fn stipple(
+    coverage: &[f32],
+    width: usize,
+    height: usize,
+    pen_px: f64,
+    seed: u64,
+) -> Vec<Point> {
+    let area = (width * height) as f64;
+    let cell = (pen_px * CELL_PENS).max((area / MAX_CELLS).sqrt());
+    let (cols, rows) = (
+        ((width as f64 / cell).ceil() as usize).max(1),
+        ((height as f64 / cell).ceil() as usize).max(1),
+    );
+    let per_cell = |x: usize, y: usize| {
+        let centre = Point::new((x as f64 + 0.5) * cell, (y as f64 + 0.5) * cell);
+        let c = f64::from(sample(coverage, width, height, centre));
+        (c * cell / (SPACING_AT_FULL * pen_px)).powi(2) as f32
+    };
+    let mut rng = Rng::seed_from_u64(seed);
+    let mut points = Vec::new();
+    let mut here = vec![0f32; cols];
+    let mut below = vec![0f32; cols];
+    for y in 0..rows {
+        for (x, value) in here.iter_mut().enumerate() {
+            *value += per_cell(x, y);
+        }
+        let forward = y % 2 == 0;
+        for i in 0..cols {
+            let x = if forward { i } else { cols - 1 - i };
+            let value = here[x];
+            let dot = value >= 0.5;
+            if dot {
+                points.push(Point::new(
+                    (x as f64 + rng.random::<f64>()) * cell,
+                    (y as f64 + rng.random::<f64>()) * cell,
+                ));
+            }
+            let error = value - f32::from(u8::from(dot));
+            let ahead = if forward { x + 1 } else { x.wrapping_sub(1) };
+            let behind = if forward { x.wrapping_sub(1) } else { x + 1 };
+            if ahead < cols {
+                here[ahead] += error * 7.0 / 16.0;
+                below[ahead] += error / 16.0;
+            }
+            if behind < cols {
+                below[behind] += error * 3.0 / 16.0;
+            }
+            below[x] += error * 5.0 / 16.0;
+        }
+        std::mem::swap(&mut here, &mut below);
+        below.fill(0.0);
+    }
+    // Raster order of cells: rows alternate in the diffusion, not here.
+    points.sort_by(|a, b| {
+        let key = |p: &Point| ((p.y / cell) as usize, (p.x / cell) as usize);
+        key(a).cmp(&key(b))
+    });
+    points
+}
+
+/// A greedy nearest-neighbour tour through `points`, cut into strokes
+/// where the nearest unvisited point is more than [`JUMP_SPACINGS`] ×
+/// `spacing` (at the current point) away, or more than `max_jump`; a new
+/// stroke starts at the first unvisited point in `points`' order (the
+/// document's ordering cuts the pen-up travel between strokes later).
+/// `max_jump` `None`: one stroke through every point.
+fn tour(
+    points: &[Point],
+    spacing: impl Fn(Point) -> f64,
+    max_jump: Option<f64>,
+) -> Vec<Vec<Point>> {
+    if points.is_empty() {
+        return Vec::new();
+    }
+    let index = Buckets::new(points);
+    let mut buckets = index.buckets.clone();
+    let mut visited = vec![false; points.len()];
+    let mut strokes = Vec::new();
+    let mut stroke = Vec::new();
+    let mut next_start = 0;
+    let mut current: Option<usize> = None;
+    let mut left = points.len();
+    while left > 0 {
+        let reach = current.map(|c| {
+            let local = JUMP_SPACINGS * spacing(points[c]);
+            max_jump.map_or(f64::INFINITY, |j| local.min(j))
+        });
+        let next = current.and_then(|c| index.nearest(&buckets, points, points[c], reach.unwrap()));
+        let at = match next {
+            Some(n) => n,
+            None => {
+                if stroke.len() > 1 || (max_jump.is_none() && !stroke.is_empty()) {
+                    strokes.push(std::mem::take(&mut stroke));
+                } else {
+                    stroke.clear();
+                }
+                while visited[next_start] {
+                    next_start += 1;
+                }
+                next_start
+            }
+        };
+        visited[at] = true;
+        index.remove(&mut buckets, points[at], at);
+        stroke.push(points[at]);
+        current = Some(at);
+        left -= 1;
+    }
+    if stroke.len() > 1 {
+        strokes.push(stroke);
+    }
+    match max_jump {
+        // One line: the strokes joined end to start, in order.
+        None => vec![strokes.concat()],
+        Some(_) => strokes,
+    }
+}
+
+/// A uniform grid of buckets over the points: the nearest unvisited point
+/// within a radius is found by visiting the buckets ring by ring.
+struct Buckets {
+    size: f64,
+    cols: usize,
+    rows: usize,
+    buckets: Vec<Vec<u32>>,
+}
+
+impl Buckets {
+    fn new(points: &[Point]) -> Self {
+        let (mut max_x, mut max_y) = (0f64, 0f64);
+        for p in points {
+            max_x = max_x.max(p.x);
+            max_y = max_y.max(p.y);
+        }
+        // About two points a bucket.
+        let size = ((max_x + 1.0) * (max_y + 1.0) * 2.0 / points.len() as f64)
+            .sqrt()
+            .max(1e-3);
+        let cols = ((max_x / size) as usize + 1).max(1);
+        let rows = ((max_y / size) as usize + 1).max(1);
+        let mut buckets = vec![Vec::new(); cols * rows];
+        let mut grid = Self {
+            size,
+            cols,
+            rows,
+            buckets: Vec::new(),
+        };
+        for (i, &p) in points.iter().enumerate() {
+            buckets[grid.bucket_of(p)].push(i as u32);
+        }
+        grid.buckets = buckets;
+        grid
+    }
+
+    fn cell_of(&self, p: Point) -> (usize, usize) {
+        (
+            ((p.x.max(0.0) / self.size) as usize).min(self.cols - 1),
+            ((p.y.max(0.0) / self.size) as usize).min(self.rows - 1),
+        )
+    }
+
+    fn bucket_of(&self, p: Point) -> usize {
+        let (x, y) = self.cell_of(p);
+        y * self.cols + x
+    }
+
+    fn remove(&self, buckets: &mut [Vec<u32>], p: Point, i: usize) {
+        let bucket = &mut buckets[self.bucket_of(p)];
+        if let Some(k) = bucket.iter().position(|&j| j as usize == i) {
+            bucket.swap_remove(k);
+        }
+    }
+
+    /// The nearest point of `buckets` to `p` no farther than `radius`
+    /// (ties to the lower index, so the tour is the same on every run).
+    fn nearest(
+        &self,
+        buckets: &[Vec<u32>],
+        points: &[Point],
+        p: Point,
+        radius: f64,
+    ) -> Option<usize> {
+        let (cx, cy) = self.cell_of(p);
+        let most_rings = (radius / self.size)
+            .ceil()
+            .min(self.cols.max(self.rows) as f64) as usize;
+        let mut best: Option<(f64, usize)> = None;
+        for ring in 0..=most_rings {
+            // Every point of a farther ring is at least (ring − 1) buckets
+            // away: once the best is nearer, the search is done.
+            if let Some((d, _)) = best
+                && d < (ring as f64 - 1.0) * self.size
+            {
+                break;
+            }
+            for (x, y) in ring_cells(cx, cy, ring, self.cols, self.rows) {
+                for &j in &buckets[y * self.cols + x] {
+                    let d = points[j as usize].distance(p);
+                    let j = j as usize;
+                    if d <= radius && best.is_none_or(|(bd, bj)| d < bd || (d == bd && j < bj)) {
+                        best = Some((d, j));
+                    }
+                }
+            }
+        }
+        best.map(|(_, j)| j)
+    }
+}
+
+/// The cells of the square ring `ring` buckets from (`cx`, `cy`), inside
+/// a `cols` × `rows` grid.
+fn ring_cells(
+    cx: usize,
+    cy: usize,
+    ring: usize,
+    cols: usize,
+    rows: usize,
+) -> impl Iterator<Item = (usize, usize)> {
+    let (cx, cy, r) = (cx as i64, cy as i64, ring as i64);
+    let inside = move |(x, y): (i64, i64)| x >= 0 && y >= 0 && x < cols as i64 && y < rows as i64;
+    let side = (-r..=r).flat_map(move |d| {
+        let horizontal = [(cx + d, cy - r), (cx + d, cy + r)];
+        let vertical = [(cx - r, cy + d), (cx + r, cy + d)];
+        // The corners belong to the horizontal sides; ring 0 is one cell.
+        let vertical_count = if d.abs() == r { 0 } else { 2 };
+        let horizontal_count = if r == 0 { 1 } else { 2 };
+        horizontal
+            .into_iter()
+            .take(horizontal_count)
+            .chain(vertical.into_iter().take(vertical_count))
+    });
+    side.filter(move |&c| inside(c))
+        .map(|(x, y)| (x as usize, y as usize))
+}
+
+/// `stroke` through [`SOFTEN_PASSES`] passes of the binomial filter
+/// (¼, ½, ¼), its ends kept.
+fn soften(mut stroke: Vec<Point>) -> Vec<Point> {
+    for _ in 0..SOFTEN_PASSES {
+        if stroke.len() < 3 {
+            break;
+        }
+        let mut next = Vec::with_capacity(stroke.len());
+        next.push(stroke[0]);
+        for w in stroke.windows(3) {
+            next.push(Point::new(
+                0.25 * w[0].x + 0.5 * w[1].x + 0.25 * w[2].x,
+                0.25 * w[0].y + 0.5 * w[1].y + 0.25 * w[2].y,
+            ));
+        }
+        next.push(stroke[stroke.len() - 1]);
+        stroke = next;
+    }
+    stroke
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_stipple_follows_the_coverage() {
+        // Left half a tenth under ink, right half three tenths: about nine
+        // times the points (the square of the ratio; error diffusion
+        // carries some of the sparse side's across the border), none on
+        // white.
+        let (w, h) = (200, 100);
+        let coverage: Vec<f32> = (0..w * h)
+            .map(|i| if i % w < w / 2 { 0.1 } else { 0.3 })
+            .collect();
+        let points = stipple(&coverage, w, h, 0.5, 1);
+        let left = points.iter().filter(|p| p.x < w as f64 / 2.0).count() as f64;
+        let right = points.len() as f64 - left;
+        let expected = |c: f64| (w * h / 2) as f64 * (c / (SPACING_AT_FULL * 0.5)).powi(2);
+        assert!(
+            (left / expected(0.1) - 1.0).abs() < 0.25,
+            "{left} points on the left"
+        );
+        assert!(
+            (right / expected(0.3) - 1.0).abs() < 0.1,
+            "{right} on the right"
+        );
+        let white = vec![0.0; w * h];
+        assert!(stipple(&white, w, h, 0.5, 1).is_empty());
+    }
+
+    #[test]
+    fn the_tour_lifts_the_pen_between_regions_not_inside_them() {
+        // Two grey squares far apart: no stroke bridges the gap, and the
+        // few strokes are the greedy tour's stragglers, not one per point.
+        let (w, h) = (80, 20);
+        let coverage: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let x = i % w;
+                if (20..60).contains(&x) { 0.0 } else { 0.4 }
+            })
+            .collect();
+        let strokes = meander(&coverage, w, h, 0.5, Some(10.0), 3);
+        let points: usize = strokes.iter().map(Vec::len).sum();
+        assert!(
+            strokes.len() * 20 < points,
+            "{} strokes, {points} points",
+            strokes.len()
+        );
+        for s in &strokes {
+            let left = s[0].x < 40.0;
+            assert!(
+                s.iter().all(|p| (p.x < 40.0) == left),
+                "a stroke crosses the gap"
+            );
+        }
+        // --max-jump 0: one line through both.
+        assert_eq!(meander(&coverage, w, h, 0.5, None, 3).len(), 1);
+    }
+
+    /// The mean darkness of `strokes` laid with a pen `pen_px` wide on a
+    /// blank `w` × `h` canvas, by the optimiser's ink model.
+    fn laid(strokes: &[Vec<Point>], w: usize, h: usize, pen_px: f64) -> f32 {
+        let mut canvas = crate::canvas::InkCanvas::blank(w, h);
+        let mut stamp = crate::canvas::Stamp::new();
+        for s in strokes {
+            for pair in s.windows(2) {
+                canvas.stamp_segment(pair[0], pair[1], pen_px / 2.0, &mut stamp);
+                canvas.commit(&stamp);
+            }
+        }
+        canvas.darkness().iter().sum::<f32>() / (w * h) as f32
+    }
+
+    #[test]
+    fn a_flat_grey_is_drawn_about_as_dark_as_it_asks() {
+        let (w, h, pen) = (120, 120, 0.45);
+        for c in [0.2f32, 0.4, 0.6, 0.8] {
+            let strokes = meander(&vec![c; w * h], w, h, pen, Some(20.0), 5);
+            let dark = laid(&strokes, w, h, pen);
+            let expected = if c <= 0.4 {
+                c - 0.05..c + 0.05
+            } else {
+                c - 0.15..c
+            };
+            assert!(expected.contains(&dark), "coverage {c}: darkness {dark:.3}");
+        }
+    }
+
+    #[test]
+    fn the_nearest_point_is_found_ring_by_ring() {
+        let points: Vec<Point> = (0..200)
+            .map(|i| Point::new((i * 37 % 101) as f64 * 0.7, (i * 53 % 89) as f64 * 0.9))
+            .collect();
+        let grid = Buckets::new(&points);
+        let q = Point::new(33.3, 41.1);
+        let brute = (0..points.len())
+            .min_by(|&a, &b| points[a].distance(q).total_cmp(&points[b].distance(q)))
+            .unwrap();
+        assert_eq!(grid.nearest(&grid.buckets, &points, q, 100.0), Some(brute));
+        assert_eq!(grid.nearest(&grid.buckets, &points, q, 0.01), None);
+    }
+}
