@@ -200,12 +200,7 @@ impl Config {
             target: TargetParams {
                 resolution: 384,
                 ground: 1.0,
-                // The ground (grass, a wall) half as dark as its photo, so
-                // that the subject stands out of it (QUALITY.md, round 25).
-                tone: Some(crate::target::Tone {
-                    ground: 0.5,
-                    ..Default::default()
-                }),
+                tone: Some(crate::target::Tone::default()),
                 ..TargetParams::contours()
             },
             points: 4000,

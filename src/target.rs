@@ -140,17 +140,21 @@ pub struct Tone {
 }
 
 impl Default for Tone {
-    /// The tone style's curve: black three quarters under ink (a meander
-    /// denser than that closes into solid patches), the mid-tones kept
-    /// light by gamma 2 so that the subject's dark masses stand out of a
-    /// mid-grey ground.
+    /// The tone style's curve (QUALITY.md, round 29): black nine tenths
+    /// under ink (the meander's loops overlap, so it lays about 0.7), the
+    /// mid-tones a little lighter than the photo's (gamma 1.5), no halo and
+    /// no lighter ground. Blind panels preferred the photo's own light and
+    /// dark: the ground shaded as it is frames a light subject (white drums
+    /// on dark grass, the panda's white fur), and a halo beside every
+    /// contour emptied the tone of anything with dense contours (a
+    /// kingfisher's feathers).
     fn default() -> Self {
         Self {
             darkness: 0.9,
             white: 1.0,
             black: 0.0,
-            gamma: 2.0,
-            halo: 0.6,
+            gamma: 1.5,
+            halo: 0.0,
             density: 1.0,
             levels: 0,
             ground: 0.0,
@@ -742,7 +746,9 @@ const TONE_BLUR: f64 = 1.0;
 fn stretch(luminance: &[f32]) -> (f32, f32) {
     let low = crate::evaluate::metrics::percentile(luminance, STRETCH_LOW);
     let high = crate::evaluate::metrics::percentile(luminance, STRETCH_HIGH);
-    let range = (high - low).max(MIN_STRETCH);
+    // A blur can overshoot 0 and 1 by a rounding error: the range never
+    // exceeds them.
+    let range = (high - low).clamp(MIN_STRETCH, 1.0);
     let low = ((low + high - range) / 2.0).clamp(0.0, 1.0 - range);
     (low, range)
 }
@@ -786,6 +792,26 @@ fn normalise(strength: &[f32], params: &TargetParams, peak: f64) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_stretch_widens_a_narrow_range_and_stays_within_black_and_white() {
+        // Black and white, each overshot by a rounding error (a blur's):
+        // stretched as they are.
+        let full: Vec<f32> = (0..100)
+            .map(|i| if i < 50 { -1e-7 } else { 1.000001 })
+            .collect();
+        assert_eq!(stretch(&full), (0.0, 1.0));
+        // A flat grey keeps its grey: 0.4 stays 0.4 of the way to white.
+        let (low, range) = stretch(&[0.4; 50]);
+        assert!(((0.4 - low) / range - 0.5).abs() < 1e-6, "{low} {range}");
+        // A white page stays white.
+        let (low, range) = stretch(&[1.0; 50]);
+        assert!(((1.0 - low) / range - 1.0).abs() < 1e-6, "{low} {range}");
+        // A low-contrast photo is stretched to at least half the range.
+        let dull: Vec<f32> = (0..=100).map(|i| 0.3 + 0.3 * i as f32 / 100.0).collect();
+        let (_, range) = stretch(&dull);
+        assert!((range - 0.5).abs() < 1e-6, "{range}");
+    }
 
     #[test]
     fn working_size_keeps_aspect() {

@@ -70,7 +70,7 @@ fn the_tone_style_draws_the_dark_masses_that_the_contour_style_leaves_blank() {
     let tone = tone_drawing(&panda, 1.0);
     let contour = scribgen::draw(&panda, &Config::default(), &mut |_| {}).unwrap();
     let (t, c) = (tone.written_quality(), contour.written_quality());
-    assert!(t.tone >= 0.8, "tone style: tone {:.3}", t.tone);
+    assert!(t.tone >= 0.85, "tone style: tone {:.3}", t.tone);
     assert!(c.tone < 0.3, "contour style: tone {:.3}", c.tone);
     // The features stay drawn, and no ink piles on the light fur.
     assert!(t.edge_coverage >= c.edge_coverage - 0.03);
@@ -107,13 +107,12 @@ fn small_bright_spots_on_a_dark_ground_get_no_blot() {
     let d = tone_drawing(&image::DynamicImage::ImageLuma8(sky), 1.0);
     let q = d.written_quality();
     assert!(q.blots <= 0.05, "blots {:.3}", q.blots);
-    // The sky is shaded (half as dark as its tone asks: it is the photo's
-    // border, the ground) and the stars stay light: the ink over each star
+    // The sky is shaded and the stars stay light: the ink over each star
     // is well under the sky's.
     let (w, h) = (d.target.width(), d.target.height());
     let scale = w as f64 / 128.0;
     let sky_ink = d.darkness.iter().sum::<f32>() / (w * h) as f32;
-    assert!(sky_ink > 0.15, "sky {sky_ink:.2}");
+    assert!(sky_ink > 0.3, "sky {sky_ink:.2}");
     for (sx, sy) in stars {
         let (cx, cy) = ((sx as f64 * scale) as usize, (sy as f64 * scale) as usize);
         let around: Vec<f32> = (cy - 1..=cy + 1)
