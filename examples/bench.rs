@@ -137,14 +137,14 @@ fn in_process(image: &image::DynamicImage, cores: usize) {
     println!("| job (in process) | 1 thread (ms) | {cores} threads (ms) | speed-up |");
     println!("|---|---|---|---|");
     for (label, config, runs) in [
-        ("default (contour style)", Config::default(), RUNS),
+        ("default (contour style)", Config::contour(), RUNS),
         ("paper style", Config::paper(), PAPER_RUNS),
         (
             "composite of 4 independent runs, 8000 points",
             Config {
                 composite: 4,
                 points: 8000,
-                ..Config::default()
+                ..Config::contour()
             },
             PAPER_RUNS,
         ),
@@ -237,7 +237,7 @@ fn whole_process(image: &str, flags: &[&str], runs: usize, cores: usize) {
 }
 
 fn scorer(image: &image::DynamicImage) {
-    let drawing = scribgen::draw(image, &Config::default(), &mut |_| {}).expect("drawable image");
+    let drawing = scribgen::draw(image, &Config::contour(), &mut |_| {}).expect("drawable image");
     let target = &drawing.target;
     let points = &drawing.runs[0].points;
     let radius = drawing

@@ -29,7 +29,7 @@ fn main() {
         _ => panic!("{usage}"),
     };
     let config = match args.get(3).map(String::as_str) {
-        None => Config::default(),
+        None => Config::contour(),
         Some("paper") => Config::paper(),
         Some(preset) => Config::from_file(Path::new(preset), None).expect("a readable preset"),
     };

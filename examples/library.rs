@@ -30,7 +30,7 @@ fn main() -> Result<(), scribgen::Error> {
         page: PageSize::A4,
         margin_mm: 20.0,
         smooth: Smooth::CatmullRom,
-        ..Config::default()
+        ..Config::contour()
     };
     let drawing = scribgen::draw(&image, &config, &mut |_| {})?;
 

@@ -55,7 +55,7 @@ fn main() {
     let (candidate, opponent) = (preset(), preset());
     let photos = bundled_photos();
     let mut styles = vec![
-        opponent.unwrap_or_else(|| ("default".into(), Config::default())),
+        opponent.unwrap_or_else(|| ("default".into(), Config::contour())),
         ("paper".into(), Config::paper()),
         (
             "before-16".into(),

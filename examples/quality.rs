@@ -53,7 +53,7 @@ fn main() {
                 config,
             )
         }
-        None => ("default".to_owned(), Config::default()),
+        None => ("default".to_owned(), Config::contour()),
     };
     let mut photos: Vec<PathBuf> = args.into_iter().map(PathBuf::from).collect();
     if photos.is_empty() {

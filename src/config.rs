@@ -18,17 +18,17 @@ use serde::Deserialize;
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Style {
-    /// scribgen's own: a thin pen traces the subject's contours (the LoG's
+    /// Outlines only: a thin pen traces the subject's contours (the LoG's
     /// zero crossings) across the whole subject, demand already met is used
-    /// up, the pen lifts instead of crossing empty paper.
-    #[default]
+    /// up, the pen lifts instead of crossing empty paper (the default
+    /// before QUALITY.md's round 29; see [`Config::contour`]).
     Contour,
     /// The paper's rule, as faithfully as its text allows (see
     /// [`Config::paper`]).
     Paper,
-    /// Light and dark by the density of the line: the contours drawn over
-    /// the photo's tone, which the scribble shades in small meandering
-    /// loops (see [`Config::tone`]).
+    /// The default: light and dark by the spacing of a meandering line,
+    /// the features drawn over it (see [`Config::tone`]).
+    #[default]
     Tone,
 }
 
@@ -37,7 +37,8 @@ pub enum Style {
 /// initial populations and every random choice of their updates, the
 /// immigrants, and (derived per run) each composite run.
 ///
-/// [`Config::default`] is the contour style; [`Config::paper`] the paper's.
+/// [`Config::default`] is the default style's, the tone style
+/// ([`Config::tone`]); [`Config::contour`] and [`Config::paper`] the others.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Config {
@@ -134,8 +135,16 @@ pub struct Config {
 }
 
 impl Default for Config {
-    /// The contour style.
+    /// The default style's settings ([`Style::default`]).
     fn default() -> Self {
+        Self::for_style(Style::default())
+    }
+}
+
+impl Config {
+    /// The contour style: outlines only, the base every other style's
+    /// settings start from.
+    pub fn contour() -> Self {
         Self {
             style: Style::Contour,
             target: TargetParams::contours(),
@@ -171,13 +180,11 @@ impl Default for Config {
             split_dist_mm: None,
         }
     }
-}
 
-impl Config {
     /// The defaults of `style`.
     pub fn for_style(style: Style) -> Self {
         match style {
-            Style::Contour => Self::default(),
+            Style::Contour => Self::contour(),
             Style::Paper => Self::paper(),
             Style::Tone => Self::tone(),
         }
@@ -204,7 +211,7 @@ impl Config {
                 ..TargetParams::contours()
             },
             points: 4000,
-            ..Self::default()
+            ..Self::contour()
         }
     }
 
@@ -248,7 +255,7 @@ impl Config {
             max_jump_mm: None,
             // The published drawings are polylines.
             smooth: Smooth::None,
-            ..Self::default()
+            ..Self::contour()
         }
     }
 }
@@ -378,7 +385,7 @@ impl Config {
 
     /// Reads a preset: TOML with any of this struct's fields; the rest keep
     /// the defaults of `style`, else of the preset's own `style` key, else
-    /// of the contour style. Unknown keys are refused, so a typo is not
+    /// of the default style ([`Style::default`]). Unknown keys are refused, so a typo is not
     /// ignored.
     ///
     /// ```
@@ -414,7 +421,7 @@ impl Config {
     }
 
     /// Reads a preset from TOML text: `style`, else its `style` key (else
-    /// contour), gives the defaults of the keys it does not set.
+    /// the default style), gives the defaults of the keys it does not set.
     pub fn from_toml(text: &str, style: Option<Style>) -> Result<Self, toml::de::Error> {
         // Parsed once as it is, for the errors' line numbers and the style.
         let preset: Self = toml::from_str(text)?;

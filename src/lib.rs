@@ -187,14 +187,24 @@ pub fn draw(
         curl: config.curl,
     };
     let shading = match target.tone() {
-        Some(coverage) => shade::meander(
-            coverage,
-            target.width(),
-            target.height(),
-            2.0 * specs[0].pen_radius,
-            common.max_jump,
-            config.seed,
-        ),
+        Some(coverage) => {
+            let pen_px = 2.0 * specs[0].pen_radius;
+            let needed = shade::points_needed(coverage, pen_px);
+            if needed > shade::MAX_POINTS {
+                return Err(Error::usage(format!(
+                    "the shading would need about {needed:.0} points on this page, more than the {:.0} allowed: use a wider pen, a smaller page or a lower --density",
+                    shade::MAX_POINTS
+                )));
+            }
+            shade::meander(
+                coverage,
+                target.width(),
+                target.height(),
+                pen_px,
+                common.max_jump,
+                config.seed,
+            )
+        }
         None => Vec::new(),
     };
     let composition = compose::compose(

@@ -38,8 +38,9 @@ pub fn document(
 }
 
 /// The document as it was after global generation `g` (generations counted
-/// across runs): for animation frames. The shading is drawn before the
-/// first generation.
+/// across runs): for animation frames. The shading grows with the
+/// generations, stroke by stroke in its order, so a frame shows as much of
+/// it as of the line.
 #[cfg(feature = "cli")]
 pub fn document_at(
     runs: &[RunResult],
@@ -49,6 +50,13 @@ pub fn document_at(
     config: &Config,
     specs: &[RunSpec],
 ) -> Result<Document, Error> {
+    // Generation g is the (g + 1)-th: after the last, all of the shading.
+    let total: usize = runs.iter().map(|r| r.stats.len()).sum();
+    let shown = match total {
+        0 => shading.len(),
+        _ => shading.len() * (g + 1).min(total) / total,
+    };
+    let shading = &shading[..shown];
     let mut offset = 0;
     let mut paths = Vec::with_capacity(runs.len());
     for run in runs {

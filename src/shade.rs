@@ -54,6 +54,18 @@ const CELL_PENS: f64 = 0.4;
 /// thin pen), so that memory stays bounded.
 const MAX_CELLS: f64 = 16.0e6;
 
+/// Most points a meander may have: about 150 bytes each through the tour,
+/// the document and the writers, so that a drawing stays within the
+/// memory budget (an A3 poster at `--density 2` needs about a million).
+pub const MAX_POINTS: f64 = 2.5e6;
+
+/// About how many points the meander of `coverage` needs for a pen
+/// `pen_px` wide (the stipple's density summed over the raster).
+pub fn points_needed(coverage: &[f32], pen_px: f64) -> f64 {
+    let per_unit = 1.0 / (SPACING_AT_FULL * pen_px).powi(2);
+    coverage.iter().map(|&c| f64::from(c).powi(2)).sum::<f64>() * per_unit
+}
+
 /// The meander for `coverage` (the share of paper under ink per pixel of a
 /// `width` × `height` raster): strokes in working pixels, for a pen
 /// `pen_px` wide. `max_jump`: the pen never lifts for less; `None`, it

@@ -142,7 +142,8 @@ pub struct Tone {
 impl Default for Tone {
     /// The tone style's curve (QUALITY.md, round 29): black nine tenths
     /// under ink (the meander's loops overlap, so it lays about 0.7), the
-    /// mid-tones a little lighter than the photo's (gamma 1.5), no halo and
+    /// mid-tones lighter than the photo's (gamma 1.8: a photo dark all
+    /// over, a biplane above clouds, was a heavy mass at 1.5), no halo and
     /// no lighter ground. Blind panels preferred the photo's own light and
     /// dark: the ground shaded as it is frames a light subject (white drums
     /// on dark grass, the panda's white fur), and a halo beside every
@@ -153,7 +154,7 @@ impl Default for Tone {
             darkness: 0.9,
             white: 1.0,
             black: 0.0,
-            gamma: 1.5,
+            gamma: 1.8,
             halo: 0.0,
             density: 1.0,
             levels: 0,
@@ -410,13 +411,11 @@ impl Target {
         self.tone.as_deref()
     }
 
-    /// True when no pixel wants ink (a flat image): there is nothing to draw.
+    /// True when no pixel wants ink for an edge (a flat image): there is
+    /// nothing to draw. Tone alone is not a picture: a flat grey image or
+    /// a single pixel would be shaded edge to edge.
     pub fn is_blank(&self) -> bool {
         self.demand.iter().all(|&d| d == 0)
-            && self
-                .tone
-                .as_ref()
-                .is_none_or(|t| t.iter().all(|&c| c == 0.0))
     }
 
     /// The demand as an 8-bit image, black = full ink, for inspection.

@@ -14,7 +14,7 @@ fn every_backbone_draws_the_subject_unlike_a_same_ink_random_walk() {
         for algo in ["ga", "de", "pso", "gsa", "hho"] {
             let config = Config {
                 algo: algo.parse().unwrap(),
-                ..Config::default()
+                ..Config::contour()
             };
             let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
             let pen_px = d.layout.pen_width_px(d.document.layers[0].pen.width_mm);
@@ -61,7 +61,7 @@ fn every_backbone_beats_random_search_on_psnr() {
         let config = Config {
             algo: algo.parse().unwrap(),
             points: 1000,
-            ..Config::default()
+            ..Config::contour()
         };
         scribgen::draw(&image, &config, &mut |_| {})
             .unwrap()
@@ -154,7 +154,7 @@ fn composite_progress_counts_every_generation_once() {
     let config = scribgen::Config {
         composite: 3,
         points: 300,
-        ..Default::default()
+        ..scribgen::Config::contour()
     };
     let mut seen = Vec::new();
     scribgen::draw(&image, &config, &mut |s| seen.push(s.generation)).unwrap();
@@ -166,6 +166,8 @@ fn compare_writes_every_figure() {
     let dir = scratch_dir("compare");
     let (code, _, err) = scribgen(&[
         "compare",
+        "--style",
+        "contour",
         &data("horse.png").display().to_string(),
         "-o",
         &dir.display().to_string(),
@@ -201,6 +203,8 @@ fn compare_writes_every_figure() {
     // polyline), and eval of ga.svg agrees.
     let (code, out, err) = scribgen(&[
         "draw",
+        "--style",
+        "contour",
         &data("horse.png").display().to_string(),
         "-o",
         &dir.join("draw.svg").display().to_string(),

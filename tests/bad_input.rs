@@ -843,6 +843,8 @@ fn a_pen_too_thin_for_the_working_raster_is_refused_not_drawn_blank() {
     let out = dir.join("o.svg");
     let (code, _, err) = scribgen(&[
         "draw",
+        "--style",
+        "contour",
         &camera(),
         "--page",
         "1000x1000mm",
@@ -892,6 +894,30 @@ fn a_failed_stdout_replaces_no_file_output() {
 }
 
 #[test]
+fn a_shading_too_large_for_the_memory_budget_is_refused_before_it_is_made() {
+    // The tone style's meander on a 2 m page with the default 0.3 mm pen
+    // is some 16 million points: refused by name, with the ways out,
+    // within the small budget of a refusal.
+    refuses(
+        "shading-too-large",
+        |d: &Path| {
+            vec![
+                "draw".into(),
+                camera(),
+                "--page".into(),
+                "2000x2000mm".into(),
+                "--resolution".into(),
+                "1024".into(),
+                "-o".into(),
+                s(&d.join("o.svg")),
+            ]
+        },
+        2,
+        "points on this page, more than the 2500000 allowed: use a wider pen, a smaller page or a lower --density",
+    );
+}
+
+#[test]
 fn draw_refuses_a_drawing_its_own_reader_would_refuse() {
     // Issue 29.14: `--split-dist 1` on a 2 m page cut the line into
     // 580 553 strokes; eval refused the SVG (more than 500 000 nodes) and
@@ -900,6 +926,8 @@ fn draw_refuses_a_drawing_its_own_reader_would_refuse() {
     let args = |d: &Path, points: &str| -> Vec<String> {
         [
             "draw",
+            "--style",
+            "contour",
             &camera(),
             "--page",
             "2000x2000mm",

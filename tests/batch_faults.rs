@@ -447,7 +447,17 @@ fn a_full_disk_leaves_whole_images_and_a_manifest() {
     let (code, err) = batch(
         &input,
         &out,
-        &["--format", "svg,png", "--png-size", "1024", "-q"],
+        // Outlines only: a few of their small files fit on the 400 kB disk
+        // (a tone drawing's SVG is larger than all of it).
+        &[
+            "--style",
+            "contour",
+            "--format",
+            "svg,png",
+            "--png-size",
+            "1024",
+            "-q",
+        ],
     );
     let listing: Vec<String> = std::fs::read_dir(&out)
         .unwrap()

@@ -8,7 +8,7 @@ use scribgen::Config;
 use scribgen::evaluate::metrics;
 
 fn default_drawing(name: &str) -> scribgen::Drawing {
-    scribgen::draw(&load(name), &Config::default(), &mut |_| {}).unwrap()
+    scribgen::draw(&load(name), &Config::contour(), &mut |_| {}).unwrap()
 }
 
 #[test]
@@ -17,7 +17,7 @@ fn svg_rendered_by_resvg_matches_the_optimisers_canvas() {
     // curves are held to it in tests/vector_output.rs).
     let polyline = Config {
         smooth: scribgen::Smooth::None,
-        ..Config::default()
+        ..Config::contour()
     };
     for name in ["camera.png", "horse.png"] {
         let d = scribgen::draw(&load(name), &polyline, &mut |_| {}).unwrap();
@@ -72,7 +72,7 @@ fn same_seed_same_bytes_other_seed_other_drawing() {
         let config = Config {
             seed,
             points: 600,
-            ..Config::default()
+            ..Config::contour()
         };
         let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
         scribgen::output::svg::to_svg(&d.document)
@@ -88,7 +88,7 @@ fn insert_growth_lays_exactly_the_ink_it_scored() {
     let config = Config {
         points: 500,
         grow: scribgen::Grow::Insert,
-        ..Config::default()
+        ..Config::contour()
     };
     let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
     assert_eq!(d.point_count(), 500);
@@ -110,7 +110,7 @@ fn library_callers_can_tell_failures_apart() {
     use scribgen::ErrorKind;
     let flat =
         image::DynamicImage::ImageLuma8(image::GrayImage::from_pixel(64, 64, image::Luma([200])));
-    let e = scribgen::draw(&flat, &scribgen::Config::default(), &mut |_| {}).unwrap_err();
+    let e = scribgen::draw(&flat, &scribgen::Config::contour(), &mut |_| {}).unwrap_err();
     assert_eq!(e.kind, ErrorKind::NothingToDraw);
     let e = scribgen::read::image::probe_bytes(b"not an image", "x")
         .err()
@@ -127,7 +127,7 @@ fn library_callers_can_tell_failures_apart() {
     assert!(std::error::Error::source(&e).is_some(), "the I/O error");
     let e = scribgen::Config {
         points: 0,
-        ..Default::default()
+        ..scribgen::Config::contour()
     }
     .validate()
     .unwrap_err();

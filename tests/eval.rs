@@ -50,6 +50,8 @@ fn svg_and_png_evaluations_agree_with_the_optimiser() {
     let (svg, png) = (dir.join("d.svg"), dir.join("d.png"));
     let (code, out, err) = scribgen(&[
         "draw",
+        "--style",
+        "contour",
         &input.display().to_string(),
         "-o",
         &svg.display().to_string(),
@@ -81,7 +83,7 @@ fn svg_and_png_evaluations_agree_with_the_optimiser() {
 #[test]
 fn an_empty_page_covers_nothing_and_a_random_walk_is_imprecise() {
     let image = common::load("camera.png");
-    let target = Target::from_image(&image, &Config::default().target);
+    let target = Target::from_image(&image, &Config::contour().target);
     let empty = metrics::quality(&target, &vec![0.0; target.width() * target.height()], None);
     assert_eq!(empty.coverage, 0.0);
     assert_eq!(empty.ink, 0.0);
@@ -146,6 +148,8 @@ fn svg_hpgl_and_png_of_one_plot_agree() {
     }
     args.extend(
         [
+            "--style",
+            "contour",
             "--profile",
             "hp7475a",
             "--paper",
@@ -201,6 +205,8 @@ fn eval_of_a_scribgen_hpgl_file_needs_no_flags() {
     let pens = "black:0.3,#c02020:0.5,#2060c0:0.7";
     let (code, _, err) = scribgen(&[
         "draw",
+        "--style",
+        "contour",
         &input.display().to_string(),
         "-o",
         &svg.display().to_string(),
@@ -414,6 +420,8 @@ fn composite_knots_are_judged_per_pen_colour() {
         );
         let (code, out, err) = scribgen(&[
             "draw",
+            "--style",
+            "contour",
             &input.display().to_string(),
             "-o",
             &svg.display().to_string(),
@@ -667,6 +675,8 @@ fn eval_reads_the_g_code_draw_writes() {
     let (svg, gcode, nc) = (dir.join("p.svg"), dir.join("p.gcode"), dir.join("q.nc"));
     let (code, _, err) = scribgen(&[
         "draw",
+        "--style",
+        "contour",
         input.to_str().unwrap(),
         "-o",
         svg.to_str().unwrap(),

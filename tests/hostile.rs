@@ -102,7 +102,7 @@ fn library_calls_are_checked_by_the_same_path() {
     let image = common::load("horse.png");
     let mut config = scribgen::Config {
         points: 20,
-        ..Default::default()
+        ..scribgen::Config::contour()
     };
     config.target.high_percentile = 2.0;
     let e = scribgen::draw(&image, &config, &mut |_| {}).unwrap_err();

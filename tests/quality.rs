@@ -57,7 +57,7 @@ fn default_drawings_meet_the_quality_targets_against_the_paper_style() {
     for path in photos() {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let measured_in_the_issue = path.extension().is_some_and(|x| x == "png");
-        let d = quality(&path, &Config::default());
+        let d = quality(&path, &Config::contour());
         let p = quality(&path, &Config::paper());
         eprintln!(
             "{name}: coverage {:.3} (paper {:.3}), edge coverage {:.3} (paper {:.3}), precision {:.3}, knots {:.3}, long {:.3}, ink {:.4} (paper {:.4})",
@@ -139,7 +139,7 @@ fn the_paper_style_draws_one_unbroken_line_and_the_default_lifts_the_pen() {
         "the paper's line never lifts"
     );
     assert_eq!(paper.point_count(), 2000);
-    let default = scribgen::draw(&image, &Config::default(), &mut |_| {}).unwrap();
+    let default = scribgen::draw(&image, &Config::contour(), &mut |_| {}).unwrap();
     assert!(default.document.path_count() > 10);
     assert_eq!(default.point_count(), 2000);
 }

@@ -68,7 +68,7 @@ fn tone_drawing(image: &image::DynamicImage, density: f64) -> scribgen::Drawing 
 fn the_tone_style_draws_the_dark_masses_that_the_contour_style_leaves_blank() {
     let panda = load("panda.jpg");
     let tone = tone_drawing(&panda, 1.0);
-    let contour = scribgen::draw(&panda, &Config::default(), &mut |_| {}).unwrap();
+    let contour = scribgen::draw(&panda, &Config::contour(), &mut |_| {}).unwrap();
     let (t, c) = (tone.written_quality(), contour.written_quality());
     assert!(t.tone >= 0.85, "tone style: tone {:.3}", t.tone);
     assert!(c.tone < 0.3, "contour style: tone {:.3}", c.tone);
@@ -202,7 +202,7 @@ fn the_curl_coils_the_line_in_loops() {
             points: 4000,
             lookahead: 0.0,
             max_step_mm: Some(2.5),
-            ..Config::default()
+            ..Config::contour()
         };
         let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
         let jump = config.max_jump_mm.unwrap() / d.layout.mm_per_px();
@@ -257,7 +257,7 @@ fn the_contour_and_paper_styles_keep_their_bytes() {
     let camera = load("camera.png");
     for (config, expected) in [
         (
-            Config::default(),
+            Config::contour(),
             "e770116f5a57b50c057d2cf7e8f9575871c6a4d6880bd8514aab7c0005686034",
         ),
         (

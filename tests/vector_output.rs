@@ -18,7 +18,7 @@ fn composite4(mode: scribgen::CompositeMode) -> scribgen::Drawing {
         points: 1200,
         // The polylines, which the layers' canvas scored.
         smooth: scribgen::Smooth::None,
-        ..Config::default()
+        ..Config::contour()
     };
     scribgen::draw(&load("horse.png"), &config, &mut |_| {}).unwrap()
 }
@@ -116,7 +116,7 @@ fn layout_keeps_the_drawing_inside_the_margins_with_its_aspect() {
             orientation: orientation.parse().unwrap(),
             margin_mm: 15.0,
             points: 300,
-            ..Config::default()
+            ..Config::contour()
         };
         let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
         let doc = &d.document;
@@ -178,7 +178,7 @@ fn pen_width_in_mm_is_what_the_optimiser_draws() {
             pens: PenSpec::parse_list("black:0.5").unwrap(),
             points: 500,
             smooth: scribgen::Smooth::None,
-            ..Config::default()
+            ..Config::contour()
         };
         let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
         let psnr = common::written_vs_scored_psnr(&d);
@@ -188,7 +188,7 @@ fn pen_width_in_mm_is_what_the_optimiser_draws() {
 
 #[test]
 fn default_svg_takes_at_most_16_bytes_per_point() {
-    let d = scribgen::draw(&load("camera.png"), &Config::default(), &mut |_| {}).unwrap();
+    let d = scribgen::draw(&load("camera.png"), &Config::contour(), &mut |_| {}).unwrap();
     let svg = scribgen::output::svg::to_svg(&d.document);
     let xml = roxmltree::Document::parse(&svg).unwrap();
     let path_bytes: usize = xml
@@ -211,7 +211,7 @@ fn max_jump_lifts_the_pen_and_ordering_cuts_travel() {
         max_jump_mm: Some(8.0),
         // Straight strokes, to measure each against the jump.
         smooth: scribgen::Smooth::None,
-        ..Config::default()
+        ..Config::contour()
     };
     let d = scribgen::draw(&load("camera.png"), &config, &mut |_| {}).unwrap();
     let doc = &d.document;
@@ -264,7 +264,7 @@ fn long_strokes_are_the_polylines_whatever_the_smoothing() {
     let measured = |smooth: &str| {
         let config = Config {
             smooth: smooth.parse().unwrap(),
-            ..Config::default()
+            ..Config::contour()
         };
         let d = scribgen::draw(&image, &config, &mut |_| {}).unwrap();
         d.quality.long_strokes.expect("measured on the drawing")
@@ -292,8 +292,8 @@ fn draws_smoothed_measures_agree_with_resvgs_rendering_of_the_file() {
     ] {
         let config = Config {
             smooth: scribgen::Smooth::Fit,
-            page: page.unwrap_or(Config::default().page),
-            ..Config::default()
+            page: page.unwrap_or(Config::contour().page),
+            ..Config::contour()
         };
         let d = scribgen::draw(&load(name), &config, &mut |_| {}).unwrap();
         let laid = d.smoothed_quality.as_ref().expect("smoothing is re-scored");
@@ -334,7 +334,7 @@ fn smoothing_keeps_coverage_and_precision_within_two_hundredths() {
         for smooth in ["catmull-rom", "fit"] {
             let config = Config {
                 smooth: smooth.parse().unwrap(),
-                ..Config::default()
+                ..Config::contour()
             };
             let d = scribgen::draw(&load(name), &config, &mut |_| {}).unwrap();
             let smoothed = d.smoothed_quality.as_ref().expect("smoothing is re-scored");

@@ -186,9 +186,12 @@ fn the_readme_vpype_pipeline_keeps_the_whole_drawing() {
                 p.y
             );
         }
+        // Nothing lost (a dropped stroke would show as a shortfall); a
+        // little more is vpype's flattening of the tone style's tight loops
+        // at its 0.1 mm quantisation, finer than scribgen's own HP-GL.
         let ratio = vpype_length / own_length;
         assert!(
-            (ratio - 1.0).abs() < 0.01,
+            (0.99..1.03).contains(&ratio),
             "{}: vpype keeps {:.1} % of the line",
             photo.display(),
             100.0 * ratio

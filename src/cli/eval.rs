@@ -78,7 +78,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     };
     crate::Config {
         target: fallback.clone(),
-        ..Default::default()
+        ..crate::Config::contour()
     }
     .validate()?;
     let pens = args.pens.as_ref().map(|pens| pens.0.clone());
@@ -184,7 +184,7 @@ fn reserve_memory(
         probe,
         &crate::Config {
             target: params.clone(),
-            ..Default::default()
+            ..crate::Config::contour()
         },
     );
     let (w, h) = probe.dimensions();
@@ -370,7 +370,7 @@ fn evaluate_plot(
             }
             (_, Some(pen)) => (pen.width_mm, pen.color.clone()),
             _ => (
-                crate::Config::default().pen_width_mm,
+                crate::Config::contour().pen_width_mm,
                 crate::document::DEFAULT_COLORS
                     [(slot as usize - 1) % crate::document::DEFAULT_COLORS.len()]
                 .into(),
@@ -399,7 +399,7 @@ fn evaluate_plot(
 /// The width of the first of `pens`, else of the default pen, mm.
 fn first_pen_mm(pens: Option<&[PenSpec]>) -> f64 {
     pens.and_then(|p| p.first())
-        .map_or(crate::Config::default().pen_width_mm, |p| p.width_mm)
+        .map_or(crate::Config::contour().pen_width_mm, |p| p.width_mm)
 }
 
 /// `params` with the demand's peak draw would have set for the first of
@@ -527,7 +527,7 @@ fn placement(
     }
     let mut config = crate::Config {
         plotters: plotter.map(|(_, _, c)| c.clone()).into_iter().collect(),
-        ..crate::Config::default()
+        ..crate::Config::contour()
     };
     args.page.apply(&mut config, paper_page);
     let layout = config.layout(

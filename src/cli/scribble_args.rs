@@ -25,15 +25,15 @@ use std::path::PathBuf;
 /// the merge leaves its setting alone.
 #[derive(Args, Debug, Clone, Default, Serialize)]
 pub struct ScribbleArgs {
-    /// Drawing style: contour (scribgen's: a thin pen tracing the subject's
-    /// contours), paper (the paper's rule: a mesh of short strokes) or
-    /// tone (light and dark by the spacing of a meandering line, the
-    /// contours drawn over it) [default: contour]. Every other setting
+    /// Drawing style: tone (light and dark by the spacing of a meandering
+    /// line, the features drawn over it), contour (outlines only: a thin
+    /// pen tracing the subject's contours) or paper (the paper's rule: a
+    /// mesh of short strokes) [default: tone]. Every other setting
     /// defaults to the style's.
     #[arg(long, value_enum)]
     #[serde(skip)]
     pub style: Option<Style>,
-    /// Tone style: lighter or denser shading, 0.05 to 4 (2 = twice the
+    /// Lighter or denser shading (the tone style), 0.05 to 4 (2 = twice the
     /// share of paper under ink in the mid-tones, at most solid; the
     /// meander's line grows about as the square root) [default: 1].
     #[arg(long, value_parser = finite)]
@@ -48,8 +48,8 @@ pub struct ScribbleArgs {
     #[arg(long)]
     pub algo: Option<Algo>,
     /// Generations, and so points of the scribble (shared by composite
-    /// runs) [default: 2000; tone: 4000 for the features, over the
-    /// shading's meander].
+    /// runs) [default: 4000 for the features, over the shading's meander;
+    /// contour and paper: 2000].
     #[arg(long)]
     pub points: Option<usize>,
     /// Seed of the random generator; same seed, same drawing [default: 1].
@@ -398,9 +398,10 @@ mod tests {
 
     #[test]
     fn density_sets_the_tone_and_needs_the_tone_style() {
-        let tone = config_of(&["--style", "tone", "--density", "2"]);
+        let tone = config_of(&["--density", "2"]);
         assert_eq!(tone["target"]["tone"]["density"], 2.0);
-        let flags = Flags::try_parse_from(["scribgen", "--density", "2"]).unwrap();
+        let flags =
+            Flags::try_parse_from(["scribgen", "--style", "contour", "--density", "2"]).unwrap();
         let refused = flags.scribble.config(None, &[]).unwrap_err();
         assert!(refused.message.contains("--style tone"), "{refused}");
     }

@@ -1,16 +1,16 @@
 """The README's two tone figures, from the CLI's PNGs:
 
     for n in panda astronaut drums camera; do
-      scribgen draw tests/data/$n.* -o DIR/$n-tone.png --style tone --png-size 1024
-      scribgen draw tests/data/$n.* -o DIR/$n-contour.png --png-size 1024
+      scribgen draw tests/data/$n.* -o DIR/$n-tone.png --png-size 1024
+      scribgen draw tests/data/$n.* -o DIR/$n-contour.png --style contour --png-size 1024
     done
     for d in 0.5 1 2; do
-      scribgen draw tests/data/camera.png -o DIR/camera-density-$d.png --style tone --density $d --png-size 1024
+      scribgen draw tests/data/camera.png -o DIR/camera-density-$d.png --density $d --png-size 1024
     done
     python3 examples/panel/tone/readme_figures.py DIR
 
-writes examples/contact-sheet-tone.jpg (photo | --style tone | the default,
-four photographs) and examples/tone-densities.jpg. Needs Pillow.
+writes examples/contact-sheet-tone.jpg (photo | the default | --style
+contour, four photographs) and examples/tone-densities.jpg. Needs Pillow.
 """
 import glob
 import sys
