@@ -10,7 +10,7 @@
 //!    and a composite of four independent runs (side by side, one thread
 //!    each, on all cores).
 //! 2. **The whole process, on an idle and on a busy machine**: this
-//!    program run as `scribgen draw IMAGE -o OUT.svg` (the binary's own
+//!    program run as `scribgen draw IMAGE -o OUT.svg --style contour` (the binary's own
 //!    code path, `scribgen::cli::run`), with the default threads and with
 //!    `--threads 1`, while 0, 1 and 4 other processes spin on the CPU;
 //!    medians, the two thread settings taking turns; then the large job
@@ -18,15 +18,16 @@
 //!    independent runs (`--composite 4 --points 8000`) the same way.
 //! 3. **The scorer**: the incremental O(segment) score of 100 candidate
 //!    strokes against the full-frame reference evaluator (the tests'
-//!    oracle) on a canvas holding the first 1000 strokes of a default
+//!    oracle) on a canvas holding the first 1000 strokes of a contour
 //!    drawing.
 //!
 //! `cargo run --release --features internals --example bench -- --tone`
-//! measures the tone style's jobs instead (issue 28), whole process as in
-//! 2., from a 15-megapixel JPEG (`tests/data/panda.jpg` enlarged to
-//! 4500 × 3000, as a phone photo is): an A4 drawing, a dense A3 poster
-//! (`--density 2`, about 140 m of line) and, beside them, the contour
-//! style's dense drawing (`--points 50000 --resolution 1024`).
+//! measures the default (tone) style's jobs instead (issue 28), whole
+//! process as in 2., from a 15-megapixel JPEG (`tests/data/panda.jpg`
+//! enlarged to 4500 × 3000, as a phone photo is): an A4 drawing, a dense
+//! A3 poster (`--density 2`, about 190 m of line) and, beside them, the
+//! contour style's dense drawing (`--style contour --points 50000
+//! --resolution 1024`).
 
 use clap::Parser;
 use kurbo::Point;
@@ -76,16 +77,25 @@ fn main() {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("image: {path}, {cores} cores\n");
     in_process(&image, cores);
-    whole_process(&path, &[], PROCESS_RUNS, cores);
+    // The contour style's jobs, by name: the tables of BENCHMARKS.md's
+    // first section (the default style's are `--tone`'s).
+    whole_process(&path, &["--style", "contour"], PROCESS_RUNS, cores);
     whole_process(
         &path,
-        &["--points", "20000", "--resolution", "1024"],
+        &[
+            "--style",
+            "contour",
+            "--points",
+            "20000",
+            "--resolution",
+            "1024",
+        ],
         LARGE_RUNS,
         cores,
     );
     whole_process(
         &path,
-        &["--composite", "4", "--points", "8000"],
+        &["--style", "contour", "--composite", "4", "--points", "8000"],
         LARGE_RUNS,
         cores,
     );
@@ -107,7 +117,16 @@ fn tone_jobs() {
     for flags in [
         &["--style", "tone", "--page", "a4"][..],
         &["--style", "tone", "--page", "a3", "--density", "2"],
-        &["--points", "50000", "--resolution", "1024", "--page", "a4"],
+        &[
+            "--style",
+            "contour",
+            "--points",
+            "50000",
+            "--resolution",
+            "1024",
+            "--page",
+            "a4",
+        ],
     ] {
         whole_process(&photo_name, flags, LARGE_RUNS, cores);
     }
