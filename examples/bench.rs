@@ -3,9 +3,9 @@
 //! `cargo run --release --features internals --example bench [-- IMAGE]` (default
 //! `examples/camera.png`)
 //!
-//! 1. **The job in process**: `scribgen::draw` at the defaults (the contour
-//!    style) and in the paper style, on 1 thread and on all cores; median
-//!    of the runs after an untimed warm-up, the styles and thread counts
+//! 1. **The job in process**: `scribgen::draw` in the contour style (the
+//!    default before round 29; the tone style's jobs are `--tone`'s) and
+//!    in the paper style, on 1 thread and on all cores; median of the runs after an untimed warm-up, the styles and thread counts
 //!    taking turns so that a slow spell of the machine hits them alike;
 //!    and a composite of four independent runs (side by side, one thread
 //!    each, on all cores).
@@ -156,7 +156,7 @@ fn in_process(image: &image::DynamicImage, cores: usize) {
     println!("| job (in process) | 1 thread (ms) | {cores} threads (ms) | speed-up |");
     println!("|---|---|---|---|");
     for (label, config, runs) in [
-        ("default (contour style)", Config::contour(), RUNS),
+        ("contour style", Config::contour(), RUNS),
         ("paper style", Config::paper(), PAPER_RUNS),
         (
             "composite of 4 independent runs, 8000 points",

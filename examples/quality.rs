@@ -1,5 +1,5 @@
 //! The quality table of QUALITY.md: every bundled photograph drawn at the
-//! default settings (the contour style) and in the paper style, with the
+//! contour style's settings (the default before round 29) and in the paper style, with the
 //! measures of QUALITY.md ("Definitions") and the targets of issue 16 checked.
 //!
 //! The targets are those `tests/quality.rs` holds the default to: on the
@@ -53,7 +53,7 @@ fn main() {
                 config,
             )
         }
-        None => ("default".to_owned(), Config::contour()),
+        None => ("contour".to_owned(), Config::contour()),
     };
     let mut photos: Vec<PathBuf> = args.into_iter().map(PathBuf::from).collect();
     if photos.is_empty() {
