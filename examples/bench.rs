@@ -5,8 +5,8 @@
 //!
 //! 1. **The job in process**: `scribgen::draw` in the contour style (the
 //!    default before round 29; the tone style's jobs are `--tone`'s) and
-//!    in the paper style, on 1 thread and on all cores; median of the runs after an untimed warm-up, the styles and thread counts
-//!    taking turns so that a slow spell of the machine hits them alike;
+//!    in the paper style, on 1 thread and on all cores; median of the runs
+//!    after an untimed warm-up, the styles and thread counts taking turns so that a slow spell of the machine hits them alike;
 //!    and a composite of four independent runs (side by side, one thread
 //!    each, on all cores).
 //! 2. **The whole process, on an idle and on a busy machine**: this

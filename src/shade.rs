@@ -12,7 +12,8 @@
 //!    where the next point is much farther than the local spacing, so the
 //!    pen lifts between regions, not inside them;
 //! 3. **soften**: three passes of a binomial filter, so the tour's zigzag
-//!    at the points' scale becomes a soft meander.
+//!    at the points' scale becomes a soft meander; the tour's stragglers
+//!    (strokes of a few points) are dropped.
 //!
 //! Why here rather than by the optimiser: the pixel-by-pixel error cannot
 //! see a grey made of line spacing (a third of a pen's pass on a pixel
@@ -41,6 +42,13 @@ const SPACING_AT_FULL: f64 = 0.68;
 /// spacings away: a gap the meander would bridge with a visible straight
 /// line.
 const JUMP_SPACINGS: f64 = 4.0;
+
+/// The fewest points a stroke of the meander keeps: shorter ones are the
+/// stragglers the greedy tour leaves behind and picks up later, specks
+/// that each cost a pen lift. Dropping them cut the camera's pen lifts from
+/// 3036 to 1994 for 2 % of its ink, its tone measure unchanged and no
+/// difference to the eye (QUALITY.md, round 29).
+const MIN_STROKE_POINTS: usize = 8;
 
 /// Passes of the binomial filter over each stroke.
 const SOFTEN_PASSES: usize = 3;
@@ -81,11 +89,12 @@ pub fn meander(
     let spacing = |c: f32| SPACING_AT_FULL * pen_px / f64::from(c).max(1e-3);
     let points = stipple(coverage, width, height, pen_px, seed);
     let local = |p: Point| spacing(sample(coverage, width, height, p));
-    tour(&points, local, max_jump)
-        .into_iter()
-        .map(soften)
-        .filter(|s| s.len() > 1)
-        .collect()
+    let strokes = tour(&points, local, max_jump).into_iter().map(soften);
+    match max_jump {
+        Some(_) => strokes.filter(|s| s.len() >= MIN_STROKE_POINTS).collect(),
+        // One line: nothing to drop.
+        None => strokes.collect(),
+    }
 }
 
 /// The coverage at `p` (working pixels), by the nearest pixel.
