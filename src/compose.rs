@@ -375,7 +375,6 @@ const LAY_SCALE: usize = 2;
 /// How far a flattened curve may stray from the curve, working pixels.
 const FLATTEN_PX: f64 = 0.1;
 
-/// Commits the strokes of a path (pen-up jumps excepted) to `canvas`.
 /// Lays each of `strokes` (polylines, working pixels) with a pen of
 /// `radius`.
 fn lay_strokes(canvas: &mut InkCanvas, strokes: &[Vec<kurbo::Point>], radius: f64) {
@@ -384,6 +383,7 @@ fn lay_strokes(canvas: &mut InkCanvas, strokes: &[Vec<kurbo::Point>], radius: f6
     }
 }
 
+/// Commits the strokes of a path (pen-up jumps excepted) to `canvas`.
 fn lay(canvas: &mut InkCanvas, points: &[kurbo::Point], radius: f64, max_jump: Option<f64>) {
     let mut stamp = Stamp::new();
     if let Some(&first) = points.first() {

@@ -199,8 +199,11 @@ impl Config {
     /// raster, the ground's contours faded (QUALITY.md, rounds 18 to 23);
     /// at the contour style's 2000 on 256 px a face kept no mouth.
     ///
-    /// Against the tone style of rounds 24 to 27, whose optimiser shaded
-    /// the tone itself, see QUALITY.md, round 29.
+    /// The default style since QUALITY.md's round 29: blind panels on
+    /// sixteen photographs preferred it to a hatching tool in 41 of 48
+    /// votes and to the contour and paper styles in all 48 each; the tone
+    /// style of rounds 24 to 27, whose optimiser shaded the tone itself,
+    /// lost to it 4 to 29.
     pub fn tone() -> Self {
         Self {
             style: Style::Tone,

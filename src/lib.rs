@@ -186,27 +186,12 @@ pub fn draw(
         turn_penalty: config.turn_penalty,
         curl: config.curl,
     };
-    let shading = match target.tone() {
-        Some(coverage) => {
-            let pen_px = 2.0 * specs[0].pen_radius;
-            let needed = shade::points_needed(coverage, pen_px);
-            if needed > shade::MAX_POINTS {
-                return Err(Error::usage(format!(
-                    "the shading would need about {needed:.0} points on this page, more than the {:.0} allowed: use a wider pen, a smaller page or a lower --density",
-                    shade::MAX_POINTS
-                )));
-            }
-            shade::meander(
-                coverage,
-                target.width(),
-                target.height(),
-                pen_px,
-                common.max_jump,
-                config.seed,
-            )
-        }
-        None => Vec::new(),
-    };
+    let shading = shading_for(
+        &target,
+        2.0 * specs[0].pen_radius,
+        common.max_jump,
+        config.seed,
+    )?;
     let composition = compose::compose(
         &target,
         &specs,
@@ -251,6 +236,35 @@ pub fn draw(
         smoothed_quality,
         document,
     })
+}
+
+/// The tone's meander for `target` in a pen `pen_px` wide ([`shade`]);
+/// none without tone. A meander too large for the memory budget (a huge
+/// page with a thin pen) is refused before it is made.
+fn shading_for(
+    target: &Target,
+    pen_px: f64,
+    max_jump: Option<f64>,
+    seed: u64,
+) -> Result<Vec<Vec<kurbo::Point>>, Error> {
+    let Some(coverage) = target.tone() else {
+        return Ok(Vec::new());
+    };
+    let needed = shade::points_needed(coverage, pen_px);
+    if needed > shade::MAX_POINTS {
+        return Err(Error::usage(format!(
+            "the shading would need about {needed:.0} points on this page, more than the {:.0} allowed: use a wider pen, a smaller page or a lower --density",
+            shade::MAX_POINTS
+        )));
+    }
+    Ok(shade::meander(
+        coverage,
+        target.width(),
+        target.height(),
+        pen_px,
+        max_jump,
+        seed,
+    ))
 }
 
 /// The demand of `image` on `layout`: full demand asks for what one pass
