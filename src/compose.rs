@@ -73,9 +73,9 @@ pub struct Common {
 pub struct Composition {
     /// One result per run, in run order (one per pen layer).
     pub runs: Vec<RunResult>,
-    /// The tone's meander in the first layer, working pixels
+    /// The tone's meander of each layer, working pixels
     /// ([`crate::shade`]; empty without tone).
-    pub shading: Vec<Vec<kurbo::Point>>,
+    pub shading: Vec<Strokes>,
     /// The union of every run's strokes: what the page shows.
     pub canvas: InkCanvas,
     /// Knots judged per pen colour ([`KnotsByColour`]), when the runs use
@@ -96,8 +96,11 @@ fn splitmix64(x: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Runs every spec on `target`, the first on a canvas that already holds
-/// `shading` (the tone's meander, [`crate::shade`], drawn in the first
+/// Polylines in working pixels: one layer's shading.
+pub type Strokes = Vec<Vec<kurbo::Point>>;
+
+/// Runs every spec on `target`, each on a canvas that already holds its
+/// layer's `shading` (the tone's meander, [`crate::shade`], in the run's
 /// pen), so that its line draws the features the shading has not.
 /// `progress` sees each generation, on the calling thread, with its index
 /// counted across all runs.
@@ -114,18 +117,19 @@ pub fn compose(
     specs: &[RunSpec],
     mode: CompositeMode,
     common: &Common,
-    shading: Vec<Vec<kurbo::Point>>,
+    shading: Vec<Strokes>,
     progress: &mut dyn FnMut(&GenerationStats),
 ) -> Result<Composition, Error> {
+    assert_eq!(shading.len(), specs.len(), "one layer of shading per run");
     let space = SearchSpace::weighted(target.width(), target.demand());
     let threads = crate::optimize::scoring_threads();
     let parallel = mode == CompositeMode::Independent && specs.len() > 1 && threads > 1;
-    let shading_radius = specs.first().map_or(0.0, |s| s.pen_radius);
+    let lay_shading = |canvas: &mut InkCanvas, k: usize| {
+        lay_strokes(canvas, &shading[k], specs[k].pen_radius);
+    };
     let canvas_of_run = |k: usize| {
         let mut canvas = InkCanvas::new(target);
-        if k == 0 {
-            lay_strokes(&mut canvas, &shading, shading_radius);
-        }
+        lay_shading(&mut canvas, k);
         canvas
     };
     let runs = if parallel {
@@ -137,7 +141,12 @@ pub fn compose(
         for (k, spec) in specs.iter().enumerate() {
             let mut own;
             let canvas = match mode {
-                CompositeMode::Shared => &mut shared,
+                CompositeMode::Shared => {
+                    if k > 0 {
+                        lay_shading(&mut shared, k);
+                    }
+                    &mut shared
+                }
                 CompositeMode::Independent => {
                     own = canvas_of_run(k);
                     &mut own
@@ -163,8 +172,9 @@ pub fn compose(
         runs
     };
     // The page shows the union of all layers.
-    let mut union = canvas_of_run(0);
-    for (run, spec) in runs.iter().zip(specs) {
+    let mut union = InkCanvas::new(target);
+    for (k, (run, spec)) in runs.iter().zip(specs).enumerate() {
+        lay_shading(&mut union, k);
         lay(&mut union, &run.points, spec.pen_radius, common.max_jump);
     }
     let knots_by_colour = knots_by_colour(target, &runs, specs, common.max_jump, &shading);
@@ -183,7 +193,7 @@ fn knots_by_colour(
     runs: &[RunResult],
     specs: &[RunSpec],
     max_jump: Option<f64>,
-    shading: &[Vec<kurbo::Point>],
+    shading: &[Strokes],
 ) -> Option<f64> {
     let mut colours: Vec<&str> = Vec::new();
     for spec in specs {
@@ -199,11 +209,9 @@ fn knots_by_colour(
     for colour in colours {
         let mut canvas = InkCanvas::new(target);
         let mut widest: f64 = 0.0;
-        if specs[0].colour.eq_ignore_ascii_case(colour) {
-            lay_strokes(&mut canvas, shading, specs[0].pen_radius);
-        }
-        for (run, spec) in runs.iter().zip(specs) {
+        for ((run, spec), shading) in runs.iter().zip(specs).zip(shading) {
             if spec.colour.eq_ignore_ascii_case(colour) {
+                lay_strokes(&mut canvas, shading, spec.pen_radius);
                 lay(&mut canvas, &run.points, spec.pen_radius, max_jump);
                 widest = widest.max(2.0 * spec.pen_radius);
             }
@@ -377,7 +385,7 @@ const FLATTEN_PX: f64 = 0.1;
 
 /// Lays each of `strokes` (polylines, working pixels) with a pen of
 /// `radius`.
-fn lay_strokes(canvas: &mut InkCanvas, strokes: &[Vec<kurbo::Point>], radius: f64) {
+pub(crate) fn lay_strokes(canvas: &mut InkCanvas, strokes: &[Vec<kurbo::Point>], radius: f64) {
     for stroke in strokes {
         lay(canvas, stroke, radius, None);
     }

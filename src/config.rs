@@ -8,6 +8,7 @@ use crate::document::PenSpec;
 use crate::error::Error;
 use crate::layout::{Layout, Orientation, PageSize};
 use crate::optimize::{BackboneParams, Grow};
+use crate::separate::{ColourMode, MAX_SEPARATED_PENS};
 use crate::target::TargetParams;
 use crate::vector::smooth::{Smooth, Smoothing};
 use crate::{document, layout, limits, optimize, profile};
@@ -99,6 +100,10 @@ pub struct Config {
     pub composite: usize,
     /// Whether the runs of a composite see each other's ink.
     pub composite_mode: CompositeMode,
+    /// How the pens share the photo: one drawing of its tone, or its
+    /// colours separated among the pens ([`ColourMode::Separate`]).
+    #[serde(skip_serializing_if = "ColourMode::is_mono")]
+    pub colour: ColourMode,
     /// The page: a named sheet, a custom one (`WxHmm`) or the image's frame
     /// (`image`), written as those names in presets and metadata; `None`
     /// (left out): the first plotter's paper, else A4 turned to the photo. A real
@@ -169,6 +174,7 @@ impl Config {
             seed: 1,
             composite: 1,
             composite_mode: CompositeMode::Independent,
+            colour: ColourMode::Mono,
             page: None,
             orientation: Orientation::Auto,
             margin_mm: layout::DEFAULT_MARGIN_MM,
@@ -342,6 +348,19 @@ impl Config {
             )));
         }
         check_target_params(&self.target)?;
+        if self.colour == ColourMode::Separate {
+            if self.target.tone.is_none() {
+                return Err(Error::usage(
+                    "--colour separate shades each pen's share of the photo: use the tone style (the default; --style tone)",
+                ));
+            }
+            if !(2..=MAX_SEPARATED_PENS).contains(&self.pens.len()) {
+                return Err(Error::usage(format!(
+                    "--colour separate shares the photo among 2 to {MAX_SEPARATED_PENS} pens, not {}: give them with --pens, such as --pens \"cyan:0.5,magenta:0.5,yellow:0.5,black:0.3\"",
+                    self.pens.len()
+                )));
+            }
+        }
         if let Some(px) = self.pen_width_px {
             range("--pen-width", px, MIN_PEN_WIDTH_PX, MAX_PEN_WIDTH_PX)?;
         }
@@ -561,7 +580,18 @@ impl Config {
     /// records it).
     pub(crate) fn at_working_resolution(&self, photo: (u32, u32)) -> Result<Self, Error> {
         let mut resolved = self.clone();
-        let resolution = self.working_resolution(photo)?;
+        if self.colour == ColourMode::Separate {
+            // The layers are plotted light to dark, one per pen, and each
+            // is drawn knowing what the lighter ones laid.
+            resolved.pens.sort_by(|a, b| {
+                let light =
+                    |pen: &PenSpec| crate::separate::luminance(crate::separate::ink_of(&pen.color));
+                light(b).total_cmp(&light(a))
+            });
+            resolved.composite = resolved.pens.len();
+            resolved.composite_mode = CompositeMode::Independent;
+        }
+        let resolution = resolved.working_resolution(photo)?;
         if self.target.pixel_pens.is_some() && resolution > self.target.resolution {
             let grow = f64::from(resolution) / f64::from(self.target.resolution);
             let most = MAX_POINTS.min(MAX_EVALUATIONS / self.backbone.population.max(1));

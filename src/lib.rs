@@ -59,6 +59,7 @@ pub mod output;
 pub mod profile;
 pub mod read;
 pub(crate) mod scribble;
+mod separate;
 mod shade;
 pub mod target;
 mod vector;
@@ -70,6 +71,7 @@ pub use config::{
     check_target_params,
 };
 pub use error::{Error, ErrorKind};
+pub use separate::ColourMode;
 // The facade: the types a caller fills a Config with or gets back from
 // draw, at the root, as kurbo and usvg do; the modules hold the rest.
 pub use document::{Document, PenSpec};
@@ -108,9 +110,11 @@ pub struct Drawing {
     pub layout: Layout,
     /// One run per pen layer (one for continuous generation).
     pub runs: Vec<RunResult>,
-    /// The tone's meander, strokes in working pixels, drawn in the first
-    /// layer's pen; empty without tone ([`Style::Tone`]).
-    pub shading: Vec<Vec<kurbo::Point>>,
+    /// The tone's meander of each layer, strokes in working pixels, in
+    /// the layer's pen: in the first layer alone, or with
+    /// [`ColourMode::Separate`] in every layer (each pen's share of the
+    /// photo's colours); empty without tone ([`Style::Tone`]).
+    pub shading: Vec<Vec<Vec<kurbo::Point>>>,
     /// The optimiser's own canvas darkness (all layers), working raster.
     pub darkness: Vec<f32>,
     /// Quality of the optimiser's canvas (the polylines it scored).
@@ -187,12 +191,7 @@ pub fn draw(
         turn_penalty: config.turn_penalty,
         curl: config.curl,
     };
-    let shading = shading_for(
-        &target,
-        2.0 * specs[0].pen_radius,
-        common.max_jump,
-        config.seed,
-    )?;
+    let shading = shading_of_layers(&target, &specs, config, common.max_jump)?;
     let composition = compose::compose(
         &target,
         &specs,
@@ -239,18 +238,62 @@ pub fn draw(
     })
 }
 
-/// The tone's meander for `target` in a pen `pen_px` wide ([`shade`]);
-/// none without tone. A meander too large for the memory budget (a huge
-/// page with a thin pen) is refused before it is made.
-fn shading_for(
+/// Each layer's shading ([`compose::Strokes`]): the tone's meander in the
+/// first layer's pen, or with [`ColourMode::Separate`] each pen's share of
+/// the photo's colours, lightest pen first, each share solved knowing what
+/// the lighter pens' meanders laid ([`separate`]); nothing without tone.
+fn shading_of_layers(
     target: &Target,
+    specs: &[RunSpec],
+    config: &Config,
+    max_jump: Option<f64>,
+) -> Result<Vec<compose::Strokes>, Error> {
+    let mut layers = vec![Vec::new(); specs.len()];
+    let Some(coverage) = target.tone() else {
+        return Ok(layers);
+    };
+    let pen_px = |k: usize| 2.0 * specs[k].pen_radius;
+    if config.colour == ColourMode::Mono {
+        layers[0] = meander_within_budget(target, coverage, pen_px(0), max_jump, config.seed)?;
+        return Ok(layers);
+    }
+    let (w, h) = (target.width(), target.height());
+    let inks: Vec<separate::Rgb> = specs.iter().map(|s| separate::ink_of(&s.colour)).collect();
+    let density = config.target.tone.as_ref().map_or(1.0, |t| t.density) as f32;
+    let mut laid: Vec<Option<Vec<f32>>> = vec![None; specs.len()];
+    for (k, layer) in layers.iter_mut().enumerate() {
+        let seen: Vec<Option<&[f32]>> = laid.iter().map(Option::as_deref).collect();
+        let share =
+            separate::separate(target.photo_colour(), &inks, &seen, separate::MOST_COVERAGE)
+                .swap_remove(k);
+        let share: Vec<f32> = share
+            .into_iter()
+            .map(|x| separate::shaded(x * density))
+            .collect();
+        *layer = meander_within_budget(
+            target,
+            &share,
+            pen_px(k),
+            max_jump,
+            compose::derive_seed(config.seed, k),
+        )?;
+        let mut canvas = canvas::InkCanvas::new(target);
+        compose::lay_strokes(&mut canvas, layer, specs[k].pen_radius);
+        laid[k] = Some(evaluate::metrics::tone_blurred(&canvas.darkness(), w, h));
+    }
+    Ok(layers)
+}
+
+/// The meander of `coverage` in a pen `pen_px` wide ([`shade`]). A
+/// meander too large for the memory budget (a huge page with a thin pen)
+/// is refused before it is made.
+fn meander_within_budget(
+    target: &Target,
+    coverage: &[f32],
     pen_px: f64,
     max_jump: Option<f64>,
     seed: u64,
-) -> Result<Vec<Vec<kurbo::Point>>, Error> {
-    let Some(coverage) = target.tone() else {
-        return Ok(Vec::new());
-    };
+) -> Result<compose::Strokes, Error> {
     let needed = shade::points_needed(coverage, pen_px);
     if needed > shade::MAX_POINTS {
         return Err(Error::usage(format!(
@@ -377,7 +420,7 @@ fn check_readable(document: &Document) -> Result<(), Error> {
 /// layout it ends on is returned with it.
 fn document_within(
     runs: &[RunResult],
-    shading: &[Vec<kurbo::Point>],
+    shading: &[compose::Strokes],
     layout: Layout,
     config: &Config,
     specs: &[RunSpec],
@@ -457,10 +500,15 @@ fn measure(
 /// first ones take the remainder), each with its backbone, pen and seed.
 pub(crate) fn run_specs(config: &Config, layout: &Layout) -> Vec<RunSpec> {
     let k = config.composite.max(1);
+    let separate = config.colour == ColourMode::Separate;
     (0..k)
         .map(|i| RunSpec {
             algo: config.algo_of_run(i),
-            points: config.points / k + usize::from(i < config.points % k),
+            // Separated, the features are the darkest pen's, the last.
+            points: match separate {
+                true => config.points * usize::from(i + 1 == k),
+                false => config.points / k + usize::from(i < config.points % k),
+            },
             pen_radius: layout.pen_width_px(config.pen_of_layer(i, layout).width_mm) / 2.0,
             colour: config.pen_of_layer(i, layout).color,
             seed: if k == 1 {

@@ -4,7 +4,7 @@
 //! ordered to cut pen-up travel, and split for ink refills.
 
 use crate::Error;
-use crate::compose::RunSpec;
+use crate::compose::{RunSpec, Strokes};
 use crate::config::Config;
 use crate::document::{Document, Layer};
 use crate::evaluate::metrics::Quality;
@@ -19,11 +19,11 @@ use kurbo::{BezPath, Point};
 /// Strokes whose ends lie this close are joined into one, mm.
 pub const JOIN_TOLERANCE_MM: f64 = 0.1;
 
-/// The document of `runs` (one layer each) on `layout`, the tone's
-/// `shading` ([`crate::shade`]) in the first layer.
+/// The document of `runs` (one layer each) on `layout`, each with its
+/// layer of the tone's `shading` ([`crate::shade`]).
 pub fn document(
     runs: &[RunResult],
-    shading: &[Vec<Point>],
+    shading: &[Strokes],
     layout: &Layout,
     config: &Config,
     specs: &[RunSpec],
@@ -44,7 +44,7 @@ pub fn document(
 #[cfg(feature = "cli")]
 pub fn document_at(
     runs: &[RunResult],
-    shading: &[Vec<Point>],
+    shading: &[Strokes],
     g: usize,
     layout: &Layout,
     config: &Config,
@@ -52,19 +52,24 @@ pub fn document_at(
 ) -> Result<Document, Error> {
     // Generation g is the (g + 1)-th: after the last, all of the shading.
     let total: usize = runs.iter().map(|r| r.stats.len()).sum();
-    let all: usize = shading.iter().map(Vec::len).sum();
+    let all: usize = shading.iter().flatten().map(Vec::len).sum();
     let mut left = match total {
         0 => all,
         _ => all * (g + 1).min(total) / total,
     };
-    let mut shown = Vec::new();
-    for stroke in shading {
-        if left == 0 {
-            break;
+    // The layers' shading in layer order, as the plotter draws it.
+    let mut shown = Vec::with_capacity(shading.len());
+    for layer in shading {
+        let mut strokes = Vec::new();
+        for stroke in layer {
+            if left == 0 {
+                break;
+            }
+            let take = stroke.len().min(left);
+            strokes.push(stroke[..take].to_vec());
+            left -= take;
         }
-        let take = stroke.len().min(left);
-        shown.push(stroke[..take].to_vec());
-        left -= take;
+        shown.push(strokes);
     }
     let shading = &shown[..];
     let mut offset = 0;
@@ -113,7 +118,7 @@ fn polygon_mm(path: &BezPath) -> f64 {
 
 fn document_of(
     runs: Vec<Vec<Point>>,
-    shading: &[Vec<Point>],
+    shading: &[Strokes],
     layout: &Layout,
     config: &Config,
     specs: &[RunSpec],
@@ -130,10 +135,7 @@ fn document_of(
         .zip(specs)
         .enumerate()
         .map(|(k, (points, _))| -> Result<Layer, Error> {
-            let shading = match k {
-                0 => shading,
-                _ => &[],
-            };
+            let shading = shading.get(k).map_or(&[][..], |s| &s[..]);
             let pen_mm = config.pen_of_layer(k, layout).width_mm;
             let fine = shading_smoothing(smoothing, pen_mm);
             let strokes: Vec<BezPath> = match max_jump_px {

@@ -279,6 +279,10 @@ pub struct Target {
     /// the tone measure compares the drawing's darkness with
     /// ([`crate::evaluate::metrics::tone`]).
     photo_darkness: Vec<f32>,
+    /// The photo's colour in linear RGB over white per pixel: what colour
+    /// separation ([`crate::separate`]) and the colour measure
+    /// ([`crate::evaluate::metrics::Quality::colour`]) read.
+    photo_colour: Vec<crate::separate::Rgb>,
     /// The share of the paper the shading's line should cover per pixel
     /// ([`Tone`]), when the target has tone.
     tone: Option<Vec<f32>>,
@@ -304,9 +308,15 @@ impl Target {
         // the colour contours will read it.
         let rgba = image.to_rgba32f();
         let gray = grayscale_over_white(&rgba);
+        let (w, h) = working_size(gray.width(), gray.height(), params.resolution);
+        let photo_colour = colour_over_white(&imageops::resize(
+            &rgba,
+            w,
+            h,
+            imageops::FilterType::Triangle,
+        ));
         let wants_colour = params.edges == Edges::Contours && params.colour > 0.0;
         let rgba = (wants_colour && image.color().has_color()).then_some(rgba);
-        let (w, h) = working_size(gray.width(), gray.height(), params.resolution);
         let resized = imageops::resize(&gray, w, h, imageops::FilterType::Triangle);
         let blur = |sigma: f64| {
             if sigma > 0.0 {
@@ -350,6 +360,7 @@ impl Target {
             magnitude,
             gradient,
             photo_darkness: resized.iter().map(|l| 1.0 - l).collect(),
+            photo_colour,
             tone,
             peak,
         }
@@ -366,6 +377,10 @@ impl Target {
             demand,
             gradient: magnitude.clone(),
             photo_darkness: magnitude.clone(),
+            photo_colour: magnitude
+                .iter()
+                .map(|&m| [crate::separate::to_linear(1.0 - m); 3])
+                .collect(),
             magnitude,
             tone: None,
             peak: 1.0,
@@ -414,6 +429,12 @@ impl Target {
         &self.photo_darkness
     }
 
+    /// The photo's colour in linear RGB (transparency over white) per
+    /// pixel, row-major.
+    pub fn photo_colour(&self) -> &[crate::separate::Rgb] {
+        &self.photo_colour
+    }
+
     /// The share of the paper the shading's line should cover, per pixel,
     /// row-major, when the target has tone ([`Tone`]).
     pub fn tone(&self) -> Option<&[f32]> {
@@ -452,6 +473,16 @@ fn grayscale_over_white(rgba: &Rgba32FImage) -> ImageBuffer<Luma<f32>, Vec<f32>>
         let luma = 0.2126 * r + 0.7152 * g + 0.0722 * b;
         Luma([a * luma + (1.0 - a)])
     })
+}
+
+/// The linear RGB of each pixel of `rgba` (sRGB-encoded) over white.
+fn colour_over_white(rgba: &Rgba32FImage) -> Vec<crate::separate::Rgb> {
+    rgba.pixels()
+        .map(|p| {
+            let [r, g, b, a] = p.0;
+            [r, g, b].map(|v| crate::separate::to_linear(a * v.clamp(0.0, 1.0) + (1.0 - a)))
+        })
+        .collect()
 }
 
 /// The pixel at (x, y), the nearest edge pixel outside the image.

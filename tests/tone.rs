@@ -76,7 +76,7 @@ fn the_tone_style_draws_the_dark_masses_that_the_contour_style_leaves_blank() {
     assert!(t.edge_coverage >= c.edge_coverage - 0.03);
     assert!(t.blots <= 0.05, "blots {:.3}", t.blots);
     // The black fur is shaded: most of the ink is the meander's.
-    assert!(!tone.shading.is_empty());
+    assert!(!tone.shading[0].is_empty());
     assert!(tone.document.pen_down_mm() > 3.0 * contour.document.pen_down_mm());
 }
 
@@ -141,8 +141,7 @@ fn the_shading_lifts_the_pen_between_regions_and_follows_the_pen() {
     // Inside a stroke of the meander no step is longer than a few of its
     // spacings, far below the pen-up jump.
     let jump = Config::tone().max_jump_mm.unwrap() / thin.layout.mm_per_px();
-    let longest = thin
-        .shading
+    let longest = thin.shading[0]
         .iter()
         .flat_map(|s| s.windows(2).map(|w| w[0].distance(w[1])))
         .fold(0.0, f64::max);
@@ -150,7 +149,7 @@ fn the_shading_lifts_the_pen_between_regions_and_follows_the_pen() {
     // A pen twice as wide covers the same share of paper with about half
     // the line.
     let length = |d: &scribgen::Drawing| -> f64 {
-        d.shading
+        d.shading[0]
             .iter()
             .flat_map(|s| s.windows(2).map(|w| w[0].distance(w[1])))
             .sum()

@@ -506,8 +506,12 @@ fn within_travel(doc: &crate::document::Document, p: &Plotter) -> Result<(), Err
 /// beyond an HP-GL plotter's slots, and the pauses of a G-code plot that
 /// changes pen. Empty when every layer has its own pen and slot.
 pub(super) fn pen_notes(config: &Config, plotters: &Plotters, formats: &[Format]) -> Vec<String> {
-    let layers = config.composite.max(1);
     let pens = config.pens.len();
+    // A separation draws one layer per pen (Config::at_working_resolution).
+    let layers = match config.colour {
+        crate::ColourMode::Separate => pens,
+        crate::ColourMode::Mono => config.composite.max(1),
+    };
     let mut notes = Vec::new();
     let range = |from: usize, to: usize| {
         if from == to {

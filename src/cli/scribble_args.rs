@@ -13,6 +13,7 @@ use crate::compose::CompositeMode;
 use crate::document::PenSpec;
 use crate::layout::{Orientation, PageSize};
 use crate::optimize::{Algo, Grow};
+use crate::separate::ColourMode;
 use crate::target::TargetParams;
 use crate::vector::smooth::Smooth;
 use crate::{Config, Error, Style};
@@ -90,6 +91,11 @@ pub struct ScribbleArgs {
     /// Whether composite runs see each other's ink [default: independent].
     #[arg(long, value_enum)]
     pub composite_mode: Option<CompositeMode>,
+    /// How the pens share the photo: mono (one drawing of its light and
+    /// dark) or separate (its colours separated among 2 to 8 --pens, one
+    /// layer each, plotted light to dark; the tone style) [default: mono].
+    #[arg(long, value_enum)]
+    pub colour: Option<ColourMode>,
     /// The page: --page, --orientation and --margin (shared with `eval`,
     /// and so applied by their own `PageArgs::apply`).
     #[command(flatten)]
@@ -339,12 +345,13 @@ mod tests {
         ("--resolution", "128", "/target/resolution"),
         ("--sigma", "1.5", "/target/sigma"),
         ("--pen-width", "1.5", "/pen_width_px"),
-        ("--pens", "red:0.5", "/pens/0/width_mm"),
+        ("--pens", "red:0.5,blue:0.4", "/pens/0/width_mm"),
         ("--grow", "insert", "/grow"),
         ("--lookahead", "0.2", "/lookahead"),
         ("--immigrants", "0.1", "/immigrants"),
         ("--composite", "2", "/composite"),
         ("--composite-mode", "shared", "/composite_mode"),
+        ("--colour", "separate", "/colour"),
         ("--page", "a4", "/page"),
         ("--orientation", "landscape", "/orientation"),
         ("--margin", "5", "/margin_mm"),
@@ -380,13 +387,22 @@ mod tests {
                 defaults.pointer(key),
                 "{flag} {value} sets {key}"
             );
-            // Alone, the flag changes its setting and nothing else.
-            let alone = config_of(&[flag, value]);
+            // Alone, the flag changes its setting and nothing else (a
+            // separation needs its pens).
+            let alone = match flag {
+                "--colour" => config_of(&[flag, value, "--pens", "red:0.5,blue:0.4"]),
+                _ => config_of(&[flag, value]),
+            };
             let mut expected = defaults.clone();
             match flag {
                 // The list grows from none to one pen; the page, left out
                 // by default, is given.
                 "--pens" => expected["pens"] = alone["pens"].clone(),
+                // Left out in the default mode.
+                "--colour" => {
+                    expected["pens"] = alone["pens"].clone();
+                    expected["colour"] = alone["colour"].clone();
+                }
                 "--page" => expected["page"] = alone["page"].clone(),
                 // Given, they pin the points and the raster on any page.
                 "--points" | "--resolution" => {

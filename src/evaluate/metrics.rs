@@ -14,6 +14,7 @@
 //! the drawing and a blind panel.
 
 use crate::document::Document;
+use crate::separate::Rgb;
 use crate::target::Target;
 use kurbo::Affine;
 use serde::Serialize;
@@ -79,6 +80,17 @@ pub struct Quality {
     /// The fraction of the ink piled into knots where the photo is light
     /// ([`blots`]): a soaked blot on a small bright spot.
     pub blots: f64,
+    /// How far the drawing's colours are from the photo's: the mean
+    /// CIEDE2000 difference of the two, both blurred by [`TONE_BLUR`] of
+    /// the long side (the colours of the pens' lines mixed as the eye mixes
+    /// them from a step back; [`Judge::colour`]); `None` where it was not
+    /// measured (the optimiser's own canvas, which knows no colour).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub colour: Option<f64>,
+    /// The same difference for blank paper, which `colour` is read
+    /// against: a drawing that draws the photo's colours is well under it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub paper_colour: Option<f64>,
     /// Ink mass: the mean darkness.
     pub ink: f64,
     /// Mean squared difference of the darkness against the demand.
@@ -129,6 +141,11 @@ pub struct Judge<'a> {
     ssim: SsimReference,
     /// The photo's darkness blurred as [`tone`] reads it.
     photo_tone: Vec<f32>,
+    /// The photo's colours blurred as [`Judge::colour`] reads them, in
+    /// CIELAB.
+    photo_lab: Vec<lab::Lab>,
+    /// Blank paper's [`Quality::paper_colour`].
+    paper_colour: f64,
 }
 
 impl<'a> Judge<'a> {
@@ -137,11 +154,15 @@ impl<'a> Judge<'a> {
         let (w, h) = (target.width(), target.height());
         let demand = target.demand_unit();
         // SSIM's blurs of the target are about half of it: beside the rest.
-        let ((ssim, photo_tone), (subject, near_subject, edges, strong)) = rayon::join(
+        let ((ssim, photo_tone, photo_lab), (subject, near_subject, edges, strong)) = rayon::join(
             || {
                 (
                     SsimReference::new(w, h, &demand),
                     tone_blurred(target.photo_darkness(), w, h),
+                    colour_blurred(target.photo_colour(), w, h)
+                        .into_iter()
+                        .map(lab_of)
+                        .collect::<Vec<_>>(),
                 )
             },
             || {
@@ -151,6 +172,8 @@ impl<'a> Judge<'a> {
                 (subject, near_subject, edge_pixels(target), strong)
             },
         );
+        let white = lab_of([1.0; 3]);
+        let paper_colour = mean_f64(photo_lab.iter().map(|&p| delta_e(p, white)));
         Self {
             target,
             demand,
@@ -160,7 +183,29 @@ impl<'a> Judge<'a> {
             strong,
             ssim,
             photo_tone,
+            photo_lab,
+            paper_colour,
         }
+    }
+
+    /// The mean colour difference ([`Quality::colour`]) of a drawing whose
+    /// pens each lay `darkness` (row-major, the target's size) of their
+    /// ink's colour (linear RGB), laid over one another subtractively
+    /// (overlapping pens multiply), and blank paper's beside it.
+    pub fn colour(&self, inks: &[(Rgb, &[f32])]) -> (f64, f64) {
+        let (w, h) = (self.target.width(), self.target.height());
+        let pens: Vec<Rgb> = inks.iter().map(|(ink, _)| *ink).collect();
+        let colours: Vec<Rgb> = (0..w * h)
+            .map(|i| crate::separate::mixed(&pens, inks.iter().map(|(_, d)| d[i].clamp(0.0, 1.0))))
+            .collect();
+        let drawn = colour_blurred(&colours, w, h);
+        let distance = mean_f64(
+            drawn
+                .into_iter()
+                .zip(&self.photo_lab)
+                .map(|(c, &p)| delta_e(lab_of(c), p)),
+        );
+        (distance, self.paper_colour)
     }
 
     /// The target this judge measures drawings of.
@@ -212,6 +257,8 @@ impl<'a> Judge<'a> {
                 .map(|(doc, frame)| long_strokes(doc, w.max(h) as f64 * frame_scale(frame))),
             tone,
             blots,
+            colour: None,
+            paper_colour: None,
             ink: mean(darkness),
             mse,
             psnr: psnr_from_mse(mse),
@@ -385,6 +432,34 @@ pub fn widest_pen_px(doc: &Document, frame: Affine) -> Option<f64> {
         .iter()
         .map(|l| l.pen.width_mm / frame_scale(frame))
         .reduce(f64::max)
+}
+
+/// Each channel of `colours` (linear RGB, row-major, `w` × `h`) blurred
+/// as [`tone_blurred`] blurs darkness: in linear light, where the eye
+/// mixes the light of lines and paper.
+pub fn colour_blurred(colours: &[Rgb], w: usize, h: usize) -> Vec<Rgb> {
+    let [r, g, b] = [0, 1, 2].map(|c| {
+        let channel: Vec<f32> = colours.iter().map(|p| p[c]).collect();
+        tone_blurred(&channel, w, h)
+    });
+    (0..colours.len()).map(|i| [r[i], g[i], b[i]]).collect()
+}
+
+/// A linear RGB colour in CIELAB (D65), through 8-bit sRGB.
+fn lab_of(colour: Rgb) -> lab::Lab {
+    let encoded = colour.map(|v| (crate::separate::to_encoded(v) * 255.0).round() as u8);
+    lab::Lab::from_rgb(&encoded)
+}
+
+/// The CIEDE2000 difference of two colours.
+fn delta_e(a: lab::Lab, b: lab::Lab) -> f64 {
+    f64::from(empfindung::cie00::diff(a, b))
+}
+
+/// The mean of `values`, 0 for none.
+fn mean_f64(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 { 0.0 } else { sum / n as f64 }
 }
 
 /// `values` (row-major, `w` × `h`) blurred by [`TONE_BLUR`] of the long

@@ -244,9 +244,28 @@ pub fn document_quality(
     frame: Affine,
 ) -> Result<Quality, Error> {
     let mut quality = judge.quality(darkness, Some((doc, frame)));
-    if let Some(knots) = knots_by_colour(doc, judge.target(), frame)? {
-        quality.knots = knots;
-    }
+    let target = judge.target();
+    let (w, h) = (target.width(), target.height());
+    let (colour, paper) = match inks_by_colour(doc, target, frame)? {
+        Some(inks) => {
+            let mut knots = metrics::KnotsByColour::default();
+            for ink in &inks {
+                knots.add(&ink.darkness, w, h, ink.knot_cell);
+            }
+            quality.knots = knots.knots();
+            let planes: Vec<_> = inks
+                .iter()
+                .map(|ink| (crate::separate::ink_of(ink.colour), &ink.darkness[..]))
+                .collect();
+            judge.colour(&planes)
+        }
+        None => {
+            let pen = doc.layers.first().map_or("black", |l| &l.pen.color);
+            judge.colour(&[(crate::separate::ink_of(pen), darkness)])
+        }
+    };
+    quality.colour = Some(colour);
+    quality.paper_colour = Some(paper);
     Ok(quality)
 }
 
@@ -277,7 +296,23 @@ pub fn evaluate_png(
 /// the whole rendering are the same thing) or more colours than a drawing
 /// has pens ([`crate::MAX_PENS`]: a foreign SVG with a colour per path
 /// would otherwise cost a rendering per path).
-fn knots_by_colour(doc: &Document, target: &Target, frame: Affine) -> Result<Option<f64>, Error> {
+/// One pen colour's ink alone, rendered.
+struct ColourInk<'a> {
+    colour: &'a str,
+    darkness: Vec<f32>,
+    /// The knots' cell for its widest pen ([`metrics::knot_cell`]).
+    knot_cell: usize,
+}
+
+/// Each pen colour's ink of `doc` rendered alone through `frame` (one
+/// rendering per colour), when it has two to [`crate::MAX_PENS`] colours;
+/// `None` for one colour, or for a colour per path, as a foreign SVG may
+/// have (judged as one ink).
+fn inks_by_colour<'a>(
+    doc: &'a Document,
+    target: &Target,
+    frame: Affine,
+) -> Result<Option<Vec<ColourInk<'a>>>, Error> {
     let mut colours: Vec<&str> = Vec::new();
     for layer in &doc.layers {
         if !colours
@@ -294,28 +329,29 @@ fn knots_by_colour(doc: &Document, target: &Target, frame: Affine) -> Result<Opt
         return Ok(None);
     }
     let (w, h) = (target.width(), target.height());
-    let mut knots = metrics::KnotsByColour::default();
-    for colour in colours {
-        let alone = Document {
-            layers: doc
-                .layers
-                .iter()
-                .filter(|l| l.pen.color.eq_ignore_ascii_case(colour))
-                .cloned()
-                .collect(),
-            metadata: Vec::new(),
-            ..*doc
-        };
-        let cell = metrics::knot_cell(metrics::widest_pen_px(&alone, frame), w, h);
-        let svg = crate::output::svg::to_svg(&alone);
-        knots.add(
-            &raster::svg_darkness(&svg, w as u32, h as u32, frame)?,
-            w,
-            h,
-            cell,
-        );
-    }
-    Ok(Some(knots.knots()))
+    colours
+        .into_iter()
+        .map(|colour| {
+            let alone = Document {
+                layers: doc
+                    .layers
+                    .iter()
+                    .filter(|l| l.pen.color.eq_ignore_ascii_case(colour))
+                    .cloned()
+                    .collect(),
+                metadata: Vec::new(),
+                ..*doc
+            };
+            let knot_cell = metrics::knot_cell(metrics::widest_pen_px(&alone, frame), w, h);
+            let svg = crate::output::svg::to_svg(&alone);
+            Ok(ColourInk {
+                colour,
+                darkness: raster::svg_darkness(&svg, w as u32, h as u32, frame)?,
+                knot_cell,
+            })
+        })
+        .collect::<Result<Vec<_>, Error>>()
+        .map(Some)
 }
 
 /// Attaches the vector facts of `doc` to a quality record.
@@ -395,19 +431,22 @@ mod tests {
     }
 
     #[test]
-    fn knots_by_colour_renders_at_most_one_image_per_pen() {
+    fn inks_are_rendered_once_per_pen_colour() {
         let target = Target::from_demand(64, 64, vec![128; 64 * 64]);
-        let two = knots_by_colour(&page(2), &target, Affine::IDENTITY).unwrap();
-        assert_eq!(two, Some(0.0));
-        assert_eq!(
-            knots_by_colour(&page(1), &target, Affine::IDENTITY).unwrap(),
-            None
+        let two = page(2);
+        let inks = inks_by_colour(&two, &target, Affine::IDENTITY).unwrap();
+        assert_eq!(inks.map(|inks| inks.len()), Some(2));
+        assert!(
+            inks_by_colour(&page(1), &target, Affine::IDENTITY)
+                .unwrap()
+                .is_none()
         );
         // A colour per path, as a foreign SVG may have: judged as a whole.
         let many = page(crate::MAX_PENS + 1);
-        assert_eq!(
-            knots_by_colour(&many, &target, Affine::IDENTITY).unwrap(),
-            None
+        assert!(
+            inks_by_colour(&many, &target, Affine::IDENTITY)
+                .unwrap()
+                .is_none()
         );
     }
 }

@@ -42,6 +42,10 @@ pub fn svg_document(doc: &Document) -> svg::Document {
         serde_json::Value::Object(facts).to_string(),
     ));
     root.append(metadata);
+    // Felt-tip inks are translucent: where two colours cross, the eye sees
+    // both, as multiplied light, not the later one over the earlier.
+    let colours = doc.layers.iter().map(|l| l.pen.color.to_ascii_lowercase());
+    let multiply = colours.collect::<std::collections::BTreeSet<_>>().len() > 1;
     for (i, layer) in doc.layers.iter().enumerate() {
         let mut group = Group::new()
             .set("id", format!("layer{}", i + 1))
@@ -55,6 +59,9 @@ pub fn svg_document(doc: &Document) -> svg::Document {
             .set("stroke-width", number(layer.pen.width_mm))
             .set("stroke-linecap", "round")
             .set("stroke-linejoin", "round");
+        if multiply {
+            group = group.set("style", "mix-blend-mode:multiply");
+        }
         for path in &layer.paths {
             group.append(Path::new().set("d", path_data(path)));
         }

@@ -1,0 +1,311 @@
+//! Colour separation: how much of the paper each pen should cover so that
+//! the pens' inks, laid together on white paper, look like the photo's
+//! colours from a step back.
+//!
+//! The ink model is subtractive, as felt tips on paper are: a pen covering
+//! a share `x` of a spot passes `1 − x (1 − ink)` of the light in each
+//! channel (linear RGB, `ink` its reflectance where it lies), and pens laid
+//! over one another multiply, as their lines cross at random. So a spot's
+//! colour is `Π_k (1 − x_k (1 − ink_k))`, per channel.
+//!
+//! Per pixel the coverages solve a small bounded least squares: the error
+//! of every channel relative to the photo's (so that the dark colours,
+//! where the eye tells small differences apart, weigh as much as the
+//! light ones), plus [`INK_COST`] per unit of coverage, so that of two
+//! equal mixtures the one with less ink wins: black takes the darkness
+//! three coloured pens would share. The model is linear in any one pen's
+//! coverage with the others fixed, so coordinate descent takes exact steps
+//! ([`solve`]). Written here because no crate solves this model: colour
+//! crates convert and compare colours, and a general optimiser would hide
+//! a three-line closed form behind its setup.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// How the pens share the photo.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum ColourMode {
+    /// One drawing of the photo's light and dark: the first pen shades
+    /// the tone, and every layer's line draws the features.
+    #[default]
+    Mono,
+    /// The photo's colours separated among the pens (2 to
+    /// 8, the tone style): each pen shades its own
+    /// share of the paper, the layers plotted light to dark, each drawn
+    /// knowing what the lighter ones laid; the features go to the darkest.
+    Separate,
+}
+
+impl ColourMode {
+    /// Whether this is the default, [`ColourMode::Mono`] (left out of
+    /// presets and metadata, so that those drawings keep their bytes).
+    pub fn is_mono(&self) -> bool {
+        *self == Self::Mono
+    }
+}
+
+/// Most pens a separation shares the photo among: a plotter's carousel.
+pub const MAX_SEPARATED_PENS: usize = 8;
+
+/// A colour in linear RGB, each channel 0 (no light) to 1 (paper white).
+pub type Rgb = [f32; 3];
+
+/// The cost of covering the whole paper with one pen, against the squared
+/// relative error of the colour: small, so that it only decides between
+/// mixtures that look alike (grey from black, not from cyan, magenta and
+/// yellow together).
+const INK_COST: f32 = 0.01;
+
+/// What a channel's relative error is relative to at least: a channel
+/// with no light at all would weigh without bound.
+const DARKEST: f32 = 0.05;
+
+/// The most of the paper a pen's share asks its meander to cover: the
+/// tone style's black ([`crate::target::Tone`]'s `darkness`).
+pub const MOST_COVERAGE: f32 = 0.9;
+
+/// The least share a meander draws: sparser, it is a few loose squiggles
+/// on white, not a colour. Lower than the tone's floor of a grey
+/// ([`crate::target`]): a light tint (a cream, a pale sky) is mostly a
+/// little of one or two pens.
+const SHADED_FLOOR: f32 = 0.06;
+
+/// The share of the paper a pen's meander is asked to cover for a share
+/// `x` of the separation: none under [`SHADED_FLOOR`], at most
+/// [`MOST_COVERAGE`].
+pub fn shaded(x: f32) -> f32 {
+    if x < SHADED_FLOOR {
+        0.0
+    } else {
+        x.min(MOST_COVERAGE)
+    }
+}
+
+/// Sweeps of coordinate descent over the pens: the coverages settle
+/// within 0.01 in about four on the test patches.
+const SWEEPS: usize = 8;
+
+/// sRGB's transfer function, one channel 0..=1 to linear light.
+pub fn to_linear(encoded: f32) -> f32 {
+    if encoded <= 0.04045 {
+        encoded / 12.92
+    } else {
+        ((encoded + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Linear light to sRGB's encoding, one channel 0..=1.
+pub fn to_encoded(linear: f32) -> f32 {
+    let l = linear.clamp(0.0, 1.0);
+    if l <= 0.003_130_8 {
+        l * 12.92
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// The linear reflectance of a pen's ink: its colour as written (a CSS
+/// name or hex, [`crate::document::is_color`]); black for anything else.
+pub fn ink_of(colour: &str) -> Rgb {
+    match colour.parse::<svgtypes::Color>() {
+        Ok(c) => [c.red, c.green, c.blue].map(|v| to_linear(f32::from(v) / 255.0)),
+        Err(_) => [0.0; 3],
+    }
+}
+
+/// The luminance of a linear colour (Rec. 709 weights).
+pub fn luminance(c: Rgb) -> f32 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}
+
+/// The colour that pens of reflectance `inks` laid at `coverage` (one
+/// share of the paper per pen) show on white paper.
+pub fn mixed(inks: &[Rgb], coverage: impl IntoIterator<Item = f32>) -> Rgb {
+    let mut out = [1.0f32; 3];
+    for (ink, x) in inks.iter().zip(coverage) {
+        for c in 0..3 {
+            out[c] *= 1.0 - x * (1.0 - ink[c]);
+        }
+    }
+    out
+}
+
+/// How much of the paper each pen should cover at every pixel of `photo`
+/// (linear RGB over white), each coverage at most `most`: one plane per pen
+/// of `inks`, in their order. A pen whose `laid` plane is given has laid it
+/// already (what a drawn layer covers, as the eye reads it): it is kept as
+/// it is, and the others make up for what it did or did not do.
+pub fn separate(photo: &[Rgb], inks: &[Rgb], laid: &[Option<&[f32]>], most: f32) -> Vec<Vec<f32>> {
+    assert_eq!(inks.len(), laid.len(), "one laid plane or none per pen");
+    let n = inks.len();
+    let solved: Vec<Vec<f32>> = photo
+        .par_iter()
+        .enumerate()
+        .map(|(i, &colour)| {
+            let mut x: Vec<f32> = laid.iter().map(|l| l.map_or(0.0, |l| l[i])).collect();
+            let free: Vec<bool> = laid.iter().map(Option::is_none).collect();
+            solve(colour, inks, &free, most, &mut x);
+            x
+        })
+        .collect();
+    (0..n)
+        .map(|k| solved.iter().map(|x| x[k]).collect())
+        .collect()
+}
+
+/// The best coverages for one pixel of colour `want`: coordinate descent
+/// ([`descend`]) twice, the pens taken darkest first and lightest first,
+/// and the better of the two kept. The error is not convex in the
+/// coverages together: black alone can darken a red's green and blue, and
+/// taken first it would; the coloured pens alone can make a grey, and
+/// taken first they would. One of the two orders finds each.
+fn solve(want: Rgb, inks: &[Rgb], free: &[bool], most: f32, x: &mut [f32]) {
+    let weight = want.map(|w| 1.0 / (w + DARKEST).powi(2));
+    let mut order: Vec<usize> = (0..inks.len()).filter(|&k| free[k]).collect();
+    order.sort_by(|&a, &b| luminance(inks[a]).total_cmp(&luminance(inks[b])));
+    let start = x.to_vec();
+    descend(want, weight, inks, &order, most, x);
+    order.reverse();
+    let mut other = start;
+    descend(want, weight, inks, &order, most, &mut other);
+    if cost(want, weight, inks, &other) < cost(want, weight, inks, x) {
+        x.copy_from_slice(&other);
+    }
+}
+
+/// The weighted error of coverages `x` for `want`, with their ink's cost.
+fn cost(want: Rgb, weight: Rgb, inks: &[Rgb], x: &[f32]) -> f32 {
+    let got = mixed(inks, x.iter().copied());
+    (0..3)
+        .map(|c| weight[c] * (got[c] - want[c]).powi(2))
+        .sum::<f32>()
+        + INK_COST * x.iter().sum::<f32>()
+}
+
+/// Coordinate descent: each pen of `order` in turn set to its best with
+/// the others fixed, [`SWEEPS`] times.
+///
+/// With the others fixed the colour is `P (1 − x b)` per channel (`P` the
+/// light the other pens pass, `b = 1 − ink`), linear in `x`: the weighted
+/// error `Σ w (P − P b x − want)²` plus `INK_COST · x` is least at
+/// `x = (Σ w P b (P − want) − INK_COST / 2) / Σ w (P b)²`, clamped.
+fn descend(want: Rgb, weight: Rgb, inks: &[Rgb], order: &[usize], most: f32, x: &mut [f32]) {
+    for _ in 0..SWEEPS {
+        for &k in order {
+            let mut others = [1.0f32; 3];
+            for (j, ink) in inks.iter().enumerate() {
+                if j != k {
+                    for c in 0..3 {
+                        others[c] *= 1.0 - x[j] * (1.0 - ink[c]);
+                    }
+                }
+            }
+            let (mut num, mut den) = (0.0f32, 0.0f32);
+            for c in 0..3 {
+                let pb = others[c] * (1.0 - inks[k][c]);
+                num += weight[c] * pb * (others[c] - want[c]);
+                den += weight[c] * pb * pb;
+            }
+            x[k] = if den > 1e-9 {
+                ((num - INK_COST / 2.0) / den).clamp(0.0, most)
+            } else {
+                0.0
+            };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CMYK: [&str; 4] = ["cyan", "magenta", "yellow", "black"];
+
+    fn coverage_of(colour: &str) -> Vec<f32> {
+        let inks: Vec<Rgb> = CMYK.iter().map(|c| ink_of(c)).collect();
+        let photo = [ink_of(colour)];
+        separate(&photo, &inks, &[None; 4], 1.0)
+            .into_iter()
+            .map(|plane| plane[0])
+            .collect()
+    }
+
+    #[test]
+    fn each_patch_asks_for_the_pens_that_make_its_colour() {
+        let [c, m, y, k] = coverage_of("cyan")[..] else {
+            unreachable!()
+        };
+        assert!(
+            c > 0.95 && m < 0.02 && y < 0.02 && k < 0.02,
+            "cyan {c} {m} {y} {k}"
+        );
+        let [c, m, y, k] = coverage_of("#808080")[..] else {
+            unreachable!()
+        };
+        // sRGB 128 is 0.216 of the light: black covers 0.78 of the paper.
+        assert!(
+            (k - 0.784).abs() < 0.02 && c.max(m).max(y) < 0.02,
+            "grey {c} {m} {y} {k}"
+        );
+        let [c, m, y, k] = coverage_of("white")[..] else {
+            unreachable!()
+        };
+        assert!(c + m + y + k < 1e-6, "white {c} {m} {y} {k}");
+        let [c, m, y, k] = coverage_of("red")[..] else {
+            unreachable!()
+        };
+        assert!(
+            m > 0.95 && y > 0.95 && c < 0.02 && k < 0.02,
+            "red {c} {m} {y} {k}"
+        );
+    }
+
+    #[test]
+    fn the_mixture_of_the_coverages_is_the_colour_asked_for() {
+        let inks: Vec<Rgb> = CMYK.iter().map(|c| ink_of(c)).collect();
+        for colour in ["#3080c0", "#c08040", "#20a050", "#606060", "#f0e0d0"] {
+            let want = ink_of(colour);
+            let x: Vec<f32> = separate(&[want], &inks, &[None; 4], 1.0)
+                .into_iter()
+                .map(|p| p[0])
+                .collect();
+            let got = mixed(&inks, x.iter().copied());
+            for c in 0..3 {
+                let error = (got[c] - want[c]).abs() / (want[c] + DARKEST);
+                assert!(
+                    error < 0.1,
+                    "{colour} channel {c}: {got:?} for {want:?} ({x:?})"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_laid_pen_is_kept_and_the_others_make_up_for_it() {
+        let inks: Vec<Rgb> = CMYK.iter().map(|c| ink_of(c)).collect();
+        let green = [ink_of("#00a000")];
+        let free = separate(&green, &inks, &[None; 4], 1.0);
+        // Cyan laid only half of what green asks: yellow cannot make up
+        // for it, the same cyan plane comes back, and yellow stays.
+        let half = [free[0][0] / 2.0];
+        let seen = separate(&green, &inks, &[Some(&half), None, None, None], 1.0);
+        assert_eq!(seen[0], half);
+        assert!(seen[2][0] > 0.9, "yellow {}", seen[2][0]);
+        // Cyan laid too much on a light cyan: more ink of any other pen
+        // would only darken it further.
+        let light_cyan = [ink_of("#80ffff")];
+        let most = [1.0];
+        let seen = separate(&light_cyan, &inks, &[Some(&most), None, None, None], 1.0);
+        assert!(seen[1..].iter().all(|p| p[0] < 0.02), "{seen:?}");
+    }
+
+    #[test]
+    fn no_pen_covers_more_than_it_may() {
+        let inks: Vec<Rgb> = CMYK.iter().map(|c| ink_of(c)).collect();
+        let x = separate(&[[0.0; 3]], &inks, &[None; 4], 0.7);
+        assert!(x.iter().all(|p| p[0] <= 0.7), "{x:?}");
+        assert!((x[3][0] - 0.7).abs() < 1e-6, "black takes the black: {x:?}");
+    }
+}
