@@ -268,7 +268,7 @@ fn shading_of_layers(
                 .swap_remove(k);
         let share: Vec<f32> = share
             .into_iter()
-            .map(|x| separate::shaded(x * density))
+            .map(|x| separate::asked_for(x * density))
             .collect();
         *layer = meander_within_budget(
             target,

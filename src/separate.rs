@@ -9,15 +9,17 @@
 //! colour is `Π_k (1 − x_k (1 − ink_k))`, per channel.
 //!
 //! Per pixel the coverages solve a small bounded least squares: the error
-//! of every channel relative to the photo's (so that the dark colours,
-//! where the eye tells small differences apart, weigh as much as the
-//! light ones), plus [`INK_COST`] per unit of coverage, so that of two
-//! equal mixtures the one with less ink wins: black takes the darkness
-//! three coloured pens would share. The model is linear in any one pen's
-//! coverage with the others fixed, so coordinate descent takes exact steps
-//! ([`solve`]). Written here because no crate solves this model: colour
-//! crates convert and compare colours, and a general optimiser would hide
-//! a three-line closed form behind its setup.
+//! of every channel relative to the photo's, plus [`INK_COST`] per unit of
+//! coverage, so that of two equal mixtures the one with less ink wins:
+//! black takes the darkness three coloured pens would share. The model is
+//! linear in any one pen's coverage with the others fixed, so coordinate
+//! descent takes exact steps ([`descend`]); it starts four ways and the
+//! eye's measure, CIEDE2000, chooses among the results ([`solve`]). Each
+//! pen covers at most what its meander can lay ([`MOST_COVERAGE`]), and
+//! the meander is asked for what makes it lay the share ([`asked_for`]).
+//! Written here because no crate solves this model: colour crates convert
+//! and compare colours (`lab` and `empfindung` do that here), and a
+//! general optimiser would hide a three-line closed form behind its setup.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -62,25 +64,48 @@ const INK_COST: f32 = 0.01;
 /// with no light at all would weigh without bound.
 const DARKEST: f32 = 0.05;
 
-/// The most of the paper a pen's share asks its meander to cover: the
-/// tone style's black ([`crate::target::Tone`]'s `darkness`).
-pub const MOST_COVERAGE: f32 = 0.9;
+/// What the meander ([`crate::shade`]) lays for the share of the paper it
+/// is asked to cover, measured on flat patches (the same for any pen
+/// width; `shade`'s tests check the table): as asked up to 0.4, less
+/// above, where its loops overlap.
+const RESPONSE: [(f32, f32); 11] = [
+    (0.0, 0.0),
+    (0.09, 0.055),
+    (0.18, 0.177),
+    (0.27, 0.266),
+    (0.36, 0.354),
+    (0.45, 0.430),
+    (0.54, 0.504),
+    (0.63, 0.575),
+    (0.72, 0.646),
+    (0.81, 0.707),
+    (0.90, 0.765),
+];
 
-/// The least share a meander draws: sparser, it is a few loose squiggles
-/// on white, not a colour. Lower than the tone's floor of a grey
-/// ([`crate::target`]): a light tint (a cream, a pale sky) is mostly a
+/// The most of the paper one pen's meander covers (asked for 0.9, the
+/// tone style's black): the separation's bound on every pen.
+pub const MOST_COVERAGE: f32 = RESPONSE[RESPONSE.len() - 1].1;
+
+/// The least share a pen shades: sparser, its meander is a few loose
+/// loops across the paper, not a colour. Lower than the tone's floor of a
+/// grey ([`crate::target`]): a light tint (a cream, a pale sky) is mostly a
 /// little of one or two pens.
-const SHADED_FLOOR: f32 = 0.06;
+const SHADED_FLOOR: f32 = 0.08;
 
-/// The share of the paper a pen's meander is asked to cover for a share
-/// `x` of the separation: none under [`SHADED_FLOOR`], at most
-/// [`MOST_COVERAGE`].
-pub fn shaded(x: f32) -> f32 {
-    if x < SHADED_FLOOR {
-        0.0
-    } else {
-        x.min(MOST_COVERAGE)
+/// The share of the paper to ask a pen's meander to cover so that it lays
+/// `share` ([`RESPONSE`], interpolated): none under [`SHADED_FLOOR`].
+pub fn asked_for(share: f32) -> f32 {
+    if share < SHADED_FLOOR {
+        return 0.0;
     }
+    let share = share.min(MOST_COVERAGE);
+    let above = RESPONSE
+        .iter()
+        .position(|&(_, laid)| laid >= share)
+        .unwrap_or(RESPONSE.len() - 1)
+        .max(1);
+    let ((a0, l0), (a1, l1)) = (RESPONSE[above - 1], RESPONSE[above]);
+    a0 + (a1 - a0) * (share - l0) / (l1 - l0)
 }
 
 /// Sweeps of coordinate descent over the pens: the coverages settle
@@ -156,42 +181,79 @@ pub fn separate(photo: &[Rgb], inks: &[Rgb], laid: &[Option<&[f32]>], most: f32)
 }
 
 /// The best coverages for one pixel of colour `want`: coordinate descent
-/// ([`descend`]) twice, the pens taken darkest first and lightest first,
-/// and the better of the two kept. The error is not convex in the
+/// ([`descend`]) from four starts, the pens taken darkest first and
+/// lightest first, each with and without the lightness bound, and the one
+/// whose colour the eye finds nearest the photo's kept (CIEDE2000, plus
+/// [`INK_DELTA_E`] per unit of coverage, so that of two mixtures that look
+/// alike the one with less ink wins). The error is not convex in the
 /// coverages together: black alone can darken a red's green and blue, and
 /// taken first it would; the coloured pens alone can make a grey, and
-/// taken first they would. One of the two orders finds each.
+/// taken first they would; and least squares in light is not what the eye
+/// sees, so the eye's measure chooses.
 fn solve(want: Rgb, inks: &[Rgb], free: &[bool], most: f32, x: &mut [f32]) {
     let weight = want.map(|w| 1.0 / (w + DARKEST).powi(2));
     let mut order: Vec<usize> = (0..inks.len()).filter(|&k| free[k]).collect();
     order.sort_by(|&a, &b| luminance(inks[a]).total_cmp(&luminance(inks[b])));
+    let seen = lab_of(want);
+    let judged = |x: &[f32]| {
+        delta_e(lab_of(mixed(inks, x.iter().copied())), seen)
+            + f64::from(INK_DELTA_E * x.iter().sum::<f32>())
+    };
     let start = x.to_vec();
-    descend(want, weight, inks, &order, most, x);
-    order.reverse();
-    let mut other = start;
-    descend(want, weight, inks, &order, most, &mut other);
-    if cost(want, weight, inks, &other) < cost(want, weight, inks, x) {
-        x.copy_from_slice(&other);
+    let mut best: Option<(f64, Vec<f32>)> = None;
+    for reversed in [false, true] {
+        if reversed {
+            order.reverse();
+        }
+        for bounded in [true, false] {
+            let mut tried = start.clone();
+            descend(want, weight, inks, &order, most, bounded, &mut tried);
+            let score = judged(&tried);
+            if best.as_ref().is_none_or(|(b, _)| score < *b) {
+                best = Some((score, tried));
+            }
+        }
+    }
+    if let Some((_, tried)) = best {
+        x.copy_from_slice(&tried);
     }
 }
 
-/// The weighted error of coverages `x` for `want`, with their ink's cost.
-fn cost(want: Rgb, weight: Rgb, inks: &[Rgb], x: &[f32]) -> f32 {
-    let got = mixed(inks, x.iter().copied());
-    (0..3)
-        .map(|c| weight[c] * (got[c] - want[c]).powi(2))
-        .sum::<f32>()
-        + INK_COST * x.iter().sum::<f32>()
+/// What a unit of coverage costs when [`solve`] chooses between mixtures,
+/// in CIEDE2000 units: a difference the eye barely sees.
+const INK_DELTA_E: f32 = 0.5;
+
+/// A linear RGB colour in CIELAB (D65), through 8-bit sRGB.
+pub(crate) fn lab_of(colour: Rgb) -> lab::Lab {
+    let encoded = colour.map(|v| (to_encoded(v) * 255.0).round() as u8);
+    lab::Lab::from_rgb(&encoded)
+}
+
+/// The CIEDE2000 difference of two colours.
+pub(crate) fn delta_e(a: lab::Lab, b: lab::Lab) -> f64 {
+    f64::from(empfindung::cie00::diff(a, b))
 }
 
 /// Coordinate descent: each pen of `order` in turn set to its best with
-/// the others fixed, [`SWEEPS`] times.
+/// the others fixed, [`SWEEPS`] times; `bounded`, no pen darkens the
+/// colour's lightest channel past the photo's.
 ///
 /// With the others fixed the colour is `P (1 − x b)` per channel (`P` the
 /// light the other pens pass, `b = 1 − ink`), linear in `x`: the weighted
 /// error `Σ w (P − P b x − want)²` plus `INK_COST · x` is least at
 /// `x = (Σ w P b (P − want) − INK_COST / 2) / Σ w (P b)²`, clamped.
-fn descend(want: Rgb, weight: Rgb, inks: &[Rgb], order: &[usize], most: f32, x: &mut [f32]) {
+fn descend(
+    want: Rgb,
+    weight: Rgb,
+    inks: &[Rgb],
+    order: &[usize],
+    most: f32,
+    bounded: bool,
+    x: &mut [f32],
+) {
+    let lightest = (0..3)
+        .max_by(|&a, &b| want[a].total_cmp(&want[b]))
+        .unwrap_or(0);
     for _ in 0..SWEEPS {
         for &k in order {
             let mut others = [1.0f32; 3];
@@ -208,8 +270,18 @@ fn descend(want: Rgb, weight: Rgb, inks: &[Rgb], order: &[usize], most: f32, x: 
                 num += weight[c] * pb * (others[c] - want[c]);
                 den += weight[c] * pb * pb;
             }
+            // Bounded, no pen darkens the colour's lightest channel past
+            // the photo's: its lightness and hue are kept, and where the
+            // pens cannot reach a saturated colour (an orange's blue),
+            // black does not dirty it to make up the difference.
+            let lid = (1.0 - inks[k][lightest]).max(0.0);
+            let bound = if bounded && lid > 1e-6 {
+                ((1.0 - want[lightest] / others[lightest].max(1e-6)) / lid).clamp(0.0, most)
+            } else {
+                most
+            };
             x[k] = if den > 1e-9 {
-                ((num - INK_COST / 2.0) / den).clamp(0.0, most)
+                ((num - INK_COST / 2.0) / den).clamp(0.0, bound)
             } else {
                 0.0
             };

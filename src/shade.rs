@@ -797,6 +797,20 @@ mod tests {
     }
 
     #[test]
+    fn the_separations_response_table_is_what_the_meander_lays() {
+        let (w, h) = (160, 160);
+        for want in [0.1f32, 0.3, 0.5, 0.7] {
+            let asked = crate::separate::asked_for(want);
+            let strokes = meander(&vec![asked; w * h], w, h, 0.5, Some(20.0), 5);
+            let dark = laid(&strokes, w, h, 0.5);
+            assert!(
+                (dark - want).abs() < 0.02,
+                "asked {asked:.3} for {want}: laid {dark:.3}"
+            );
+        }
+    }
+
+    #[test]
     fn the_nearest_point_is_found_ring_by_ring() {
         let points: Vec<Point> = (0..200)
             .map(|i| Point::new((i * 37 % 101) as f64 * 0.7, (i * 53 % 89) as f64 * 0.9))

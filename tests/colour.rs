@@ -63,14 +63,14 @@ fn each_pen_shades_its_share_light_to_dark_and_the_darkest_draws_the_features() 
 
 #[test]
 fn greys_black_can_make_are_drawn_by_the_black_pen_alone() {
-    // A ramp from a dark grey (black covering 0.88 of the paper makes it)
+    // A ramp from a dark grey (black covering 0.74 of the paper makes it)
     // to white, with a dark square for the features.
     let photo = image::DynamicImage::ImageLuma8(image::GrayImage::from_fn(160, 120, |x, y| {
         let square = (40..80).contains(&x) && (40..80).contains(&y);
         image::Luma([if square {
-            100
+            140
         } else {
-            100 + (x * 155 / 159) as u8
+            140 + (x * 115 / 159) as u8
         }])
     }));
     let drawing = scribgen::draw(&photo, &separated(300), &mut |_| {}).unwrap();

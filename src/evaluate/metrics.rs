@@ -14,7 +14,7 @@
 //! the drawing and a blind panel.
 
 use crate::document::Document;
-use crate::separate::Rgb;
+use crate::separate::{Rgb, delta_e, lab_of};
 use crate::target::Target;
 use kurbo::Affine;
 use serde::Serialize;
@@ -443,17 +443,6 @@ pub fn colour_blurred(colours: &[Rgb], w: usize, h: usize) -> Vec<Rgb> {
         tone_blurred(&channel, w, h)
     });
     (0..colours.len()).map(|i| [r[i], g[i], b[i]]).collect()
-}
-
-/// A linear RGB colour in CIELAB (D65), through 8-bit sRGB.
-fn lab_of(colour: Rgb) -> lab::Lab {
-    let encoded = colour.map(|v| (crate::separate::to_encoded(v) * 255.0).round() as u8);
-    lab::Lab::from_rgb(&encoded)
-}
-
-/// The CIEDE2000 difference of two colours.
-fn delta_e(a: lab::Lab, b: lab::Lab) -> f64 {
-    f64::from(empfindung::cie00::diff(a, b))
 }
 
 /// The mean of `values`, 0 for none.
