@@ -490,7 +490,10 @@ fn measure(
                 return Ok(None);
             }
             let laid = compose::lay_document(target, document, layout.frame());
-            evaluate::document_quality(&judge, &laid, document, layout.frame()).map(Some)
+            let by_ink_model: evaluate::Renderer =
+                |doc, target, frame| Ok(compose::lay_document(target, doc, frame));
+            evaluate::document_quality(&judge, &laid, document, layout.frame(), by_ink_model)
+                .map(Some)
         },
     );
     Ok((quality, smoothed_quality?))

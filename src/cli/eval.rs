@@ -400,6 +400,7 @@ fn evaluate_plot(
         &darkness,
         &doc,
         place.frame,
+        crate::evaluate::rendered,
     )?;
     Ok((crate::evaluate::with_document(quality, &doc), plot_time))
 }

@@ -201,7 +201,13 @@ pub fn evaluate_svg(
     )?;
     let doc = read::svg::document(text)?;
     Ok(with_document(
-        document_quality(&metrics::Judge::new(target), &darkness, &doc, frame)?,
+        document_quality(
+            &metrics::Judge::new(target),
+            &darkness,
+            &doc,
+            frame,
+            rendered,
+        )?,
         &doc,
     ))
 }
@@ -242,11 +248,12 @@ pub fn document_quality(
     darkness: &[f32],
     doc: &Document,
     frame: Affine,
+    render: Renderer,
 ) -> Result<Quality, Error> {
     let mut quality = judge.quality(darkness, Some((doc, frame)));
     let target = judge.target();
     let (w, h) = (target.width(), target.height());
-    let (colour, paper) = match inks_by_colour(doc, target, frame)? {
+    let (colour, paper) = match inks_by_colour(doc, target, frame, render)? {
         Some(inks) => {
             let mut knots = metrics::KnotsByColour::default();
             for ink in &inks {
@@ -296,6 +303,19 @@ pub fn evaluate_png(
 /// the whole rendering are the same thing) or more colours than a drawing
 /// has pens ([`crate::MAX_PENS`]: a foreign SVG with a colour per path
 /// would otherwise cost a rendering per path).
+/// How a document's ink becomes darkness on a target's raster through a
+/// frame: [`rendered`] (resvg, as `eval` reads a written file) or the
+/// optimiser's ink model (as `draw` measures its own drawing, ten times
+/// faster on a dense one).
+pub type Renderer = fn(&Document, &Target, Affine) -> Result<Vec<f32>, Error>;
+
+/// The darkness of `doc` as resvg renders its SVG on `target`'s raster
+/// through `frame`.
+pub fn rendered(doc: &Document, target: &Target, frame: Affine) -> Result<Vec<f32>, Error> {
+    let svg = crate::output::svg::to_svg(doc);
+    raster::svg_darkness(&svg, target.width() as u32, target.height() as u32, frame)
+}
+
 /// One pen colour's ink alone, rendered.
 struct ColourInk<'a> {
     colour: &'a str,
@@ -304,14 +324,15 @@ struct ColourInk<'a> {
     knot_cell: usize,
 }
 
-/// Each pen colour's ink of `doc` rendered alone through `frame` (one
-/// rendering per colour), when it has two to [`crate::MAX_PENS`] colours;
+/// Each pen colour's ink of `doc` rendered alone through `frame` by
+/// `render` (one rendering per colour), when it has two to [`crate::MAX_PENS`] colours;
 /// `None` for one colour, or for a colour per path, as a foreign SVG may
 /// have (judged as one ink).
 fn inks_by_colour<'a>(
     doc: &'a Document,
     target: &Target,
     frame: Affine,
+    render: Renderer,
 ) -> Result<Option<Vec<ColourInk<'a>>>, Error> {
     let mut colours: Vec<&str> = Vec::new();
     for layer in &doc.layers {
@@ -343,10 +364,9 @@ fn inks_by_colour<'a>(
                 ..*doc
             };
             let knot_cell = metrics::knot_cell(metrics::widest_pen_px(&alone, frame), w, h);
-            let svg = crate::output::svg::to_svg(&alone);
             Ok(ColourInk {
                 colour,
-                darkness: raster::svg_darkness(&svg, w as u32, h as u32, frame)?,
+                darkness: render(&alone, target, frame)?,
                 knot_cell,
             })
         })
@@ -434,17 +454,17 @@ mod tests {
     fn inks_are_rendered_once_per_pen_colour() {
         let target = Target::from_demand(64, 64, vec![128; 64 * 64]);
         let two = page(2);
-        let inks = inks_by_colour(&two, &target, Affine::IDENTITY).unwrap();
+        let inks = inks_by_colour(&two, &target, Affine::IDENTITY, rendered).unwrap();
         assert_eq!(inks.map(|inks| inks.len()), Some(2));
         assert!(
-            inks_by_colour(&page(1), &target, Affine::IDENTITY)
+            inks_by_colour(&page(1), &target, Affine::IDENTITY, rendered)
                 .unwrap()
                 .is_none()
         );
         // A colour per path, as a foreign SVG may have: judged as a whole.
         let many = page(crate::MAX_PENS + 1);
         assert!(
-            inks_by_colour(&many, &target, Affine::IDENTITY)
+            inks_by_colour(&many, &target, Affine::IDENTITY, rendered)
                 .unwrap()
                 .is_none()
         );
