@@ -583,11 +583,7 @@ impl Config {
         if self.colour == ColourMode::Separate {
             // The layers are plotted light to dark, one per pen, and each
             // is drawn knowing what the lighter ones laid.
-            resolved.pens.sort_by(|a, b| {
-                let light =
-                    |pen: &PenSpec| crate::separate::luminance(crate::separate::ink_of(&pen.color));
-                light(b).total_cmp(&light(a))
-            });
+            resolved.pens = self.pens_light_to_dark();
             resolved.composite = resolved.pens.len();
             resolved.composite_mode = CompositeMode::Independent;
         }
@@ -601,6 +597,15 @@ impl Config {
         }
         resolved.target.resolution = resolution;
         Ok(resolved)
+    }
+
+    /// The pens, lightest ink first (stable among equals): the order a
+    /// separation ([`ColourMode::Separate`]) draws and plots its layers in.
+    pub(crate) fn pens_light_to_dark(&self) -> Vec<PenSpec> {
+        let mut pens = self.pens.clone();
+        let light = |pen: &PenSpec| crate::separate::luminance(crate::separate::ink_of(&pen.color));
+        pens.sort_by(|a, b| light(b).total_cmp(&light(a)));
+        pens
     }
 
     /// The smoothing, for a layout of `mm_per_px` millimetres per working

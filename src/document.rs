@@ -41,6 +41,12 @@ pub struct Document {
 }
 
 impl Document {
+    /// How many pen colours its layers use (letter case aside).
+    pub fn colour_count(&self) -> usize {
+        let colours = self.layers.iter().map(|l| l.pen.color.to_ascii_lowercase());
+        colours.collect::<std::collections::BTreeSet<_>>().len()
+    }
+
     /// Total drawn length in millimetres.
     pub fn pen_down_mm(&self) -> f64 {
         use kurbo::ParamCurveArclen;

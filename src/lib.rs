@@ -259,13 +259,14 @@ fn shading_of_layers(
     }
     let (w, h) = (target.width(), target.height());
     let inks: Vec<separate::Rgb> = specs.iter().map(|s| separate::ink_of(&s.colour)).collect();
-    let density = config.target.tone.as_ref().map_or(1.0, |t| t.density) as f32;
+    let tone = config.target.tone.clone().unwrap_or_default();
+    let density = tone.density as f32;
+    let photo = separate::toned(target.photo_colour(), tone.gamma as f32);
     let mut laid: Vec<Option<Vec<f32>>> = vec![None; specs.len()];
     for (k, layer) in layers.iter_mut().enumerate() {
         let seen: Vec<Option<&[f32]>> = laid.iter().map(Option::as_deref).collect();
         let share =
-            separate::separate(target.photo_colour(), &inks, &seen, separate::MOST_COVERAGE)
-                .swap_remove(k);
+            separate::separate(&photo, &inks, &seen, separate::MOST_COVERAGE).swap_remove(k);
         let share: Vec<f32> = share
             .into_iter()
             .map(|x| separate::asked_for(x * density))

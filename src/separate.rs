@@ -140,6 +140,30 @@ pub fn ink_of(colour: &str) -> Rgb {
     }
 }
 
+/// The photo's colours through the tone style's curve ([`crate::target::Tone`]),
+/// as its grey is: the luminance's levels stretched
+/// ([`crate::target::stretch`]; every channel alike, so hues stay) and
+/// the darkness of each channel raised to `gamma`, which lightens the
+/// mid-tones. Judges preferred the mono drawing's light grounds and clean
+/// white to the photo's own tones laid in full (QUALITY.md, round 33).
+pub fn toned(photo: &[Rgb], gamma: f32) -> Vec<Rgb> {
+    let encoded: Vec<Rgb> = photo.iter().map(|c| c.map(to_encoded)).collect();
+    let luma: Vec<f32> = encoded
+        .iter()
+        .map(|c| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2])
+        .collect();
+    let (low, range) = crate::target::stretch(&luma);
+    encoded
+        .iter()
+        .map(|c| {
+            c.map(|v| {
+                let dark = 1.0 - ((v - low) / range).clamp(0.0, 1.0);
+                to_linear(1.0 - dark.powf(gamma))
+            })
+        })
+        .collect()
+}
+
 /// The luminance of a linear colour (Rec. 709 weights).
 pub fn luminance(c: Rgb) -> f32 {
     0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]

@@ -798,7 +798,7 @@ const TONE_FLOOR: f32 = 0.15;
 /// middle to at least [`MIN_STRETCH`] and kept within 0 to 1, so that a
 /// flat or nearly flat photo keeps its own grey (a white page stays white,
 /// a grey one grey) instead of being stretched to black and white.
-fn stretch(luminance: &[f32]) -> (f32, f32) {
+pub(crate) fn stretch(luminance: &[f32]) -> (f32, f32) {
     let low = crate::evaluate::metrics::percentile(luminance, STRETCH_LOW);
     let high = crate::evaluate::metrics::percentile(luminance, STRETCH_HIGH);
     // A blur can overshoot 0 and 1 by a rounding error: the range never

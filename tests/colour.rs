@@ -63,24 +63,28 @@ fn each_pen_shades_its_share_light_to_dark_and_the_darkest_draws_the_features() 
 
 #[test]
 fn greys_black_can_make_are_drawn_by_the_black_pen_alone() {
-    // A ramp from a dark grey (black covering 0.74 of the paper makes it)
-    // to white, with a dark square for the features.
-    let photo = image::DynamicImage::ImageLuma8(image::GrayImage::from_fn(160, 120, |x, y| {
-        let square = (40..80).contains(&x) && (40..80).contains(&y);
-        image::Luma([if square {
-            140
-        } else {
-            140 + (x * 115 / 159) as u8
-        }])
+    // Black, a mid grey and white in thirds: the coloured pens may help
+    // black make the black (a rich black), never the grey.
+    let (w, h) = (180, 120);
+    let photo = image::DynamicImage::ImageLuma8(image::GrayImage::from_fn(w, h, |x, _| {
+        image::Luma([[0, 160, 255][(3 * x / w) as usize]])
     }));
     let drawing = scribgen::draw(&photo, &separated(300), &mut |_| {}).unwrap();
-    let shaded: Vec<usize> = drawing
-        .shading
-        .iter()
-        .map(|s| s.iter().map(Vec::len).sum())
-        .collect();
-    assert_eq!(&shaded[..3], [0, 0, 0], "no colour in a grey photo");
-    assert!(shaded[3] > 0);
+    let width = drawing.target.width() as f64;
+    for (k, shading) in drawing.shading.iter().enumerate().take(3) {
+        let past_black = shading
+            .iter()
+            .flatten()
+            .filter(|p| p.x > 0.36 * width)
+            .count();
+        assert_eq!(past_black, 0, "pen {k} shades the grey");
+    }
+    let black = &drawing.shading[3];
+    let grey = |p: &&kurbo::Point| (0.36 * width..0.63 * width).contains(&p.x);
+    assert!(
+        black.iter().flatten().filter(grey).count() > 100,
+        "black shades the grey"
+    );
 }
 
 #[test]
@@ -100,6 +104,14 @@ fn every_layer_reaches_svg_hpgl_and_gcode_with_its_pen_and_the_same_bytes_on_any
         let (code, _, err) = scribgen(&args);
         assert_eq!(code, 0, "{err}");
         assert!(!err.contains("unused"), "every pen has its layer: {err}");
+        assert!(
+            err.contains("note: the pens are plotted light to dark, one layer each: 1 yellow 0.5 mm, 2 cyan 0.5 mm, 3 magenta 0.5 mm, 4 black 0.3 mm"),
+            "{err}"
+        );
+        assert!(
+            err.contains(" · colour ΔE "),
+            "the summary says how near: {err}"
+        );
         outs.iter()
             .map(|o| std::fs::read_to_string(o).unwrap())
             .collect::<Vec<_>>()

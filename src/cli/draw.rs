@@ -396,6 +396,14 @@ fn report(
                 .join(", ")
         ),
     };
+    // The colours, where there are several (a separation, a composite in
+    // colours): as far from the photo's as the eye finds them.
+    let colour = match (q.colour, q.paper_colour) {
+        (Some(c), Some(paper)) if drawing.document.colour_count() > 1 => {
+            format!(" · colour ΔE {c:.1} (blank paper {paper:.1})")
+        }
+        _ => String::new(),
+    };
     let fitted = curves
         .map(|(fit, cr)| {
             format!(
@@ -405,7 +413,7 @@ fn report(
         })
         .unwrap_or_default();
     log_line!(
-        "{} points · tone {:.2} · coverage {:.2} · edge coverage {:.2} · precision {:.2} · knots {:.2} · blots {:.2} · long strokes {:.2} · ink {:.3} · PSNR {:.2} dB as written · {:.1} m of ink, {} pen lifts, {:.1} m pen up{fitted}{plot} · {:.2} s → {}",
+        "{} points · tone {:.2} · coverage {:.2} · edge coverage {:.2} · precision {:.2} · knots {:.2} · blots {:.2} · long strokes {:.2} · ink {:.3}{colour} · PSNR {:.2} dB as written · {:.1} m of ink, {} pen lifts, {:.1} m pen up{fitted}{plot} · {:.2} s → {}",
         drawing.point_count(),
         q.tone,
         q.coverage,

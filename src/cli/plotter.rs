@@ -513,6 +513,18 @@ pub(super) fn pen_notes(config: &Config, plotters: &Plotters, formats: &[Format]
         crate::ColourMode::Mono => config.composite.max(1),
     };
     let mut notes = Vec::new();
+    if config.colour == crate::ColourMode::Separate {
+        let order: Vec<String> = config
+            .pens_light_to_dark()
+            .iter()
+            .enumerate()
+            .map(|(k, pen)| format!("{} {} {} mm", k + 1, pen.color, pen.width_mm))
+            .collect();
+        notes.push(format!(
+            "the pens are plotted light to dark, one layer each: {}",
+            order.join(", ")
+        ));
+    }
     let range = |from: usize, to: usize| {
         if from == to {
             format!("{from}")

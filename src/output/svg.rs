@@ -44,8 +44,7 @@ pub fn svg_document(doc: &Document) -> svg::Document {
     root.append(metadata);
     // Felt-tip inks are translucent: where two colours cross, the eye sees
     // both, as multiplied light, not the later one over the earlier.
-    let colours = doc.layers.iter().map(|l| l.pen.color.to_ascii_lowercase());
-    let multiply = colours.collect::<std::collections::BTreeSet<_>>().len() > 1;
+    let multiply = doc.colour_count() > 1;
     for (i, layer) in doc.layers.iter().enumerate() {
         let mut group = Group::new()
             .set("id", format!("layer{}", i + 1))

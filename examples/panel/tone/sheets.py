@@ -9,7 +9,8 @@ DRAWINGS holds NAME-photo.png, NAME-tone.png and NAME-OPPONENT.png for
 every photo of tests/data (the CLI's PNGs at --png-size 1024; the hatched
 drawings from hatched_opponent.py); PHOTOS=a,b,c in the environment names
 other photos instead (round 27: those of examples/panel/photos), HEIGHT=N
-another height of the sheet in pixels (520). Writes OUT/judgeJ/sheet-NN.png and
+another height of the sheet in pixels (520), OURS=NAME another drawing
+than NAME-tone.png as ours (the colour panel: OURS=colour). Writes OUT/judgeJ/sheet-NN.png and
 OUT/keyJ.json. Needs Pillow.
 """
 import json
@@ -23,6 +24,7 @@ from ab_sheet import sheet  # noqa: E402
 PHOTOS = ['astronaut', 'building', 'camera', 'chelsea', 'coffee', 'dog',
           'drums', 'flower', 'horse', 'kingfisher', 'panda']
 HEIGHT = int(os.environ.get('HEIGHT', '520'))
+OURS = os.environ.get('OURS', 'tone')
 
 
 def main():
@@ -37,7 +39,7 @@ def main():
         key = []
         for i, (photo, opponent) in enumerate(pairs, 1):
             tone_first = rng.random() < 0.5
-            tone, other = f'{drawings}/{photo}-tone.png', f'{drawings}/{photo}-{opponent}.png'
+            tone, other = f'{drawings}/{photo}-{OURS}.png', f'{drawings}/{photo}-{opponent}.png'
             a, b = (tone, other) if tone_first else (other, tone)
             sheet([f'{drawings}/{photo}-photo.png', a, b],
                   f'{out}/judge{judge}/sheet-{i:02d}.png', HEIGHT)
