@@ -29,6 +29,12 @@
 //! 2`, about 210 m) and, beside them, the
 //! contour style's dense drawing (`--style contour --points 50000
 //! --resolution 1024`).
+//!
+//! `cargo run --release --features internals --example bench -- --colour`
+//! measures the colour separation (issue 31) the same way, from
+//! `tests/data/kingfisher.jpg` enlarged to 4740 × 3160 (15 megapixels):
+//! four pens (cyan, magenta, yellow, black) on A4 beside the monochrome
+//! default.
 
 use clap::Parser;
 use kurbo::Point;
@@ -68,6 +74,7 @@ fn main() {
             return;
         }
         Some("--tone") => return tone_jobs(),
+        Some("--colour") => return colour_jobs(),
         _ => {}
     }
     let path = args
@@ -129,6 +136,29 @@ fn tone_jobs() {
             "--page",
             "a4",
         ],
+    ] {
+        whole_process(&photo_name, flags, LARGE_RUNS, cores);
+    }
+    let _ = std::fs::remove_file(&photo);
+}
+
+/// The colour separation's job from a 15-megapixel JPEG, whole process,
+/// beside the monochrome default of the same photo.
+fn colour_jobs() {
+    let photo = std::env::temp_dir().join(format!("scribgen-bench-{}.jpg", std::process::id()));
+    image::open("tests/data/kingfisher.jpg")
+        .expect("the bundled kingfisher")
+        .resize_exact(4740, 3160, image::imageops::FilterType::Triangle)
+        .to_rgb8()
+        .save(&photo)
+        .expect("a writable temporary folder");
+    let photo_name = photo.to_string_lossy().into_owned();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!("image: tests/data/kingfisher.jpg at 4740 × 3160 px (JPEG), {cores} cores");
+    let cmyk = "cyan:0.5,magenta:0.5,yellow:0.5,black:0.3";
+    for flags in [
+        &["--page", "a4"][..],
+        &["--page", "a4", "--colour", "separate", "--pens", cmyk],
     ] {
         whole_process(&photo_name, flags, LARGE_RUNS, cores);
     }

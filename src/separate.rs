@@ -87,15 +87,15 @@ const RESPONSE: [(f32, f32); 11] = [
 pub const MOST_COVERAGE: f32 = RESPONSE[RESPONSE.len() - 1].1;
 
 /// The least share a pen shades: sparser, its meander is a few loose
-/// loops across the paper, not a colour. Lower than the tone's floor of a
-/// grey ([`crate::target`]): a light tint (a cream, a pale sky) is mostly a
-/// little of one or two pens.
-const SHADED_FLOOR: f32 = 0.08;
+/// loops across the paper (on a face, "magenta squiggles"), not a colour.
+/// The tone's floor of a grey ([`crate::target`]). [`solve`] leaves a pen
+/// out where it would lay less and makes the colour with the others.
+pub const SHADED_FLOOR: f32 = 0.15;
 
 /// The share of the paper to ask a pen's meander to cover so that it lays
-/// `share` ([`RESPONSE`], interpolated): none under [`SHADED_FLOOR`].
+/// `share` ([`RESPONSE`], interpolated).
 pub fn asked_for(share: f32) -> f32 {
-    if share < SHADED_FLOOR {
+    if share <= 0.0 {
         return 0.0;
     }
     let share = share.min(MOST_COVERAGE);
@@ -215,6 +215,28 @@ pub fn separate(photo: &[Rgb], inks: &[Rgb], laid: &[Option<&[f32]>], most: f32)
 /// taken first they would; and least squares in light is not what the eye
 /// sees, so the eye's measure chooses.
 fn solve(want: Rgb, inks: &[Rgb], free: &[bool], most: f32, x: &mut [f32]) {
+    let mut free = free.to_vec();
+    let start = x.to_vec();
+    loop {
+        x.copy_from_slice(&start);
+        solve_free(want, inks, &free, most, x);
+        // A pen under the floor is left out, and the others solved again
+        // without it (each time one pen fewer: at most once per pen).
+        let sparse: Vec<usize> = (0..inks.len())
+            .filter(|&k| free[k] && x[k] > 0.0 && x[k] < SHADED_FLOOR)
+            .collect();
+        if sparse.is_empty() {
+            return;
+        }
+        for k in sparse {
+            free[k] = false;
+        }
+    }
+}
+
+/// [`solve`] for the pens that are `free`, the others fixed as `x` has
+/// them.
+fn solve_free(want: Rgb, inks: &[Rgb], free: &[bool], most: f32, x: &mut [f32]) {
     let weight = want.map(|w| 1.0 / (w + DARKEST).powi(2));
     let mut order: Vec<usize> = (0..inks.len()).filter(|&k| free[k]).collect();
     order.sort_by(|&a, &b| luminance(inks[a]).total_cmp(&luminance(inks[b])));
@@ -361,7 +383,7 @@ mod tests {
     #[test]
     fn the_mixture_of_the_coverages_is_the_colour_asked_for() {
         let inks: Vec<Rgb> = CMYK.iter().map(|c| ink_of(c)).collect();
-        for colour in ["#3080c0", "#c08040", "#20a050", "#606060", "#f0e0d0"] {
+        for colour in ["#3080c0", "#c08040", "#20a050", "#606060"] {
             let want = ink_of(colour);
             let x: Vec<f32> = separate(&[want], &inks, &[None; 4], 1.0)
                 .into_iter()
@@ -395,6 +417,18 @@ mod tests {
         let most = [1.0];
         let seen = separate(&light_cyan, &inks, &[Some(&most), None, None, None], 1.0);
         assert!(seen[1..].iter().all(|p| p[0] < 0.02), "{seen:?}");
+    }
+
+    #[test]
+    fn no_pen_shades_less_than_the_floor() {
+        let inks: Vec<Rgb> = CMYK.iter().map(|c| ink_of(c)).collect();
+        // A pale cream asks for a little of several pens: only the ones
+        // that reach the floor shade it.
+        let x = separate(&[ink_of("#f0e0d0")], &inks, &[None; 4], 1.0);
+        assert!(x.iter().any(|p| p[0] > 0.0), "{x:?}");
+        for plane in &x {
+            assert!(plane[0] == 0.0 || plane[0] >= SHADED_FLOOR, "{x:?}");
+        }
     }
 
     #[test]

@@ -92,7 +92,7 @@ fn a_preset_applies_and_flags_win() {
     let dir = scratch_dir("preset");
     let preset = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/examples/presets/four-pen.toml"
+        "/examples/presets/common-pens.toml"
     );
     let out = dir.join("p.svg");
     let run = |extra: &[&str]| {
@@ -114,7 +114,8 @@ fn a_preset_applies_and_flags_win() {
         serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
     };
     let from_preset = run(&[]);
-    assert_eq!(from_preset["config"]["composite"], 4);
+    assert_eq!(from_preset["config"]["colour"], "separate");
+    assert_eq!(from_preset["config"]["pens"].as_array().unwrap().len(), 4);
     assert_eq!(from_preset["config"]["page"], "a4");
     let svg = std::fs::read_to_string(&out).unwrap();
     assert_eq!(svg.matches(r#"inkscape:groupmode="layer""#).count(), 4);
@@ -122,9 +123,15 @@ fn a_preset_applies_and_flags_win() {
         svg.contains(r#"width="297mm""#),
         "A4, landscape for the landscape horse"
     );
-    let overridden = run(&["--points", "400", "--composite", "2"]);
+    let overridden = run(&["--points", "400", "--pens", "black:0.3,#d02828:0.5"]);
     assert_eq!(overridden["config"]["points"], 400);
-    assert_eq!(overridden["config"]["composite"], 2);
+    assert_eq!(overridden["config"]["pens"].as_array().unwrap().len(), 2);
+    let svg = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        svg.matches(r#"inkscape:groupmode="layer""#).count(),
+        2,
+        "one layer per pen"
+    );
     assert_eq!(
         overridden["config"]["page"], "a4",
         "the preset's other settings stay"
