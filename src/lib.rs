@@ -8,7 +8,8 @@
 //!    (and, in the tone style, [`Style::Tone`], how much of the paper the
 //!    photo's tone asks to cover);
 //! 2. `shade`: the tone drawn as a meander whose spacing sets the grey
-//!    (the tone style only);
+//!    (the tone style only); with [`ColourMode::Separate`], `separate`
+//!    first shares the photo's colours among the pens, one meander each;
 //! 3. `canvas`: accumulated ink and the exact running error, with
 //!    O(segment) scoring of candidate strokes;
 //! 4. `optimize`: a metaheuristic backbone ([`Algo`]) proposes points, the
@@ -253,8 +254,17 @@ fn shading_of_layers(
         return Ok(layers);
     };
     let pen_px = |k: usize| 2.0 * specs[k].pen_radius;
+    // The memory budget holds for all the layers' meanders together.
+    let mut used = 0.0;
     if config.colour == ColourMode::Mono {
-        layers[0] = meander_within_budget(target, coverage, pen_px(0), max_jump, config.seed)?;
+        layers[0] = meander_within_budget(
+            target,
+            coverage,
+            pen_px(0),
+            max_jump,
+            config.seed,
+            &mut used,
+        )?;
         return Ok(layers);
     }
     let (w, h) = (target.width(), target.height());
@@ -277,28 +287,34 @@ fn shading_of_layers(
             pen_px(k),
             max_jump,
             compose::derive_seed(config.seed, k),
+            &mut used,
         )?;
-        let mut canvas = canvas::InkCanvas::new(target);
-        compose::lay_strokes(&mut canvas, layer, specs[k].pen_radius);
-        laid[k] = Some(evaluate::metrics::tone_blurred(&canvas.darkness(), w, h));
+        if k + 1 < specs.len() {
+            let mut canvas = canvas::InkCanvas::new(target);
+            compose::lay_strokes(&mut canvas, layer, specs[k].pen_radius);
+            laid[k] = Some(evaluate::metrics::tone_blurred(&canvas.darkness(), w, h));
+        }
     }
     Ok(layers)
 }
 
-/// The meander of `coverage` in a pen `pen_px` wide ([`shade`]). A
-/// meander too large for the memory budget (a huge page with a thin pen)
-/// is refused before it is made.
+/// The meander of `coverage` in a pen `pen_px` wide ([`shade`]), its
+/// points added to the layers' `used` so far. Meanders too large for the
+/// memory budget together (a huge page with a thin pen) are refused
+/// before the one that passes it is made.
 fn meander_within_budget(
     target: &Target,
     coverage: &[f32],
     pen_px: f64,
     max_jump: Option<f64>,
     seed: u64,
+    used: &mut f64,
 ) -> Result<compose::Strokes, Error> {
-    let needed = shade::points_needed(coverage, pen_px);
-    if needed > shade::MAX_POINTS {
+    *used += shade::points_needed(coverage, pen_px);
+    if *used > shade::MAX_POINTS {
         return Err(Error::usage(format!(
-            "the shading would need about {needed:.0} points on this page, more than the {:.0} allowed: use a wider pen, a smaller page or a lower --density",
+            "the shading would need about {:.0} points on this page, more than the {:.0} allowed: use a wider pen, a smaller page or a lower --density",
+            *used,
             shade::MAX_POINTS
         )));
     }

@@ -33,10 +33,10 @@ pub enum ColourMode {
     /// the tone, and every layer's line draws the features.
     #[default]
     Mono,
-    /// The photo's colours separated among the pens (2 to
-    /// 8, the tone style): each pen shades its own
-    /// share of the paper, the layers plotted light to dark, each drawn
-    /// knowing what the lighter ones laid; the features go to the darkest.
+    /// The photo's colours separated among the pens (2 to 8, the tone
+    /// style): each pen shades its own share of the paper, the layers
+    /// plotted light to dark, each drawn knowing what the lighter ones
+    /// laid; the features go to the darkest.
     Separate,
 }
 
