@@ -110,18 +110,26 @@ fn main() {
     scorer(&image);
 }
 
-/// The tone style's jobs from a 15-megapixel JPEG, whole process.
-fn tone_jobs() {
+/// `source` enlarged to `width` × `height` and saved as a JPEG in the
+/// temporary folder, as a phone photo is (the caller removes it), and the
+/// cores; says so on stdout.
+fn phone_photo(source: &str, width: u32, height: u32) -> (std::path::PathBuf, usize) {
     let photo = std::env::temp_dir().join(format!("scribgen-bench-{}.jpg", std::process::id()));
-    image::open("tests/data/panda.jpg")
-        .expect("the bundled panda")
-        .resize_exact(4500, 3000, image::imageops::FilterType::Triangle)
+    image::open(source)
+        .expect("a bundled photo")
+        .resize_exact(width, height, image::imageops::FilterType::Triangle)
         .to_rgb8()
         .save(&photo)
         .expect("a writable temporary folder");
-    let photo_name = photo.to_string_lossy().into_owned();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!("image: tests/data/panda.jpg at 4500 × 3000 px (JPEG), {cores} cores");
+    println!("image: {source} at {width} × {height} px (JPEG), {cores} cores");
+    (photo, cores)
+}
+
+/// The tone style's jobs from a 15-megapixel JPEG, whole process.
+fn tone_jobs() {
+    let (photo, cores) = phone_photo("tests/data/panda.jpg", 4500, 3000);
+    let photo_name = photo.to_string_lossy().into_owned();
     for flags in [
         &["--style", "tone", "--page", "a4"][..],
         &["--style", "tone", "--page", "a3"],
@@ -145,16 +153,8 @@ fn tone_jobs() {
 /// The colour separation's job from a 15-megapixel JPEG, whole process,
 /// beside the monochrome default of the same photo.
 fn colour_jobs() {
-    let photo = std::env::temp_dir().join(format!("scribgen-bench-{}.jpg", std::process::id()));
-    image::open("tests/data/kingfisher.jpg")
-        .expect("the bundled kingfisher")
-        .resize_exact(4740, 3160, image::imageops::FilterType::Triangle)
-        .to_rgb8()
-        .save(&photo)
-        .expect("a writable temporary folder");
+    let (photo, cores) = phone_photo("tests/data/kingfisher.jpg", 4740, 3160);
     let photo_name = photo.to_string_lossy().into_owned();
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!("image: tests/data/kingfisher.jpg at 4740 × 3160 px (JPEG), {cores} cores");
     let cmyk = "cyan:0.5,magenta:0.5,yellow:0.5,black:0.3";
     for flags in [
         &["--page", "a4"][..],
